@@ -1,0 +1,52 @@
+//! The CPU reference path: scenarios integrated one per rayon task, in f32 or f64.
+
+pub mod history;
+
+use crate::model::integrate::simulate;
+use crate::model::{NoRecord, Outputs, Params};
+use history::History;
+use rayon::prelude::*;
+
+/// Float type of the CPU integration.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Precision {
+    F32,
+    F64,
+}
+
+impl std::str::FromStr for Precision {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "f32" => Ok(Precision::F32),
+            "f64" => Ok(Precision::F64),
+            _ => Err(format!("unknown precision `{s}` (f32 or f64)")),
+        }
+    }
+}
+
+/// One scenario, summary only.
+pub fn run_scenario(p: &Params, precision: Precision) -> Outputs {
+    match precision {
+        Precision::F32 => simulate::<f32, _>(p, &mut NoRecord),
+        Precision::F64 => simulate::<f64, _>(p, &mut NoRecord),
+    }
+}
+
+/// One scenario with its time histories.
+pub fn run_with_history(p: &Params, precision: Precision) -> (Outputs, History) {
+    let mut h = History::default();
+    let out = match precision {
+        Precision::F32 => simulate::<f32, _>(p, &mut h),
+        Precision::F64 => simulate::<f64, _>(p, &mut h),
+    };
+    (out, h)
+}
+
+/// Many scenarios in parallel; results in input order.
+pub fn run_batch(params: &[Params], precision: Precision) -> Vec<Outputs> {
+    params
+        .par_iter()
+        .map(|p| run_scenario(p, precision))
+        .collect()
+}

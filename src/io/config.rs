@@ -1,0 +1,676 @@
+//! Model configs (TOML): the serde structs, `--set` overrides, validation, and resolution into
+//! the flat `Params` struct the integrators consume.
+//!
+//! Every field is required (a missing value is an error, never a silent default): the shipped
+//! `configs/paper.toml` carries each default with its unit and provenance tag.
+
+use super::error::InputError;
+use crate::model::params::*;
+use crate::model::suspension::static_loads;
+use crate::model::tyre::burckhardt_mu_f64;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Config {
+    pub schedule: Schedule,
+    pub scenario: Scenario,
+    pub options: Options,
+    pub cases: Vec<CaseDef>,
+    pub vehicle: Vehicle,
+    pub suspension: Suspension,
+    pub rails: Rails,
+    pub bumper: Bumper,
+    pub tyre: Tyre,
+    pub abs: Abs,
+    pub upc: Upc,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Schedule {
+    pub t0_s: f64,
+    pub t_end_s: f64,
+    pub dt_precrash_s: f64,
+    pub dt_crash_s: f64,
+    pub dt_post_s: f64,
+    pub fine_hold_s: f64,
+    pub controller_period_s: f64,
+    pub output_period_s: f64,
+    pub v0_solve_iterations: u32,
+    pub v0_guess_decel_mps2: f64,
+    pub v0_tolerance_mps: f64,
+    pub energy_residual_tolerance: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    pub impact_speed_kmh: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum D1Mode {
+    Fix,
+    Paper,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum AbsModel {
+    Slip,
+    Ideal,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Options {
+    pub d1_mode: D1Mode,
+    pub abs_model: AbsModel,
+    pub suspension_per_wheel: bool,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CaseDef {
+    pub id: u32,
+    pub name: String,
+    pub abs: bool,
+    pub upc: bool,
+    pub eb: bool,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Vehicle {
+    pub mass_kg: f64,
+    pub iyy_kgm2: f64,
+    pub l_f_m: f64,
+    pub l_r_m: f64,
+    pub cg_height_m: f64,
+    pub upper_rail_height_m: f64,
+    pub lower_rail_height_m: f64,
+    pub upper_rail_gap_m: f64,
+    pub wheel_reach_m: f64,
+    pub gravity_mps2: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Suspension {
+    pub k_front_npm: f64,
+    pub k_rear_npm: f64,
+    pub c_front_nspm: f64,
+    pub c_rear_nspm: f64,
+    pub travel_limit_m: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RailCurve {
+    pub deflection_m: Vec<f64>,
+    pub force_kn: Vec<f64>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Rails {
+    pub unload_stiffness_npm: f64,
+    pub rebound_time_s: f64,
+    pub force_scale: f64,
+    pub upper: RailCurve,
+    pub lower: RailCurve,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Bumper {
+    pub stroke_m: f64,
+    pub damping_nspm: f64,
+    pub cross_member_mass_kg: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Tyre {
+    pub radius_m: f64,
+    pub wheel_inertia_kgm2: f64,
+    pub slip_speed_floor_mps: f64,
+    pub burckhardt_c1: f64,
+    pub burckhardt_c2: f64,
+    pub burckhardt_c3: f64,
+    pub low_speed_mps: f64,
+    pub slide_speed_mps: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Abs {
+    pub target_slip: f64,
+    pub actuator_lag_s: f64,
+    pub torque_max_front_nm: f64,
+    pub torque_max_rear_nm: f64,
+    pub kp_nms_per_rad: f64,
+    pub ki_nm_per_rad: f64,
+    pub ideal_mu: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Upc {
+    pub pitch_ref_deg: f64,
+    pub pitch_scale_deg: f64,
+    pub rate_scale_degps: f64,
+    pub force_max_n: f64,
+    pub actuator_lag_s: f64,
+    pub grid_points: u32,
+}
+
+/// A config as read, with the name it is reported under.
+#[derive(Debug, Clone)]
+pub struct LoadedConfig {
+    pub source: String,
+    pub config: Config,
+}
+
+/// Read a TOML config, apply `key=value` overrides, parse and validate it.
+pub fn load_config(path: &Path, sets: &[String]) -> Result<LoadedConfig, InputError> {
+    let source = path.display().to_string();
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| InputError::new(&source, "", format!("cannot read config: {e}")))?;
+    parse_config(&source, &text, sets)
+}
+
+/// `load_config` on text already in memory (`source` names it in errors).
+pub fn parse_config(source: &str, text: &str, sets: &[String]) -> Result<LoadedConfig, InputError> {
+    let config: Config = if sets.is_empty() {
+        toml::from_str(text).map_err(|e| toml_error(source, &e))?
+    } else {
+        let mut table: toml::Table = toml::from_str(text).map_err(|e| toml_error(source, &e))?;
+        for set in sets {
+            apply_set(&mut table, set)?;
+        }
+        let merged =
+            toml::to_string(&table).map_err(|e| InputError::new(source, "", e.to_string()))?;
+        toml::from_str(&merged)
+            .map_err(|e| toml_error(&format!("{source} (with --set overrides)"), &e))?
+    };
+    validate(source, &config)?;
+    Ok(LoadedConfig {
+        source: source.to_string(),
+        config,
+    })
+}
+
+fn toml_error(source: &str, e: &toml::de::Error) -> InputError {
+    // serde names the offending field in the message ("missing field `mass_kg`"); the span
+    // locates the table it belongs to.
+    let msg = e.message().to_string();
+    let key = msg.split('`').nth(1).unwrap_or("").to_string();
+    let at = match e.span() {
+        Some(span) => format!(" (at byte {}..{} of the file)", span.start, span.end),
+        None => String::new(),
+    };
+    InputError::new(source, key, format!("{msg}{at}"))
+}
+
+/// Apply one `section.key=value` override to a parsed TOML table. The key must already exist;
+/// the value is TOML (`1300`, `true`, `[0, 0.1]`, `"ideal"`), a bare word is taken as a string.
+pub fn apply_set(table: &mut toml::Table, set: &str) -> Result<(), InputError> {
+    let Some((key, raw)) = set.split_once('=') else {
+        return Err(InputError::new("--set", set, "expected key=value"));
+    };
+    let key = key.trim();
+    let raw = raw.trim();
+    if key.is_empty() || raw.is_empty() {
+        return Err(InputError::new(
+            "--set",
+            set,
+            "expected key=value with a key and a value",
+        ));
+    }
+    let value = parse_set_value(raw)
+        .ok_or_else(|| InputError::new("--set", key, format!("cannot parse value `{raw}`")))?;
+    let parts: Vec<&str> = key.split('.').collect();
+    let (last, parents) = parts.split_last().expect("split yields at least one part");
+    let mut node = table;
+    for part in parents {
+        node = match node.get_mut(*part) {
+            Some(toml::Value::Table(t)) => t,
+            _ => return Err(InputError::new("--set", key, "unknown key")),
+        };
+    }
+    match node.get_mut(*last) {
+        Some(toml::Value::Table(_)) => {
+            Err(InputError::new("--set", key, "names a table, not a value"))
+        }
+        Some(slot) => {
+            *slot = value;
+            Ok(())
+        }
+        None => Err(InputError::new("--set", key, "unknown key")),
+    }
+}
+
+fn parse_set_value(raw: &str) -> Option<toml::Value> {
+    let doc = format!("v = {raw}");
+    match toml::from_str::<toml::Table>(&doc) {
+        Ok(mut t) => t.remove("v"),
+        Err(_)
+            if raw
+                .chars()
+                .all(|ch| ch.is_ascii_alphanumeric() || ch == '_' || ch == '-') =>
+        {
+            Some(toml::Value::String(raw.to_string()))
+        }
+        Err(_) => None,
+    }
+}
+
+struct Check<'a> {
+    source: &'a str,
+}
+
+impl Check<'_> {
+    fn err(&self, key: &str, msg: String) -> InputError {
+        InputError::new(self.source, key, msg)
+    }
+    fn finite(&self, key: &str, v: f64) -> Result<(), InputError> {
+        if v.is_finite() {
+            Ok(())
+        } else {
+            Err(self.err(key, format!("must be a finite number (got {v})")))
+        }
+    }
+    fn positive(&self, key: &str, v: f64) -> Result<(), InputError> {
+        self.finite(key, v)?;
+        if v > 0.0 {
+            Ok(())
+        } else {
+            Err(self.err(key, format!("must be > 0 (got {v})")))
+        }
+    }
+    fn non_negative(&self, key: &str, v: f64) -> Result<(), InputError> {
+        self.finite(key, v)?;
+        if v >= 0.0 {
+            Ok(())
+        } else {
+            Err(self.err(key, format!("must be >= 0 (got {v})")))
+        }
+    }
+    fn fraction(&self, key: &str, v: f64) -> Result<(), InputError> {
+        self.finite(key, v)?;
+        if v > 0.0 && v < 1.0 {
+            Ok(())
+        } else {
+            Err(self.err(key, format!("must be between 0 and 1 (got {v})")))
+        }
+    }
+    /// `v` as a whole number of `unit`-long ticks.
+    fn ticks(&self, key: &str, v: f64, unit: f64, unit_key: &str) -> Result<u32, InputError> {
+        let n = (v / unit).round();
+        if n < 1.0 || (n * unit - v).abs() > 1e-6 * v.abs().max(unit) || n > u32::MAX as f64 / 2.0 {
+            return Err(self.err(
+                key,
+                format!("must be a whole multiple of `{unit_key}` = {unit} (got {v})"),
+            ));
+        }
+        Ok(n as u32)
+    }
+    fn curve(&self, key: &str, c: &RailCurve) -> Result<(), InputError> {
+        let n = c.deflection_m.len();
+        if !(2..=CURVE_POINTS).contains(&n) {
+            return Err(self.err(
+                &format!("{key}.deflection_m"),
+                format!("needs 2 to {CURVE_POINTS} breakpoints (got {n})"),
+            ));
+        }
+        if c.force_kn.len() != n {
+            return Err(self.err(
+                &format!("{key}.force_kn"),
+                format!("has {} values but deflection_m has {n}", c.force_kn.len()),
+            ));
+        }
+        if c.deflection_m[0] != 0.0 {
+            return Err(self.err(
+                &format!("{key}.deflection_m"),
+                format!("must start at 0 (contact), got {}", c.deflection_m[0]),
+            ));
+        }
+        for i in 0..n {
+            self.finite(&format!("{key}.deflection_m"), c.deflection_m[i])?;
+            self.non_negative(&format!("{key}.force_kn"), c.force_kn[i])?;
+            if i > 0 && c.deflection_m[i] <= c.deflection_m[i - 1] {
+                return Err(self.err(
+                    &format!("{key}.deflection_m"),
+                    format!(
+                        "must be strictly increasing: point {} ({}) is not above point {} ({})",
+                        i,
+                        c.deflection_m[i],
+                        i - 1,
+                        c.deflection_m[i - 1]
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Every value-level check, each naming its key.
+pub fn validate(source: &str, c: &Config) -> Result<(), InputError> {
+    let k = Check { source };
+    let s = &c.schedule;
+    k.finite("schedule.t0_s", s.t0_s)?;
+    if s.t0_s >= 0.0 {
+        return Err(k.err(
+            "schedule.t0_s",
+            format!(
+                "must be < 0: the pre-crash phase precedes contact at t = 0 (got {})",
+                s.t0_s
+            ),
+        ));
+    }
+    k.positive("schedule.t_end_s", s.t_end_s)?;
+    k.positive("schedule.dt_crash_s", s.dt_crash_s)?;
+    k.positive("schedule.dt_precrash_s", s.dt_precrash_s)?;
+    k.positive("schedule.dt_post_s", s.dt_post_s)?;
+    k.non_negative("schedule.fine_hold_s", s.fine_hold_s)?;
+    k.positive("schedule.controller_period_s", s.controller_period_s)?;
+    k.positive("schedule.output_period_s", s.output_period_s)?;
+    if s.v0_solve_iterations == 0 {
+        return Err(k.err("schedule.v0_solve_iterations", "must be >= 1".into()));
+    }
+    k.non_negative("schedule.v0_guess_decel_mps2", s.v0_guess_decel_mps2)?;
+    k.positive("schedule.v0_tolerance_mps", s.v0_tolerance_mps)?;
+    k.positive(
+        "schedule.energy_residual_tolerance",
+        s.energy_residual_tolerance,
+    )?;
+    k.positive("scenario.impact_speed_kmh", c.scenario.impact_speed_kmh)?;
+
+    if c.cases.is_empty() {
+        return Err(k.err("cases", "at least one [[cases]] entry is needed".into()));
+    }
+    for (i, case) in c.cases.iter().enumerate() {
+        if case.id == 0 || c.cases[..i].iter().any(|o| o.id == case.id) {
+            return Err(k.err(
+                "cases.id",
+                format!(
+                    "case ids must be unique and >= 1 (entry {} has id {})",
+                    i + 1,
+                    case.id
+                ),
+            ));
+        }
+        if case.upc && !case.abs {
+            return Err(k.err(
+                "cases.upc",
+                format!(
+                    "case {}: UPC needs ABS braking (the paper's UPC cases are ABS + UPC)",
+                    case.id
+                ),
+            ));
+        }
+    }
+
+    let v = &c.vehicle;
+    k.positive("vehicle.mass_kg", v.mass_kg)?;
+    k.positive("vehicle.iyy_kgm2", v.iyy_kgm2)?;
+    k.positive("vehicle.l_f_m", v.l_f_m)?;
+    k.positive("vehicle.l_r_m", v.l_r_m)?;
+    k.positive("vehicle.cg_height_m", v.cg_height_m)?;
+    k.non_negative("vehicle.upper_rail_height_m", v.upper_rail_height_m)?;
+    k.non_negative("vehicle.lower_rail_height_m", v.lower_rail_height_m)?;
+    k.non_negative("vehicle.upper_rail_gap_m", v.upper_rail_gap_m)?;
+    k.positive("vehicle.wheel_reach_m", v.wheel_reach_m)?;
+    k.positive("vehicle.gravity_mps2", v.gravity_mps2)?;
+
+    let su = &c.suspension;
+    k.non_negative("suspension.k_front_npm", su.k_front_npm)?;
+    k.non_negative("suspension.k_rear_npm", su.k_rear_npm)?;
+    k.non_negative("suspension.c_front_nspm", su.c_front_nspm)?;
+    k.non_negative("suspension.c_rear_nspm", su.c_rear_nspm)?;
+    k.positive("suspension.travel_limit_m", su.travel_limit_m)?;
+
+    let r = &c.rails;
+    k.positive("rails.unload_stiffness_npm", r.unload_stiffness_npm)?;
+    k.non_negative("rails.rebound_time_s", r.rebound_time_s)?;
+    k.positive("rails.force_scale", r.force_scale)?;
+    k.curve("rails.upper", &r.upper)?;
+    k.curve("rails.lower", &r.lower)?;
+
+    let b = &c.bumper;
+    k.positive("bumper.stroke_m", b.stroke_m)?;
+    k.non_negative("bumper.damping_nspm", b.damping_nspm)?;
+    k.positive("bumper.cross_member_mass_kg", b.cross_member_mass_kg)?;
+
+    let t = &c.tyre;
+    k.positive("tyre.radius_m", t.radius_m)?;
+    k.positive("tyre.wheel_inertia_kgm2", t.wheel_inertia_kgm2)?;
+    k.positive("tyre.slip_speed_floor_mps", t.slip_speed_floor_mps)?;
+    k.positive("tyre.burckhardt_c1", t.burckhardt_c1)?;
+    k.positive("tyre.burckhardt_c2", t.burckhardt_c2)?;
+    k.non_negative("tyre.burckhardt_c3", t.burckhardt_c3)?;
+    k.non_negative("tyre.low_speed_mps", t.low_speed_mps)?;
+    k.positive("tyre.slide_speed_mps", t.slide_speed_mps)?;
+
+    let a = &c.abs;
+    k.fraction("abs.target_slip", a.target_slip)?;
+    k.positive("abs.actuator_lag_s", a.actuator_lag_s)?;
+    k.non_negative("abs.torque_max_front_nm", a.torque_max_front_nm)?;
+    k.non_negative("abs.torque_max_rear_nm", a.torque_max_rear_nm)?;
+    k.non_negative("abs.kp_nms_per_rad", a.kp_nms_per_rad)?;
+    k.non_negative("abs.ki_nm_per_rad", a.ki_nm_per_rad)?;
+    k.non_negative("abs.ideal_mu", a.ideal_mu)?;
+
+    let u = &c.upc;
+    k.finite("upc.pitch_ref_deg", u.pitch_ref_deg)?;
+    k.positive("upc.pitch_scale_deg", u.pitch_scale_deg)?;
+    k.positive("upc.rate_scale_degps", u.rate_scale_degps)?;
+    k.non_negative("upc.force_max_n", u.force_max_n)?;
+    k.positive("upc.actuator_lag_s", u.actuator_lag_s)?;
+    if u.grid_points < 3 {
+        return Err(k.err(
+            "upc.grid_points",
+            format!("must be >= 3 (got {})", u.grid_points),
+        ));
+    }
+    schedule_ticks(&k, s)?;
+    Ok(())
+}
+
+/// The step schedule in ticks of `dt_crash_s`, checked to nest exactly.
+struct Ticks {
+    pre_step: u32,
+    post_step: u32,
+    precrash: u32,
+    total: u32,
+    controller: u32,
+    output: u32,
+    fine_hold: u32,
+}
+
+fn schedule_ticks(k: &Check, s: &Schedule) -> Result<Ticks, InputError> {
+    let tick = s.dt_crash_s;
+    let unit = "schedule.dt_crash_s";
+    let pre_step = k.ticks("schedule.dt_precrash_s", s.dt_precrash_s, tick, unit)?;
+    let post_step = k.ticks("schedule.dt_post_s", s.dt_post_s, tick, unit)?;
+    let precrash = k.ticks(
+        "schedule.t0_s",
+        -s.t0_s,
+        s.dt_precrash_s,
+        "schedule.dt_precrash_s",
+    )? * pre_step;
+    let total = precrash
+        + k.ticks(
+            "schedule.t_end_s",
+            s.t_end_s,
+            s.dt_post_s,
+            "schedule.dt_post_s",
+        )? * post_step;
+    let controller = k.ticks(
+        "schedule.controller_period_s",
+        s.controller_period_s,
+        tick,
+        unit,
+    )?;
+    let output = k.ticks("schedule.output_period_s", s.output_period_s, tick, unit)?;
+    for (key, n) in [
+        ("schedule.controller_period_s", controller),
+        ("schedule.output_period_s", output),
+    ] {
+        if n % pre_step != 0 || n % post_step != 0 {
+            return Err(k.err(key, "must be a whole multiple of dt_precrash_s and dt_post_s, so samples fall on step boundaries".into()));
+        }
+    }
+    let fine_hold = (s.fine_hold_s / tick).round() as u32;
+    Ok(Ticks {
+        pre_step,
+        post_step,
+        precrash,
+        total,
+        controller,
+        output,
+        fine_hold,
+    })
+}
+
+fn pad_curve(c: &RailCurve, scale: f64) -> (f32, [f32; CURVE_POINTS], [f32; CURVE_POINTS]) {
+    let n = c.deflection_m.len();
+    let mut defl = [0f32; CURVE_POINTS];
+    let mut slope = [0f32; CURVE_POINTS];
+    for (i, d) in defl.iter_mut().enumerate() {
+        *d = c.deflection_m[i.min(n - 1)] as f32;
+    }
+    for (i, s) in slope.iter_mut().enumerate().take(n - 1) {
+        let df = (c.force_kn[i + 1] - c.force_kn[i]) * 1e3 * scale;
+        *s = (df / (c.deflection_m[i + 1] - c.deflection_m[i])) as f32;
+    }
+    slope[CURVE_POINTS - 1] = slope[n - 2];
+    ((c.force_kn[0] * 1e3 * scale) as f32, defl, slope)
+}
+
+impl LoadedConfig {
+    pub fn case(&self, id: u32) -> Result<&CaseDef, InputError> {
+        self.config
+            .cases
+            .iter()
+            .find(|c| c.id == id)
+            .ok_or_else(|| {
+                let ids: Vec<String> = self.config.cases.iter().map(|c| c.id.to_string()).collect();
+                InputError::new(
+                    "--case",
+                    id.to_string(),
+                    format!(
+                        "unknown case (config {} defines {})",
+                        self.source,
+                        ids.join(", ")
+                    ),
+                )
+            })
+    }
+
+    /// The flat parameter struct of one case.
+    pub fn resolve(&self, case_id: u32) -> Result<Params, InputError> {
+        let case = self.case(case_id)?;
+        let c = &self.config;
+        let k = Check {
+            source: &self.source,
+        };
+        let t = schedule_ticks(&k, &c.schedule)?;
+        let v = &c.vehicle;
+        let wheel_factor = if c.options.suspension_per_wheel {
+            2.0
+        } else {
+            1.0
+        };
+        let (nf0, nr0) = static_loads(v.mass_kg, v.gravity_mps2, v.l_f_m, v.l_r_m);
+        let (u0, udefl, uslope) = pad_curve(&c.rails.upper, c.rails.force_scale);
+        let (l0, ldefl, lslope) = pad_curve(&c.rails.lower, c.rails.force_scale);
+        let ty = &c.tyre;
+        let deg = std::f64::consts::PI / 180.0;
+        Ok(Params {
+            case_id: case.id,
+            abs_on: case.abs as u32,
+            upc_on: case.upc as u32,
+            eb_on: case.eb as u32,
+            abs_model: match c.options.abs_model {
+                AbsModel::Slip => ABS_MODEL_SLIP,
+                AbsModel::Ideal => ABS_MODEL_IDEAL,
+            },
+            d1_mode: match c.options.d1_mode {
+                D1Mode::Fix => D1_MODE_FIX,
+                D1Mode::Paper => D1_MODE_PAPER,
+            },
+            v0_iterations: c.schedule.v0_solve_iterations,
+            precrash_ticks: t.precrash,
+            total_ticks: t.total,
+            pre_step_ticks: t.pre_step,
+            post_step_ticks: t.post_step,
+            fine_hold_ticks: t.fine_hold,
+            rebound_ticks: (c.rails.rebound_time_s / c.schedule.dt_crash_s).round() as u32,
+            controller_ticks: t.controller,
+            output_ticks: t.output,
+            upc_grid_points: c.upc.grid_points,
+            tick_s: c.schedule.dt_crash_s as f32,
+            t0_s: c.schedule.t0_s as f32,
+            controller_period_s: c.schedule.controller_period_s as f32,
+            impact_speed_mps: (c.scenario.impact_speed_kmh / 3.6) as f32,
+            v0_guess_decel_mps2: c.schedule.v0_guess_decel_mps2 as f32,
+            v0_tolerance_mps: c.schedule.v0_tolerance_mps as f32,
+            energy_residual_tolerance: c.schedule.energy_residual_tolerance as f32,
+            gravity_mps2: v.gravity_mps2 as f32,
+            mass_kg: v.mass_kg as f32,
+            iyy_kgm2: v.iyy_kgm2 as f32,
+            l_f_m: v.l_f_m as f32,
+            l_r_m: v.l_r_m as f32,
+            cg_height_m: v.cg_height_m as f32,
+            e1_m: (v.upper_rail_height_m - v.cg_height_m) as f32,
+            e2_m: (v.cg_height_m - v.lower_rail_height_m) as f32,
+            upper_gap_m: v.upper_rail_gap_m as f32,
+            wheel_reach_m: v.wheel_reach_m as f32,
+            k_f_npm: (c.suspension.k_front_npm * wheel_factor) as f32,
+            k_r_npm: (c.suspension.k_rear_npm * wheel_factor) as f32,
+            c_f_nspm: (c.suspension.c_front_nspm * wheel_factor) as f32,
+            c_r_nspm: (c.suspension.c_rear_nspm * wheel_factor) as f32,
+            static_load_front_n: nf0 as f32,
+            static_load_rear_n: nr0 as f32,
+            susp_travel_m: c.suspension.travel_limit_m as f32,
+            rail_unload_npm: c.rails.unload_stiffness_npm as f32,
+            rail_upper_force0_n: u0,
+            rail_upper_defl_m: udefl,
+            rail_upper_slope_npm: uslope,
+            rail_lower_force0_n: l0,
+            rail_lower_defl_m: ldefl,
+            rail_lower_slope_npm: lslope,
+            bumper_stroke_m: c.bumper.stroke_m as f32,
+            bumper_damping_nspm: c.bumper.damping_nspm as f32,
+            cross_member_mass_kg: c.bumper.cross_member_mass_kg as f32,
+            wheel_radius_m: ty.radius_m as f32,
+            wheel_inertia_kgm2: ty.wheel_inertia_kgm2 as f32,
+            slip_speed_floor_mps: ty.slip_speed_floor_mps as f32,
+            burckhardt_c1: ty.burckhardt_c1 as f32,
+            burckhardt_c2: ty.burckhardt_c2 as f32,
+            burckhardt_c3: ty.burckhardt_c3 as f32,
+            low_speed_mps: ty.low_speed_mps as f32,
+            slide_speed_mps: ty.slide_speed_mps as f32,
+            mu_slide: burckhardt_mu_f64(ty.burckhardt_c1, ty.burckhardt_c2, ty.burckhardt_c3, 1.0)
+                as f32,
+            mu_abs_ideal: c.abs.ideal_mu as f32,
+            abs_target_slip: c.abs.target_slip as f32,
+            brake_lag_s: c.abs.actuator_lag_s as f32,
+            brake_torque_max_front_nm: c.abs.torque_max_front_nm as f32,
+            brake_torque_max_rear_nm: c.abs.torque_max_rear_nm as f32,
+            abs_kp_nms: c.abs.kp_nms_per_rad as f32,
+            abs_ki_nm: c.abs.ki_nm_per_rad as f32,
+            upc_pitch_ref_rad: (c.upc.pitch_ref_deg * deg) as f32,
+            upc_pitch_scale_rad: (c.upc.pitch_scale_deg * deg) as f32,
+            upc_rate_scale_radps: (c.upc.rate_scale_degps * deg) as f32,
+            upc_force_max_n: c.upc.force_max_n as f32,
+            upc_lag_s: c.upc.actuator_lag_s as f32,
+        })
+    }
+}

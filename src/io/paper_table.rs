@@ -1,0 +1,69 @@
+//! The `paper` command's console table: our six cases beside the paper's figures (MODEL.md
+//! section 9). The paper's values are reference data for display, not model inputs.
+
+use super::results::CaseResult;
+use crate::metrics::{value, Value};
+
+/// Paper figures per case 1..6: (peak decel g, max pitch deg, front wheels reach, rear lifts).
+const PAPER: [(f64, f64, bool, bool); 6] = [
+    (32.0, 9.6, true, true),
+    (32.0, 15.4, true, true),
+    (32.0, 2.9, true, false),
+    (27.0, 14.0, false, true),
+    (27.0, 20.0, false, true),
+    (27.0, 4.9, false, false),
+];
+
+fn num(r: &CaseResult, name: &str) -> f64 {
+    value(&r.outputs, name).num().unwrap_or(f64::NAN)
+}
+
+fn yn(b: bool) -> &'static str {
+    if b {
+        "yes"
+    } else {
+        "no"
+    }
+}
+
+pub fn paper_table(results: &[CaseResult]) -> String {
+    let mut s = String::new();
+    s.push_str("case  name               v0    pitch0 | peak decel g  | max pitch deg | pitch acc  | max def | bumper  | front wheels | rear lift\n");
+    s.push_str("                        km/h   deg    | ours   paper  | ours   paper  | deg/s^2    | m       | bottom s| ours paper  | ours paper\n");
+    for r in results {
+        let i = (r.case_id as usize).wrapping_sub(1);
+        let paper = PAPER.get(i);
+        let bottom = match value(&r.outputs, "bumper_bottom_time_s") {
+            Value::Num(t) => format!("{t:.4}"),
+            _ => "-".into(),
+        };
+        let pd = paper
+            .map(|p| format!("{:>5.1}", p.0))
+            .unwrap_or("    -".into());
+        let pp = paper
+            .map(|p| format!("{:>5.1}", p.1))
+            .unwrap_or("    -".into());
+        let pf = paper.map(|p| yn(p.2)).unwrap_or("-");
+        let pr = paper.map(|p| yn(p.3)).unwrap_or("-");
+        s.push_str(&format!(
+            "{:<5} {:<17} {:>5.1} {:>6.2} | {:>5.1}  {}  | {:>5.1}  {}  | {:>8.0}   | {:>7.3} | {:>7} | {:<4} {:<5}  | {:<4} {:<5}\n",
+            r.case_id,
+            r.name,
+            num(r, "v0_kmh"),
+            num(r, "pitch_at_impact_deg"),
+            num(r, "peak_decel_g"),
+            pd,
+            num(r, "max_pitch_deg"),
+            pp,
+            num(r, "peak_pitch_acc_degps2"),
+            num(r, "max_deformation_m"),
+            bottom,
+            yn(r.outputs.front_wheels_reached_barrier != 0),
+            pf,
+            yn(r.outputs.rear_wheel_lifted != 0),
+            pr,
+        ));
+    }
+    s.push_str("paper: peak pitch acc ~2400 deg/s^2 free rolling, ~1000 in cases 3 and 6, highest in case 5; bumper bottoms at 0.06-0.07 s\n");
+    s
+}

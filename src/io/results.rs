@@ -1,0 +1,70 @@
+//! Result files of single scenarios (`paper`, `run`): `summary.csv` and `histories/caseN.csv`.
+
+use super::csv::{fmt_num, fmt_text, fmt_value, CsvDoc};
+use super::error::AppError;
+use super::output_dir::OutputDir;
+use crate::cpu::history::{History, HISTORY_COLUMNS};
+use crate::metrics::METRICS;
+use crate::model::Outputs;
+
+/// One integrated case, ready to write.
+pub struct CaseResult {
+    pub case_id: u32,
+    pub name: String,
+    pub outputs: Outputs,
+    pub history: History,
+}
+
+pub fn summary_csv(results: &[CaseResult]) -> String {
+    let mut header = vec!["case", "name"];
+    header.extend(METRICS.iter().map(|m| m.name));
+    header.extend(["steps", "status"]);
+    let mut doc = CsvDoc::new(&header);
+    for r in results {
+        let mut cells = vec![r.case_id.to_string(), fmt_text(&r.name)];
+        cells.extend(METRICS.iter().map(|m| fmt_value((m.get)(&r.outputs))));
+        cells.push(r.outputs.steps.to_string());
+        cells.push(status_text(&r.outputs));
+        doc.row(cells);
+    }
+    doc.text
+}
+
+/// `ok`, or the failure reasons joined by `+`.
+pub fn status_text(o: &Outputs) -> String {
+    use crate::model::outputs::*;
+    let mut parts = Vec::new();
+    if o.status & STATUS_NAN != 0 {
+        parts.push("nan");
+    }
+    if o.status & STATUS_V0_NOT_CONVERGED != 0 {
+        parts.push("v0_not_converged");
+    }
+    if o.status & STATUS_ENERGY_RESIDUAL != 0 {
+        parts.push("energy_residual");
+    }
+    if parts.is_empty() {
+        "ok".into()
+    } else {
+        parts.join("+")
+    }
+}
+
+pub fn history_csv(h: &History) -> String {
+    let mut doc = CsvDoc::new(HISTORY_COLUMNS);
+    for row in &h.rows {
+        doc.row(row.iter().map(|v| fmt_num(*v)));
+    }
+    doc.text
+}
+
+/// Write `summary.csv` and one history per case into the (staging) directory.
+pub fn write_case_results(dir: &OutputDir, results: &[CaseResult]) -> Result<(), AppError> {
+    for r in results {
+        dir.write(
+            &format!("histories/case{}.csv", r.case_id),
+            &history_csv(&r.history),
+        )?;
+    }
+    dir.write("summary.csv", &summary_csv(results))
+}

@@ -1,0 +1,10 @@
+//! crashsweep: full-frontal vehicle-to-barrier crash scenarios (vehicle dynamics/crash model with
+//! VDCS and an extendable bumper), integrated in parallel, turned into injury-risk statistics.
+//!
+//! Layers, top-down: `model` (physics, no I/O) ← `cpu` (integrate batches) ← `io` (config, CSV)
+//! ← the `crashsweep` binary.
+
+pub mod cpu;
+pub mod io;
+pub mod metrics;
+pub mod model;

@@ -1,0 +1,71 @@
+//! Under-pitch control: a Mamdani fuzzy controller (paper: "fuzzy logic"; rules assumed).
+//!
+//! Inputs: pitch error e = (θ − θ_ref)/scale and pitch rate θ̇/scale, clamped to [−1, 1]. Five
+//! triangular sets per variable (NB NS ZE PS PB at −1, −0.5, 0, 0.5, 1; the outer two shoulders).
+//! Rule: output set = clamp(i_e + i_ė, −2, 2). Min for AND, max aggregation, centroid on a fixed
+//! grid. Positive output pushes the nose up (front actuator up, rear down).
+
+use super::params::Params;
+use super::real::*;
+use super::suspension::{front_travel, rear_travel};
+
+pub const FUZZY_SETS: usize = 5;
+
+/// Membership of x in set i (0 = NB … 4 = PB); half-width 0.5, shoulders outside [−1, 1].
+#[inline]
+pub fn fuzzy_membership<T: Real>(i: usize, x: T) -> T {
+    let centre = c::<T>(-1.0) + c::<T>(0.5) * T::of_u32(i as u32);
+    let tri = max(T::one() - abs(x - centre) * c(2.0), T::zero());
+    let left_shoulder = i == 0 && x <= c(-1.0);
+    let right_shoulder = i == FUZZY_SETS - 1 && x >= T::one();
+    select(tri, T::one(), left_shoulder || right_shoulder)
+}
+
+/// Controller output U ∈ [−1, 1] for normalised inputs (odd: U(−e, −ė) = −U(e, ė)).
+pub fn fuzzy_output<T: Real>(e_norm: T, rate_norm: T, grid_points: u32) -> T {
+    let e = clamp(e_norm, -T::one(), T::one());
+    let r = clamp(rate_norm, -T::one(), T::one());
+    let mut strength = [T::zero(); FUZZY_SETS];
+    for i in 0..FUZZY_SETS {
+        let me = fuzzy_membership(i, e);
+        for j in 0..FUZZY_SETS {
+            let k = (i + j).clamp(2, 6) - 2;
+            strength[k] = max(strength[k], min(me, fuzzy_membership(j, r)));
+        }
+    }
+    let mut num = T::zero();
+    let mut den = T::zero();
+    let step = c::<T>(2.0) / T::of_u32(grid_points - 1);
+    for g in 0..grid_points {
+        let y = -T::one() + step * T::of_u32(g);
+        let mut mu = T::zero();
+        for (k, s) in strength.iter().enumerate() {
+            mu = max(mu, min(*s, fuzzy_membership(k, y)));
+        }
+        num += y * mu;
+        den += mu;
+    }
+    select(T::zero(), num / den, den > T::zero())
+}
+
+/// Zero a demand that would drive a suspension already at its travel limit further out.
+#[inline]
+pub fn travel_cut<T: Real>(demand_n: T, travel_m: T, limit_m: T) -> T {
+    let past = (travel_m >= limit_m && demand_n > T::zero())
+        || (travel_m <= -limit_m && demand_n < T::zero());
+    select(demand_n, T::zero(), past)
+}
+
+/// One UPC sample: the demanded actuator forces (u_f, u_r), u_r = −u_f before the travel cut.
+pub fn upc_sample<T: Real>(p: &Params, z: T, th: T, om: T) -> (T, T) {
+    let e = (th - c(p.upc_pitch_ref_rad)) / c::<T>(p.upc_pitch_scale_rad);
+    let r = om / c::<T>(p.upc_rate_scale_radps);
+    let u = fuzzy_output(e, r, p.upc_grid_points) * c::<T>(p.upc_force_max_n);
+    let fmax = c::<T>(p.upc_force_max_n);
+    let uf = clamp(u, -fmax, fmax);
+    let limit = c::<T>(p.susp_travel_m);
+    (
+        travel_cut(uf, front_travel(p, z, th), limit),
+        travel_cut(-uf, rear_travel(p, z, th), limit),
+    )
+}

@@ -1,0 +1,41 @@
+//! Flat `#[repr(C)]` structs shared byte-for-byte with the WGSL shaders.
+//!
+//! `flat_struct!` declares such a struct and records each member's name, offset and size in
+//! `FIELDS`, so a test can hold the Rust layout against naga's reflection of the WGSL one.
+
+/// One member of a flat struct as laid out in memory.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FieldLayout {
+    pub name: &'static str,
+    pub offset: usize,
+    pub size: usize,
+}
+
+#[macro_export]
+#[doc(hidden)]
+macro_rules! flat_struct {
+    (
+        $(#[$m:meta])*
+        pub struct $name:ident {
+            $( $(#[$fm:meta])* pub $f:ident : $t:ty ),* $(,)?
+        }
+    ) => {
+        $(#[$m])*
+        #[repr(C)]
+        #[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+        pub struct $name {
+            $( $(#[$fm])* pub $f: $t ),*
+        }
+
+        impl $name {
+            /// Every member in declaration order, with its byte offset and size.
+            pub const FIELDS: &'static [$crate::model::layout::FieldLayout] = &[
+                $( $crate::model::layout::FieldLayout {
+                    name: stringify!($f),
+                    offset: core::mem::offset_of!($name, $f),
+                    size: core::mem::size_of::<$t>(),
+                } ),*
+            ];
+        }
+    };
+}

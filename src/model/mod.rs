@@ -1,0 +1,22 @@
+//! The physics of one scenario: pure functions and plain structs, no I/O.
+//!
+//! `shaders/` mirrors these files one to one (same split, function names and order).
+
+pub mod abs;
+pub mod curve;
+pub mod fuzzy;
+pub mod integrate;
+pub mod layout;
+pub mod outputs;
+pub mod params;
+pub mod rails;
+pub mod real;
+pub mod state;
+pub mod suspension;
+pub mod tyre;
+pub mod vehicle;
+
+pub use integrate::{simulate, NoRecord, Recorder};
+pub use outputs::Outputs;
+pub use params::Params;
+pub use real::Real;

@@ -1,0 +1,66 @@
+//! The per-scenario summary, shared by the CPU and the GPU paths.
+//!
+//! The integrator updates it while it runs (peaks, first times, flags), so no time history is
+//! needed to produce it. SI units; conversion to degrees, g and km/h happens only in `io`.
+
+use crate::flat_struct;
+
+/// `status` bits: a scenario with any of them set is counted as failed, never aggregated.
+pub const STATUS_NAN: u32 = 1;
+pub const STATUS_V0_NOT_CONVERGED: u32 = 2;
+pub const STATUS_ENERGY_RESIDUAL: u32 = 4;
+
+/// Marker for "never happened" times (bumper never bottomed, ...): written as an empty CSV cell.
+pub const NEVER_S: f32 = f32::INFINITY;
+
+flat_struct! {
+    pub struct Outputs {
+        pub status: u32,
+        /// RK4 steps integrated, all pre-crash solve iterations included: the GPU's count must
+        /// equal the CPU's, which proves no shader loop was cut short.
+        pub steps: u32,
+        pub front_wheels_reached_barrier: u32,
+        pub rear_wheel_lifted: u32,
+        pub bumper_bottomed: u32,
+        pub rails_switched_off: u32,
+        pub v0_mps: f32,
+        pub impact_speed_mps: f32,
+        pub v0_error_mps: f32,
+        pub pitch_at_impact_rad: f32,
+        pub max_deformation_m: f32,
+        pub t_max_deformation_s: f32,
+        pub max_rail_upper_defl_m: f32,
+        pub max_rail_lower_defl_m: f32,
+        pub max_bumper_stroke_m: f32,
+        pub peak_rail_upper_force_n: f32,
+        pub peak_rail_lower_force_n: f32,
+        pub peak_decel_mps2: f32,
+        pub t_peak_decel_s: f32,
+        pub t_zero_velocity_s: f32,
+        pub t_rails_off_s: f32,
+        pub bumper_bottom_time_s: f32,
+        pub t_front_wheels_barrier_s: f32,
+        pub max_pitch_rad: f32,
+        pub t_max_pitch_s: f32,
+        pub min_pitch_rad: f32,
+        pub peak_pitch_acc_radps2: f32,
+        pub rebound_speed_mps: f32,
+        pub energy_initial_j: f32,
+        pub energy_impact_j: f32,
+        pub energy_rail_upper_j: f32,
+        pub energy_rail_lower_j: f32,
+        pub energy_bumper_j: f32,
+        pub energy_brakes_j: f32,
+        pub energy_suspension_j: f32,
+        pub energy_active_j: f32,
+        pub energy_kinetic_final_j: f32,
+        pub energy_residual_j: f32,
+        pub energy_residual_frac: f32,
+    }
+}
+
+impl Outputs {
+    pub fn failed(&self) -> bool {
+        self.status != 0
+    }
+}

@@ -1,0 +1,103 @@
+//! The resolved, flat parameter set of one scenario, shared by the CPU and the GPU paths.
+//!
+//! Every value here comes from a config (`io::config` resolves TOML into it); nothing physical is
+//! a literal in the model code. SI units throughout; integer schedule values are in ticks of
+//! `tick_s` (the crash-phase step), so both paths walk exactly the same step sequence.
+
+use crate::flat_struct;
+
+/// Breakpoints per rail loading curve (shorter tables are padded with zero-length segments).
+pub const CURVE_POINTS: usize = 8;
+
+pub const ABS_MODEL_SLIP: u32 = 0;
+pub const ABS_MODEL_IDEAL: u32 = 1;
+pub const D1_MODE_FIX: u32 = 0;
+pub const D1_MODE_PAPER: u32 = 1;
+
+flat_struct! {
+    /// One scenario, fully resolved. All members are 4 bytes wide, so the layout has no padding
+    /// and matches WGSL's storage-buffer layout member for member.
+    pub struct Params {
+        // --- case and options -------------------------------------------------------------
+        pub case_id: u32,
+        pub abs_on: u32,
+        pub upc_on: u32,
+        pub eb_on: u32,
+        pub abs_model: u32,
+        pub d1_mode: u32,
+        // --- step schedule (ticks of tick_s) ----------------------------------------------
+        pub v0_iterations: u32,
+        pub precrash_ticks: u32,
+        pub total_ticks: u32,
+        pub pre_step_ticks: u32,
+        pub post_step_ticks: u32,
+        pub fine_hold_ticks: u32,
+        pub rebound_ticks: u32,
+        pub controller_ticks: u32,
+        pub output_ticks: u32,
+        pub upc_grid_points: u32,
+        pub tick_s: f32,
+        pub t0_s: f32,
+        pub controller_period_s: f32,
+        // --- scenario ---------------------------------------------------------------------
+        pub impact_speed_mps: f32,
+        pub v0_guess_decel_mps2: f32,
+        pub v0_tolerance_mps: f32,
+        pub energy_residual_tolerance: f32,
+        pub gravity_mps2: f32,
+        // --- body and geometry -------------------------------------------------------------
+        pub mass_kg: f32,
+        pub iyy_kgm2: f32,
+        pub l_f_m: f32,
+        pub l_r_m: f32,
+        pub cg_height_m: f32,
+        pub e1_m: f32,
+        pub e2_m: f32,
+        pub upper_gap_m: f32,
+        pub wheel_reach_m: f32,
+        // --- suspension ---------------------------------------------------------------------
+        pub k_f_npm: f32,
+        pub k_r_npm: f32,
+        pub c_f_nspm: f32,
+        pub c_r_nspm: f32,
+        pub static_load_front_n: f32,
+        pub static_load_rear_n: f32,
+        pub susp_travel_m: f32,
+        // --- rails: F = force0 + sum slope_i * clamp(d - defl_i, 0, defl_i+1 - defl_i),
+        //     the last slope extrapolating past the last point --------------------------------
+        pub rail_unload_npm: f32,
+        pub rail_upper_force0_n: f32,
+        pub rail_upper_defl_m: [f32; CURVE_POINTS],
+        pub rail_upper_slope_npm: [f32; CURVE_POINTS],
+        pub rail_lower_force0_n: f32,
+        pub rail_lower_defl_m: [f32; CURVE_POINTS],
+        pub rail_lower_slope_npm: [f32; CURVE_POINTS],
+        // --- extendable bumper ----------------------------------------------------------------
+        pub bumper_stroke_m: f32,
+        pub bumper_damping_nspm: f32,
+        pub cross_member_mass_kg: f32,
+        // --- tyres, wheels, brakes -------------------------------------------------------------
+        pub wheel_radius_m: f32,
+        pub wheel_inertia_kgm2: f32,
+        pub slip_speed_floor_mps: f32,
+        pub burckhardt_c1: f32,
+        pub burckhardt_c2: f32,
+        pub burckhardt_c3: f32,
+        pub low_speed_mps: f32,
+        pub slide_speed_mps: f32,
+        pub mu_slide: f32,
+        pub mu_abs_ideal: f32,
+        pub abs_target_slip: f32,
+        pub brake_lag_s: f32,
+        pub brake_torque_max_front_nm: f32,
+        pub brake_torque_max_rear_nm: f32,
+        pub abs_kp_nms: f32,
+        pub abs_ki_nm: f32,
+        // --- under-pitch control ----------------------------------------------------------------
+        pub upc_pitch_ref_rad: f32,
+        pub upc_pitch_scale_rad: f32,
+        pub upc_rate_scale_radps: f32,
+        pub upc_force_max_n: f32,
+        pub upc_lag_s: f32,
+    }
+}

@@ -1,0 +1,124 @@
+//! The float type the reference model is generic over, and the scalar helpers the model uses.
+//!
+//! The helpers are free functions named like WGSL's builtins (`abs`, `clamp`, `select`, ...) so
+//! that `src/model/*.rs` and `shaders/*.wgsl` read line by line alike.
+
+use nalgebra::{ComplexField, RealField};
+
+/// f32 or f64. Parameters arrive as f32 (the flat `Params` struct); `of` lifts them.
+pub trait Real: RealField + Copy + Default + Send + Sync + std::fmt::Debug + 'static {
+    fn of(v: f32) -> Self;
+    fn of_f64(v: f64) -> Self;
+    fn to_f32(self) -> f32;
+    fn to_f64(self) -> f64;
+    fn of_u32(v: u32) -> Self {
+        Self::of_f64(v as f64)
+    }
+}
+
+impl Real for f32 {
+    #[inline(always)]
+    fn of(v: f32) -> Self {
+        v
+    }
+    #[inline(always)]
+    fn of_f64(v: f64) -> Self {
+        v as f32
+    }
+    #[inline(always)]
+    fn to_f32(self) -> f32 {
+        self
+    }
+    #[inline(always)]
+    fn to_f64(self) -> f64 {
+        self as f64
+    }
+}
+
+impl Real for f64 {
+    #[inline(always)]
+    fn of(v: f32) -> Self {
+        v as f64
+    }
+    #[inline(always)]
+    fn of_f64(v: f64) -> Self {
+        v
+    }
+    #[inline(always)]
+    fn to_f32(self) -> f32 {
+        self as f32
+    }
+    #[inline(always)]
+    fn to_f64(self) -> f64 {
+        self
+    }
+}
+
+#[inline(always)]
+pub fn c<T: Real>(v: f32) -> T {
+    T::of(v)
+}
+#[inline(always)]
+pub fn abs<T: Real>(x: T) -> T {
+    ComplexField::abs(x)
+}
+#[inline(always)]
+pub fn sin<T: Real>(x: T) -> T {
+    ComplexField::sin(x)
+}
+#[inline(always)]
+pub fn cos<T: Real>(x: T) -> T {
+    ComplexField::cos(x)
+}
+#[inline(always)]
+pub fn exp<T: Real>(x: T) -> T {
+    ComplexField::exp(x)
+}
+#[inline(always)]
+pub fn sqrt<T: Real>(x: T) -> T {
+    ComplexField::sqrt(x)
+}
+#[inline(always)]
+pub fn tanh<T: Real>(x: T) -> T {
+    ComplexField::tanh(x)
+}
+#[inline(always)]
+pub fn max<T: Real>(a: T, b: T) -> T {
+    if a > b {
+        a
+    } else {
+        b
+    }
+}
+#[inline(always)]
+pub fn min<T: Real>(a: T, b: T) -> T {
+    if a < b {
+        a
+    } else {
+        b
+    }
+}
+#[inline(always)]
+pub fn clamp<T: Real>(x: T, lo: T, hi: T) -> T {
+    min(max(x, lo), hi)
+}
+/// WGSL's `select(f, t, cond)`.
+#[inline(always)]
+pub fn select<T: Copy>(f: T, t: T, cond: bool) -> T {
+    if cond {
+        t
+    } else {
+        f
+    }
+}
+/// Sign with sign(0) = 0, as WGSL's `sign`.
+#[inline(always)]
+pub fn sign<T: Real>(x: T) -> T {
+    if x > T::zero() {
+        T::one()
+    } else if x < T::zero() {
+        -T::one()
+    } else {
+        T::zero()
+    }
+}

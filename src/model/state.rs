@@ -1,0 +1,95 @@
+//! The scenario's state: the continuous vector RK4 integrates, and the discrete state that
+//! changes only between steps (contact memory, latches, held controller outputs).
+
+use super::abs::AbsChannel;
+use nalgebra::SVector;
+
+/// Continuous states. Energy terms are integrated powers: the balance then checks the
+/// integrator and every discrete event, like a crash code's energy report.
+pub const X: usize = 0; // body travel since contact (m)
+pub const VX: usize = 1;
+pub const Z: usize = 2; // heave from static equilibrium (m)
+pub const VZ: usize = 3;
+pub const TH: usize = 4; // pitch, nose-down positive (rad)
+pub const OM: usize = 5;
+pub const XCL: usize = 6; // lower cross member travel = bumper stroke (m)
+pub const VCL: usize = 7;
+pub const WF: usize = 8; // wheel spin front/rear (rad/s)
+pub const WR: usize = 9;
+pub const TBF: usize = 10; // brake torque, actuator output (N·m)
+pub const TBR: usize = 11;
+pub const UF: usize = 12; // active suspension force, actuator output (N)
+pub const UR: usize = 13;
+pub const E_RAIL_U: usize = 14; // work absorbed (J)
+pub const E_RAIL_L: usize = 15;
+pub const E_BUMPER: usize = 16;
+pub const E_TYRE_F: usize = 17;
+pub const E_TYRE_R: usize = 18;
+pub const E_SUSP: usize = 19;
+pub const E_ACTIVE: usize = 20;
+pub const NS: usize = 21;
+
+pub type State<T> = SVector<T, NS>;
+
+/// Discrete state, constant within a step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Discrete<T> {
+    /// t ≥ 0: rails and bumper exist.
+    pub crash: bool,
+    pub rails_on: bool,
+    /// ẋ has reached 0 (end of compression).
+    pub stopped: bool,
+    pub stop_tick: u32,
+    pub rails_off_tick: u32,
+    pub bottomed: bool,
+    pub front_at_barrier: bool,
+    /// Braked axle below `low_speed_mps`: wheel locked, sliding friction from then on.
+    pub locked_front: bool,
+    pub locked_rear: bool,
+    pub max_defl_upper_m: T,
+    pub max_defl_lower_m: T,
+    pub abs_front: AbsChannel<T>,
+    pub abs_rear: AbsChannel<T>,
+    pub upc_demand_front_n: T,
+    pub upc_demand_rear_n: T,
+    /// Kinetic energy lost in plastic events (bumper bottoming), J.
+    pub energy_bottoming_j: T,
+    /// Energy entering at contact: the lower cross member, released with the body's speed.
+    pub energy_released_j: T,
+}
+
+impl<T: nalgebra::RealField + Copy> Discrete<T> {
+    pub fn new() -> Self {
+        Self {
+            crash: false,
+            rails_on: true,
+            stopped: false,
+            stop_tick: 0,
+            rails_off_tick: 0,
+            bottomed: false,
+            front_at_barrier: false,
+            locked_front: false,
+            locked_rear: false,
+            max_defl_upper_m: T::zero(),
+            max_defl_lower_m: T::zero(),
+            abs_front: AbsChannel {
+                torque_cmd_nm: T::zero(),
+                integral_rad: T::zero(),
+            },
+            abs_rear: AbsChannel {
+                torque_cmd_nm: T::zero(),
+                integral_rad: T::zero(),
+            },
+            upc_demand_front_n: T::zero(),
+            upc_demand_rear_n: T::zero(),
+            energy_bottoming_j: T::zero(),
+            energy_released_j: T::zero(),
+        }
+    }
+}
+
+impl<T: nalgebra::RealField + Copy> Default for Discrete<T> {
+    fn default() -> Self {
+        Self::new()
+    }
+}

@@ -1,0 +1,223 @@
+//! The vehicle's right-hand side: paper Eqs. 1–4 and 8 with every force of section 2, plus the
+//! powers that feed the energy balance.
+
+use super::params::{Params, ABS_MODEL_IDEAL};
+use super::rails::*;
+use super::real::*;
+use super::state::*;
+use super::suspension::suspension_forces;
+use super::tyre::*;
+
+/// How an axle's tyre force arises.
+pub const AXLE_FREE: u32 = 0; // free rolling, or wheels crushed against the barrier: no force
+pub const AXLE_SLIDE: u32 = 1; // ideal ABS (μ_abs), or locked at low speed (μ_slide)
+pub const AXLE_WHEEL: u32 = 2; // wheel spin state, Burckhardt slip, ABS torque
+
+/// Quantities of the right-hand side worth observing (peaks, histories).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Aux<T> {
+    pub decel_mps2: T,
+    pub pitch_acc_radps2: T,
+    pub rail_upper_n: T,
+    pub rail_lower_n: T,
+    pub defl_upper_m: T,
+    pub defl_lower_m: T,
+    pub susp_front_n: T,
+    pub susp_rear_n: T,
+    pub normal_front_n: T,
+    pub normal_rear_n: T,
+    pub tyre_front_n: T,
+    pub tyre_rear_n: T,
+    pub slip_front: T,
+    pub slip_rear: T,
+}
+
+/// One axle's tyre force, wheel and brake rates and the power its tyre and brake dissipate.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct AxleOut<T> {
+    pub force_n: T,
+    pub omega_dot: T,
+    pub torque_dot: T,
+    pub power_w: T,
+    pub slip: T,
+}
+
+#[inline]
+pub fn axle_regime<T: Real>(p: &Params, d: &Discrete<T>, front: bool) -> u32 {
+    let locked = select(d.locked_rear, d.locked_front, front);
+    if p.abs_on == 0 || (front && d.front_at_barrier) {
+        AXLE_FREE
+    } else if locked || p.abs_model == ABS_MODEL_IDEAL {
+        AXLE_SLIDE
+    } else {
+        AXLE_WHEEL
+    }
+}
+
+/// Tyre force of one axle. `v_contact` is the body's speed at the ground, ẋ − (h + z) θ̇: the
+/// point where the tyre force acts, so its power matches the pitch moment in Eq. 3.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub fn axle_tyre<T: Real>(
+    p: &Params,
+    regime: u32,
+    locked: bool,
+    vx: T,
+    v_contact: T,
+    omega: T,
+    torque_nm: T,
+    torque_cmd_nm: T,
+    normal_n: T,
+) -> AxleOut<T> {
+    let mut out = AxleOut {
+        force_n: T::zero(),
+        omega_dot: T::zero(),
+        torque_dot: T::zero(),
+        power_w: T::zero(),
+        slip: T::zero(),
+    };
+    if regime == AXLE_SLIDE {
+        let mu = select(c::<T>(p.mu_abs_ideal), c(p.mu_slide), locked);
+        out.force_n = sliding_force(p, mu, normal_n, vx);
+        out.power_w = out.force_n * v_contact;
+        out.slip = select(T::zero(), T::one(), locked);
+    } else if regime == AXLE_WHEEL {
+        out.slip = wheel_slip(p, vx, omega);
+        out.force_n = burckhardt_mu(p, out.slip) * normal_n;
+        let t_eff = effective_brake_torque(p, torque_nm, omega);
+        out.omega_dot = wheel_spin_acc(p, out.force_n, t_eff);
+        out.torque_dot = (torque_cmd_nm - torque_nm) / c::<T>(p.brake_lag_s);
+        out.power_w = out.force_n * (v_contact - omega * c::<T>(p.wheel_radius_m)) + t_eff * omega;
+    }
+    out
+}
+
+/// Lower cross member free to move: EB case, after contact, before the cylinders bottom.
+#[inline]
+pub fn cross_member_free<T: Real>(p: &Params, d: &Discrete<T>) -> bool {
+    p.eb_on != 0 && d.crash && !d.bottomed
+}
+
+/// Kinetic energy of everything that moves: body (x, z, θ), wheels, lower cross member.
+#[inline]
+pub fn kinetic_energy<T: Real>(p: &Params, d: &Discrete<T>, y: &State<T>) -> T {
+    let half = c::<T>(0.5);
+    let body =
+        c::<T>(p.mass_kg) * (y[VX] * y[VX] + y[VZ] * y[VZ]) + c::<T>(p.iyy_kgm2) * y[OM] * y[OM];
+    let wheels = c::<T>(p.wheel_inertia_kgm2) * (y[WF] * y[WF] + y[WR] * y[WR]);
+    let cl = select(
+        T::zero(),
+        c::<T>(p.cross_member_mass_kg) * y[VCL] * y[VCL],
+        cross_member_free(p, d),
+    );
+    half * (body + wheels + cl)
+}
+
+/// dy/dt of the vehicle and the observed quantities at (y, d).
+pub fn vehicle_rhs<T: Real>(p: &Params, d: &Discrete<T>, y: &State<T>) -> (State<T>, Aux<T>) {
+    let (x, vx, z, vz, th, om) = (y[X], y[VX], y[Z], y[VZ], y[TH], y[OM]);
+    let mut dy = State::<T>::zeros();
+    let mut aux = Aux::<T>::default();
+
+    // Front-end rails: only after contact, and until they are switched off.
+    let contact = d.crash && d.rails_on;
+    // Before contact x is travel since t0, so deflections mean nothing yet: report 0.
+    let du = upper_rail_deflection(p, x, th, upper_rail_gap(p));
+    let dl = lower_rail_deflection(p, x, y[XCL], th);
+    aux.defl_upper_m = select(T::zero(), du, d.crash);
+    aux.defl_lower_m = select(T::zero(), dl, d.crash);
+    aux.rail_upper_n = select(
+        T::zero(),
+        upper_rail_force(p, aux.defl_upper_m, d.max_defl_upper_m),
+        contact,
+    );
+    aux.rail_lower_n = select(
+        T::zero(),
+        lower_rail_force(p, aux.defl_lower_m, d.max_defl_lower_m),
+        contact,
+    );
+    let (fu, fl) = (aux.rail_upper_n, aux.rail_lower_n);
+    let d1 = moment_arm_upper(p, th);
+    let d2 = moment_arm_lower(p, th);
+
+    // Extendable bumper: the lower rails push the cross member into the damped cylinders.
+    let free_cl = cross_member_free(p, d);
+    let vcl = select(T::zero(), y[VCL], free_cl);
+    let damper = c::<T>(p.bumper_damping_nspm) * vcl;
+
+    // Suspension and tyre loads.
+    let (fsf, fsr) = suspension_forces(p, z, vz, th, om, y[UF], y[UR]);
+    aux.susp_front_n = fsf;
+    aux.susp_rear_n = fsr;
+    aux.normal_front_n = c::<T>(p.static_load_front_n) - fsf;
+    aux.normal_rear_n = c::<T>(p.static_load_rear_n) - fsr;
+
+    // Tyres, wheels, brakes.
+    let arm = c::<T>(p.cg_height_m) + z;
+    let v_contact = vx - arm * om;
+    let front = axle_tyre(
+        p,
+        axle_regime(p, d, true),
+        d.locked_front,
+        vx,
+        v_contact,
+        y[WF],
+        y[TBF],
+        d.abs_front.torque_cmd_nm,
+        aux.normal_front_n,
+    );
+    let rear = axle_tyre(
+        p,
+        axle_regime(p, d, false),
+        d.locked_rear,
+        vx,
+        v_contact,
+        y[WR],
+        y[TBR],
+        d.abs_rear.torque_cmd_nm,
+        aux.normal_rear_n,
+    );
+    aux.tyre_front_n = front.force_n;
+    aux.tyre_rear_n = rear.force_n;
+    aux.slip_front = front.slip;
+    aux.slip_rear = rear.slip;
+    let fb = front.force_n + rear.force_n;
+
+    // Equations of motion (paper Eqs. 1–4).
+    let (lf, lr) = (c::<T>(p.l_f_m), c::<T>(p.l_r_m));
+    let ax = -(fu + fl + fb) / c::<T>(p.mass_kg);
+    let az = -(fsf + fsr) / c::<T>(p.mass_kg);
+    let ath = (fsf * lf - fsr * lr - fu * d1 + fl * d2 + fb * arm) / c::<T>(p.iyy_kgm2);
+    aux.decel_mps2 = -ax;
+    aux.pitch_acc_radps2 = ath;
+    dy[X] = vx;
+    dy[VX] = ax;
+    dy[Z] = vz;
+    dy[VZ] = az;
+    dy[TH] = om;
+    dy[OM] = ath;
+    dy[XCL] = vcl;
+    dy[VCL] = select(
+        T::zero(),
+        (fl - damper) / c::<T>(p.cross_member_mass_kg),
+        free_cl,
+    );
+    dy[WF] = front.omega_dot;
+    dy[WR] = rear.omega_dot;
+    dy[TBF] = front.torque_dot;
+    dy[TBR] = rear.torque_dot;
+    dy[UF] = (d.upc_demand_front_n - y[UF]) / c::<T>(p.upc_lag_s);
+    dy[UR] = (d.upc_demand_rear_n - y[UR]) / c::<T>(p.upc_lag_s);
+
+    // Powers absorbed, each the exact counterpart of its force's terms above.
+    let vf = vz - lf * om;
+    let vr = vz + lr * om;
+    dy[E_RAIL_U] = fu * (vx + d1 * om);
+    dy[E_RAIL_L] = fl * (vx - vcl - d2 * om);
+    dy[E_BUMPER] = damper * vcl;
+    dy[E_TYRE_F] = front.power_w;
+    dy[E_TYRE_R] = rear.power_w;
+    dy[E_SUSP] = fsf * vf + fsr * vr;
+    dy[E_ACTIVE] = y[UF] * vf + y[UR] * vr;
+    (dy, aux)
+}
