@@ -114,6 +114,13 @@ pub const METRICS: &[Metric] = &[
     metric!("bumper_bottom_time_s", "s", Continuous, |o| time(
         o.bumper_bottom_time_s
     )),
+    metric!("bumper_bottom_speed_mps", "m/s", Continuous, |o| {
+        if o.bumper_bottomed != 0 {
+            n(o.bumper_bottom_speed_mps)
+        } else {
+            Value::Missing
+        }
+    }),
     metric!("t_front_wheels_barrier_s", "s", Continuous, |o| time(
         o.t_front_wheels_barrier_s
     )),

@@ -186,16 +186,17 @@ pub fn load_config(path: &Path, sets: &[String]) -> Result<LoadedConfig, InputEr
 /// `load_config` on text already in memory (`source` names it in errors).
 pub fn parse_config(source: &str, text: &str, sets: &[String]) -> Result<LoadedConfig, InputError> {
     let config: Config = if sets.is_empty() {
-        toml::from_str(text).map_err(|e| toml_error(source, &e))?
+        toml::from_str(text).map_err(|e| toml_error(source, text, &e))?
     } else {
-        let mut table: toml::Table = toml::from_str(text).map_err(|e| toml_error(source, &e))?;
+        let mut table: toml::Table =
+            toml::from_str(text).map_err(|e| toml_error(source, text, &e))?;
         for set in sets {
             apply_set(&mut table, set)?;
         }
         let merged =
             toml::to_string(&table).map_err(|e| InputError::new(source, "", e.to_string()))?;
         toml::from_str(&merged)
-            .map_err(|e| toml_error(&format!("{source} (with --set overrides)"), &e))?
+            .map_err(|e| toml_error(&format!("{source} (with --set overrides)"), &merged, &e))?
     };
     validate(source, &config)?;
     Ok(LoadedConfig {
@@ -204,16 +205,57 @@ pub fn parse_config(source: &str, text: &str, sets: &[String]) -> Result<LoadedC
     })
 }
 
-fn toml_error(source: &str, e: &toml::de::Error) -> InputError {
-    // serde names the offending field in the message ("missing field `mass_kg`"); the span
-    // locates the table it belongs to.
-    let msg = e.message().to_string();
-    let key = msg.split('`').nth(1).unwrap_or("").to_string();
-    let at = match e.span() {
-        Some(span) => format!(" (at byte {}..{} of the file)", span.start, span.end),
-        None => String::new(),
+fn toml_error(source: &str, text: &str, e: &toml::de::Error) -> InputError {
+    // serde names a missing field in the message ("missing field `mass_kg`") and the span points
+    // at its table; for an unknown field or a bad value the span points at the offending line.
+    let msg = e.message().trim().to_string();
+    let Some(span) = e.span() else {
+        let key = msg.split('`').nth(1).unwrap_or("").to_string();
+        return InputError::new(source, key, msg);
     };
-    InputError::new(source, key, format!("{msg}{at}"))
+    let pos = span.start.min(text.len());
+    let line_no = text[..pos].matches('\n').count() + 1;
+    let here = key_at(text, pos);
+    let key = match msg.strip_prefix("missing field `") {
+        Some(rest) => {
+            let field = rest.split('`').next().unwrap_or("");
+            if here.is_empty() {
+                field.to_string()
+            } else {
+                format!("{here}.{field}")
+            }
+        }
+        None => here,
+    };
+    InputError::new(source, key, format!("{msg} (line {line_no})"))
+}
+
+/// The dotted key at byte `pos`: a table header's path, or `table.key` for a `key = value` line.
+fn key_at(text: &str, pos: usize) -> String {
+    let line_start = text[..pos].rfind('\n').map_or(0, |i| i + 1);
+    let header = |l: &str| {
+        l.trim()
+            .trim_start_matches('[')
+            .split(']')
+            .next()
+            .unwrap_or("")
+            .trim()
+            .to_string()
+    };
+    let line = text[line_start..].lines().next().unwrap_or("").trim();
+    if line.starts_with('[') {
+        return header(line);
+    }
+    let key = line.split('=').next().unwrap_or("").trim();
+    match text[..line_start]
+        .lines()
+        .rev()
+        .map(str::trim)
+        .find(|l| l.starts_with('['))
+    {
+        Some(h) => format!("{}.{key}", header(h)),
+        None => key.to_string(),
+    }
 }
 
 /// Apply one `section.key=value` override to a parsed TOML table. The key must already exist;
@@ -562,13 +604,9 @@ impl LoadedConfig {
             .ok_or_else(|| {
                 let ids: Vec<String> = self.config.cases.iter().map(|c| c.id.to_string()).collect();
                 InputError::new(
+                    &self.source,
                     "--case",
-                    id.to_string(),
-                    format!(
-                        "unknown case (config {} defines {})",
-                        self.source,
-                        ids.join(", ")
-                    ),
+                    format!("unknown case {id} (the config defines {})", ids.join(", ")),
                 )
             })
     }

@@ -35,9 +35,10 @@ pub fn fuzzy_output<T: Real>(e_norm: T, rate_norm: T, grid_points: u32) -> T {
     }
     let mut num = T::zero();
     let mut den = T::zero();
-    let step = c::<T>(2.0) / T::of_u32(grid_points - 1);
+    // y_g = (2g − (n−1)) / (n−1): exactly symmetric about 0, so the output is exactly odd.
+    let span = T::of_u32(grid_points - 1);
     for g in 0..grid_points {
-        let y = -T::one() + step * T::of_u32(g);
+        let y = (T::of_u32(2 * g) - span) / span;
         let mut mu = T::zero();
         for (k, s) in strength.iter().enumerate() {
             mu = max(mu, min(*s, fuzzy_membership(k, y)));

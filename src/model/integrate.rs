@@ -286,6 +286,7 @@ fn after_step<T: Real>(sim: &mut Sim<T>, p: &Params, t_before: T, vx_before: T) 
             y[VCL] = T::zero();
             o.bumper_bottomed = 1;
             o.bumper_bottom_time_s = t.to_f32();
+            o.bumper_bottom_speed_mps = y[VX].to_f32();
         }
         let reach = c::<T>(p.wheel_reach_m) + select(T::zero(), c(p.bumper_stroke_m), p.eb_on != 0);
         if !d.front_at_barrier && y[X] >= reach {

@@ -39,6 +39,8 @@ flat_struct! {
         pub t_zero_velocity_s: f32,
         pub t_rails_off_s: f32,
         pub bumper_bottom_time_s: f32,
+        /// Body speed when the cylinders bottom.
+        pub bumper_bottom_speed_mps: f32,
         pub t_front_wheels_barrier_s: f32,
         pub max_pitch_rad: f32,
         pub t_max_pitch_s: f32,

@@ -1,0 +1,286 @@
+//! The command line end to end: outputs of `paper` and `run`, and bad input.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_crashsweep"));
+    c.current_dir(env!("CARGO_MANIFEST_DIR"));
+    c
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("crashsweep-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn paper_text() -> String {
+    std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/paper.toml"))
+        .unwrap()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).to_string()
+}
+
+/// Run `run --case N` on a config text; expect exit 2, a message with every `needles`, no output.
+fn expect_bad_config(name: &str, text: &str, extra: &[&str], needles: &[&str]) {
+    expect_bad_case(name, text, "1", extra, needles)
+}
+
+fn expect_bad_case(name: &str, text: &str, case: &str, extra: &[&str], needles: &[&str]) {
+    let dir = scratch(name);
+    let cfg = dir.join("bad.toml");
+    std::fs::write(&cfg, text).unwrap();
+    let out = dir.join("out");
+    let o = bin()
+        .args([
+            "run",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--case",
+            case,
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .args(extra)
+        .output()
+        .unwrap();
+    let msg = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{name}: exit code, stderr: {msg}");
+    for n in needles {
+        assert!(
+            msg.contains(n),
+            "{name}: message should contain `{n}`: {msg}"
+        );
+    }
+    assert!(!out.exists(), "{name}: nothing written");
+    let leftovers: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name())
+        .collect();
+    assert_eq!(
+        leftovers.len(),
+        1,
+        "{name}: no staging directory left behind: {leftovers:?}"
+    );
+}
+
+#[test]
+fn unknown_key_is_rejected_naming_file_and_key() {
+    let text = paper_text().replace("[vehicle]\n", "[vehicle]\nmass_lb = 2600.0\n");
+    expect_bad_config(
+        "unknown",
+        &text,
+        &[],
+        &["bad.toml", "vehicle.mass_lb", "unknown field"],
+    );
+}
+
+#[test]
+fn missing_value_is_rejected_naming_the_key() {
+    let text = paper_text().replace("mass_kg = 1200.0", "");
+    expect_bad_config(
+        "missing",
+        &text,
+        &[],
+        &["bad.toml", "vehicle.mass_kg", "missing"],
+    );
+}
+
+#[test]
+fn negative_mass_is_rejected_naming_the_key() {
+    let text = paper_text().replace("mass_kg = 1200.0", "mass_kg = -1200.0");
+    expect_bad_config(
+        "negative",
+        &text,
+        &[],
+        &["bad.toml", "vehicle.mass_kg", "> 0"],
+    );
+}
+
+#[test]
+fn non_increasing_breakpoints_are_rejected() {
+    let text = paper_text().replace(
+        "deflection_m = [0.0, 0.10, 0.50, 0.60, 0.70]     # m\nforce_kn = [0.0, 115.0",
+        "deflection_m = [0.0, 0.10, 0.50, 0.50, 0.70]     # m\nforce_kn = [0.0, 115.0",
+    );
+    assert_ne!(text, paper_text());
+    expect_bad_config(
+        "table",
+        &text,
+        &[],
+        &["bad.toml", "rails.lower.deflection_m", "increasing"],
+    );
+}
+
+#[test]
+fn unknown_case_is_rejected() {
+    expect_bad_case(
+        "case",
+        &paper_text(),
+        "7",
+        &[],
+        &["--case", "unknown case 7", "bad.toml"],
+    );
+}
+
+#[test]
+fn malformed_set_is_rejected() {
+    expect_bad_config(
+        "set1",
+        &paper_text(),
+        &["--set", "vehicle.mass_kg"],
+        &["--set", "key=value"],
+    );
+    expect_bad_config(
+        "set2",
+        &paper_text(),
+        &["--set", "vehicle.mass_slugs=80"],
+        &["--set", "vehicle.mass_slugs", "unknown key"],
+    );
+    expect_bad_config(
+        "set3",
+        &paper_text(),
+        &["--set", "vehicle.mass_kg=heavy"],
+        &["vehicle.mass_kg", "invalid type"],
+    );
+    expect_bad_config(
+        "set4",
+        &paper_text(),
+        &["--set", "vehicle.mass_kg=-5"],
+        &["vehicle.mass_kg", "> 0"],
+    );
+}
+
+#[test]
+fn run_writes_summary_and_history_and_never_overwrites_without_force() {
+    let dir = scratch("run");
+    let out = dir.join("res");
+    let args = |force: bool| {
+        let mut a = vec![
+            "run".to_string(),
+            "--config".into(),
+            "configs/paper.toml".into(),
+            "--case".into(),
+            "4".into(),
+            "--set".into(),
+            "scenario.impact_speed_kmh=50".into(),
+            "--out".into(),
+            out.to_str().unwrap().into(),
+        ];
+        if force {
+            a.push("--force".into());
+        }
+        a
+    };
+    let o = bin().args(args(false)).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let summary = std::fs::read_to_string(out.join("summary.csv")).unwrap();
+    let lines: Vec<&str> = summary.lines().collect();
+    assert_eq!(lines.len(), 2);
+    let header: Vec<&str> = lines[0].split(',').collect();
+    let row: Vec<&str> = lines[1].split(',').collect();
+    let col = |n: &str| {
+        row[header
+            .iter()
+            .position(|h| *h == n)
+            .unwrap_or_else(|| panic!("column {n}"))]
+    };
+    assert!((col("impact_speed_kmh").parse::<f64>().unwrap() - 50.0).abs() < 1e-3);
+    assert_eq!(col("case"), "4");
+    assert!(out.join("histories/case4.csv").exists());
+
+    // A second run without --force refuses and leaves the first result alone.
+    std::fs::write(out.join("marker"), "first").unwrap();
+    let o = bin().args(args(false)).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--force"), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read_to_string(out.join("marker")).unwrap(),
+        "first"
+    );
+    // With --force it is replaced whole.
+    let o = bin().args(args(true)).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!out.join("marker").exists());
+    assert!(out.join("summary.csv").exists());
+}
+
+#[test]
+fn paper_writes_six_histories_and_the_summary_columns() {
+    let dir = scratch("paper");
+    let out = dir.join("paper");
+    let o = bin()
+        .args(["paper", "--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let table = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        table.contains("paper") && table.contains("EB + ABS + UPC"),
+        "{table}"
+    );
+    let summary = std::fs::read_to_string(out.join("summary.csv")).unwrap();
+    let mut lines = summary.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    for required in [
+        "case",
+        "v0_kmh",
+        "impact_speed_kmh",
+        "pitch_at_impact_deg",
+        "max_deformation_m",
+        "peak_decel_g",
+        "t_zero_velocity_s",
+        "bumper_bottom_time_s",
+        "front_wheels_reached_barrier",
+        "rear_wheel_lifted",
+        "max_pitch_deg",
+        "min_pitch_deg",
+        "peak_pitch_acc_degps2",
+        "rebound_speed_mps",
+        "energy_initial_j",
+        "energy_rails_j",
+        "energy_bumper_j",
+        "energy_brakes_j",
+        "energy_residual_frac",
+    ] {
+        assert!(header.contains(&required), "summary.csv lacks {required}");
+    }
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 6);
+    let bottom = header
+        .iter()
+        .position(|h| *h == "bumper_bottom_time_s")
+        .unwrap();
+    let lifted = header
+        .iter()
+        .position(|h| *h == "rear_wheel_lifted")
+        .unwrap();
+    for (i, r) in rows.iter().enumerate() {
+        assert_eq!(r.len(), header.len());
+        assert_eq!(
+            r[bottom].is_empty(),
+            i < 3,
+            "bumper time empty without the bumper"
+        );
+        assert!(r[lifted] == "true" || r[lifted] == "false");
+    }
+    for case in 1..=6 {
+        let h = std::fs::read_to_string(out.join(format!("histories/case{case}.csv"))).unwrap();
+        let mut hl = h.lines();
+        assert!(hl.next().unwrap().starts_with("t_s,x_m,"));
+        let times: Vec<f64> = hl
+            .map(|l| l.split(',').next().unwrap().parse().unwrap())
+            .collect();
+        // 2 kHz from t0 = -1.5 s to t_end = 1.5 s.
+        assert_eq!(times.len(), 6001);
+        assert!((times[0] + 1.5).abs() < 1e-9 && (times[6000] - 1.5).abs() < 1e-6);
+        assert!(times
+            .windows(2)
+            .all(|w| ((w[1] - w[0]) - 5e-4).abs() < 1e-6));
+    }
+}

@@ -1,0 +1,89 @@
+//! Analytic oracles through the public config: the model reduced by `--set`-style overrides to
+//! systems with closed-form answers.
+
+use crashsweep::cpu::Precision;
+
+mod common;
+use common::*;
+
+/// Single linear lower rail (k = 1 MN/m), upper rail without force, no brakes (case 1), no
+/// suspension, pitch arms zero (lower rail at CG height): a mass on a spring.
+#[test]
+fn linear_rail_gives_v_sqrt_k_over_m_and_quarter_period_stop() {
+    let cfg = paper_config(&[
+        "rails.upper.deflection_m=[0.0, 1.0]",
+        "rails.upper.force_kn=[0.0, 0.0]",
+        "rails.lower.deflection_m=[0.0, 1.0]",
+        "rails.lower.force_kn=[0.0, 1000.0]",
+        "vehicle.lower_rail_height_m=0.5",
+        "suspension.k_front_npm=0.0",
+        "suspension.k_rear_npm=0.0",
+        "suspension.c_front_nspm=0.0",
+        "suspension.c_rear_nspm=0.0",
+    ]);
+    let o = run(&cfg, 1, Precision::F64);
+    let (k, m, v) = (1.0e6f64, 1200.0f64, 55.0 / 3.6);
+    let w = (k / m).sqrt();
+    let peak = o.peak_decel_mps2 as f64;
+    let t_zero = o.t_zero_velocity_s as f64;
+    assert!(
+        rel_diff(peak, v * w, 0.0) < 0.005,
+        "peak decel {peak} vs {}",
+        v * w
+    );
+    assert!(
+        rel_diff(t_zero, std::f64::consts::FRAC_PI_2 / w, 0.0) < 0.005,
+        "t0 {t_zero}"
+    );
+    assert!(
+        o.max_pitch_rad.abs() < 1e-9 && o.min_pitch_rad.abs() < 1e-9,
+        "no pitch without arms"
+    );
+    assert!(rel_diff(o.max_deformation_m as f64, v / w, 0.0) < 0.005);
+}
+
+/// Extendable bumper with a rigid lower rail (100 MN/m) and no upper rail: the body and the
+/// cross member move together against the damper, so momentum gives
+/// v(s_b) = v0 − c_b s_b / (m + m_cl).
+#[test]
+fn bumper_damper_against_rigid_rail_slows_by_cb_sb_over_m() {
+    let cfg = paper_config(&[
+        "rails.upper.deflection_m=[0.0, 1.0]",
+        "rails.upper.force_kn=[0.0, 0.0]",
+        "rails.lower.deflection_m=[0.0, 1.0]",
+        "rails.lower.force_kn=[0.0, 100000.0]",
+        "vehicle.lower_rail_height_m=0.5",
+        "suspension.k_front_npm=0.0",
+        "suspension.k_rear_npm=0.0",
+        "suspension.c_front_nspm=0.0",
+        "suspension.c_rear_nspm=0.0",
+    ]);
+    let o = run(&cfg, 4, Precision::F64);
+    assert_eq!(o.bumper_bottomed, 1);
+    let (v0, cb, sb, m, mcl) = (55.0 / 3.6, 20_000.0, 0.4, 1200.0, 10.0);
+    let expected = v0 - cb * sb / (m + mcl);
+    let got = o.bumper_bottom_speed_mps as f64;
+    assert!(
+        rel_diff(got, expected, 0.0) < 0.005,
+        "v(s_b) {got} vs {expected}"
+    );
+    // The body-mass-only estimate of the issue is within 1 % too.
+    assert!(rel_diff(got, v0 - cb * sb / m, 0.0) < 0.01);
+}
+
+/// Long steady braking with the ideal ABS (F_b = μ_abs N): the pitch settles where the springs
+/// balance the braking moment, sin θ = m a h / (k_f l_f² + k_r l_r²) with a = μ_abs g.
+#[test]
+fn quasi_static_braking_pitch_matches_spring_balance() {
+    let cfg = paper_config(&["options.abs_model=ideal", "schedule.t0_s=-8.0"]);
+    let o = run(&cfg, 2, Precision::F64);
+    assert_eq!(o.status, 0, "impact speed solved");
+    let (m, a, h) = (1200.0, 0.9 * 9.81, 0.5);
+    let stiffness = 36_500.0 * 1.185f64.powi(2) + 27_500.0 * 1.58f64.powi(2);
+    let expected = (m * a * h / stiffness).asin();
+    let got = o.pitch_at_impact_rad as f64;
+    assert!(
+        rel_diff(got, expected, 0.0) < 0.005,
+        "pitch {got} vs {expected}"
+    );
+}
