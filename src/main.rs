@@ -82,9 +82,14 @@ fn run_cases(
         .collect())
 }
 
-fn write_and_report(out: &Path, force: bool, results: &[CaseResult]) -> Result<(), AppError> {
+fn write_and_report(
+    cfg: &LoadedConfig,
+    out: &Path,
+    force: bool,
+    results: &[CaseResult],
+) -> Result<(), AppError> {
     let dir = OutputDir::prepare(out, force)?;
-    write_case_results(&dir, results)?;
+    write_case_results(&dir, &cfg.columns(), results)?;
     let path = dir.commit()?;
     let failed = results.iter().filter(|r| r.outputs.failed()).count();
     eprintln!(
@@ -111,7 +116,7 @@ fn main_inner() -> Result<(), AppError> {
             let ids: Vec<u32> = cfg.config.cases.iter().map(|c| c.id).collect();
             let results = run_cases(&cfg, &ids, precision)?;
             print!("{}", paper_table(&results));
-            write_and_report(&out, force, &results)
+            write_and_report(&cfg, &out, force, &results)
         }
         Command::Run {
             config,
@@ -125,7 +130,7 @@ fn main_inner() -> Result<(), AppError> {
             cfg.case(case)?;
             refuse_existing(&out, force)?;
             let results = run_cases(&cfg, &[case], precision)?;
-            write_and_report(&out, force, &results)
+            write_and_report(&cfg, &out, force, &results)
         }
     }
 }

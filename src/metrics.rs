@@ -169,7 +169,112 @@ pub const METRICS: &[Metric] = &[
         o.energy_residual_frac
     )),
     metric!("v0_error_mps", "m/s", Continuous, |o| n(o.v0_error_mps)),
+    metric!("max_pelvis_disp_m", "m", Continuous, |o| n(
+        o.max_pelvis_disp_m
+    )),
+    metric!("peak_pelvis_decel_g", "g", Continuous, |o| Value::Num(
+        o.peak_pelvis_decel_mps2 as f64 / G0_MPS2
+    )),
+    metric!("max_chest_angle_deg", "deg", Continuous, |o| Value::Num(
+        o.max_chest_angle_rad as f64 * DEG
+    )),
+    metric!("peak_chest_acc_degps2", "deg/s^2", Continuous, |o| {
+        Value::Num(o.peak_chest_acc_radps2 as f64 * DEG)
+    }),
+    metric!("min_chest_acc_degps2", "deg/s^2", Continuous, |o| {
+        Value::Num(o.min_chest_acc_radps2 as f64 * DEG)
+    }),
+    metric!("max_head_angle_deg", "deg", Continuous, |o| Value::Num(
+        o.max_head_angle_rad as f64 * DEG
+    )),
+    metric!("peak_head_acc_radps2", "rad/s^2", Continuous, |o| n(
+        o.peak_head_acc_radps2
+    )),
+    metric!("peak_head_rel_acc_radps2", "rad/s^2", Continuous, |o| n(
+        o.peak_head_rel_acc_radps2
+    )),
+    metric!("peak_head_omega_radps", "rad/s", Continuous, |o| n(
+        o.peak_head_omega_radps
+    )),
+    metric!("peak_head_accel_g", "g", Continuous, |o| Value::Num(
+        o.peak_head_accel_mps2 as f64 / G0_MPS2
+    )),
+    metric!("peak_chest_accel_g", "g", Continuous, |o| Value::Num(
+        o.peak_chest_accel_mps2 as f64 / G0_MPS2
+    )),
+    metric!("peak_lap_belt_n", "N", Continuous, |o| n(o.peak_lap_belt_n)),
+    metric!("peak_shoulder_belt_n", "N", Continuous, |o| n(
+        o.peak_shoulder_belt_n
+    )),
+    metric!("peak_airbag_n", "N", Continuous, |o| n(o.peak_airbag_n)),
+    metric!("min_pelvis_disp_m", "m", Continuous, |o| n(
+        o.min_pelvis_disp_m
+    )),
+    metric!("max_abs_body_angle_deg", "deg", Continuous, |o| Value::Num(
+        o.max_abs_body_angle_rad as f64 * DEG
+    )),
+    metric!("hic15", "-", Continuous, |o| n(o.hic15)),
+    metric!("bric", "-", Continuous, |o| n(o.bric)),
+    metric!("chest_clip3ms_g", "g", Continuous, |o| n(o.chest_clip3ms_g)),
+    metric!("asi", "-", Continuous, |o| n(o.asi)),
 ];
+
+/// Where a column's value comes from: a fixed metric, or a configured risk / limit slot.
+#[derive(Clone, Copy)]
+pub enum Source {
+    Fixed(&'static Metric),
+    Risk(usize),
+    Limit(usize),
+}
+
+/// One output column: the fixed metrics, then one per configured risk and limit, by its name.
+#[derive(Clone)]
+pub struct Column {
+    pub name: String,
+    pub unit: &'static str,
+    pub kind: Kind,
+    pub source: Source,
+}
+
+impl Column {
+    pub fn get(&self, o: &Outputs) -> Value {
+        match self.source {
+            Source::Fixed(m) => (m.get)(o),
+            Source::Risk(i) => Value::Num(o.risk[i] as f64),
+            Source::Limit(i) => Value::Flag(o.exceeds[i] != 0),
+        }
+    }
+}
+
+/// Every per-scenario column for a config's risk and limit names.
+pub fn columns(risk_names: &[String], limit_names: &[String]) -> Vec<Column> {
+    let mut cols: Vec<Column> = METRICS
+        .iter()
+        .map(|m| Column {
+            name: m.name.to_string(),
+            unit: m.unit,
+            kind: m.kind,
+            source: Source::Fixed(m),
+        })
+        .collect();
+    for (i, name) in risk_names.iter().enumerate() {
+        cols.push(Column {
+            name: name.clone(),
+            unit: "probability",
+            kind: Kind::Continuous,
+            source: Source::Risk(i),
+        });
+    }
+    for (i, name) in limit_names.iter().enumerate() {
+        cols.push(Column {
+            name: name.clone(),
+            unit: "bool",
+            kind: Kind::Flag,
+            source: Source::Limit(i),
+        });
+    }
+    cols
+}
 
 pub fn metric(name: &str) -> Option<&'static Metric> {
     METRICS.iter().find(|m| m.name == name)

@@ -284,3 +284,38 @@ fn paper_writes_six_histories_and_the_summary_columns() {
             .all(|w| ((w[1] - w[0]) - 5e-4).abs() < 1e-6));
     }
 }
+
+#[test]
+fn bad_occupant_input_is_rejected() {
+    let t = paper_text();
+    expect_bad_config(
+        "occ_mass",
+        &t.replace("torso_mass_kg = 46.06", "torso_mass_kg = -46.06"),
+        &[],
+        &["bad.toml", "occupant.torso_mass_kg", "> 0"],
+    );
+    expect_bad_config(
+        "occ_len",
+        &t.replace("head_length_m = 0.24", "head_length_m = -0.24"),
+        &[],
+        &["bad.toml", "occupant.head_length_m", "> 0"],
+    );
+    expect_bad_config(
+        "risk_kind",
+        &t.replace("kind = \"weibull\"", "kind = \"gompertz\""),
+        &[],
+        &["bad.toml", "risks", "gompertz"],
+    );
+    expect_bad_config(
+        "risk_coeff",
+        &t.replace("sigma = 0.73998", ""),
+        &[],
+        &["bad.toml", "risks", "sigma", "missing"],
+    );
+    expect_bad_config(
+        "risk_sigma",
+        &t.replace("sigma = 0.73998", "sigma = -0.7"),
+        &[],
+        &["bad.toml", "risks[0].sigma", "> 0"],
+    );
+}

@@ -31,6 +31,20 @@ const HEADLINE: &[(&str, f64)] = &[
     ("peak_pitch_acc_degps2", 10.0),
     ("rebound_speed_mps", 0.05),
     ("energy_rails_j", 100.0),
+    // occupant
+    ("max_pelvis_disp_m", 0.01),
+    ("peak_pelvis_decel_g", 1.0),
+    ("max_chest_angle_deg", 0.1),
+    ("peak_chest_acc_degps2", 100.0),
+    ("min_chest_acc_degps2", 100.0),
+    ("max_head_angle_deg", 0.1),
+    ("peak_head_acc_radps2", 10.0),
+    ("peak_head_omega_radps", 0.1),
+    ("peak_head_accel_g", 1.0),
+    ("hic15", 1.0),
+    ("bric", 0.01),
+    ("chest_clip3ms_g", 1.0),
+    ("asi", 0.01),
 ];
 
 fn headline_diffs(a: &Outputs, b: &Outputs) -> Vec<(&'static str, f64, f64, f64)> {

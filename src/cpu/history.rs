@@ -1,12 +1,12 @@
 //! Time histories of one scenario (MODEL.md section 5), recorded by the CPU path.
 
+use crate::model::state::Aux;
 use crate::model::state::*;
-use crate::model::vehicle::Aux;
 use crate::model::{Real, Recorder};
 
+use crate::metrics::G0_MPS2;
+
 const DEG: f64 = 180.0 / std::f64::consts::PI;
-/// Standard gravity, the unit "g" (a unit, not the model's gravity).
-pub const G0_MPS2: f64 = 9.80665;
 
 /// Column names, `t_s` first; units in the names.
 pub const HISTORY_COLUMNS: &[&str] = &[
@@ -33,6 +33,23 @@ pub const HISTORY_COLUMNS: &[&str] = &[
     "brake_torque_rear_nm",
     "u_front_n",
     "u_rear_n",
+    "pelvis_disp_m",
+    "pelvis_decel_g",
+    "chest_angle_deg",
+    "chest_acc_degps2",
+    "head_angle_deg",
+    "head_acc_degps2",
+    "head_abs_angle_deg",
+    "head_omega_radps",
+    "head_abs_acc_radps2",
+    "head_accel_g",
+    "chest_accel_g",
+    "lap_belt_n",
+    "shoulder_belt_n",
+    "airbag_n",
+    "seat_pan_n",
+    "seat_back_nm",
+    "head_restraint_nm",
 ];
 
 /// Rows of `HISTORY_COLUMNS`, in time order.
@@ -76,6 +93,23 @@ impl<T: Real> Recorder<T> for History {
             f(y[TBR]),
             f(y[UF]),
             f(y[UR]),
+            f(y[XI]),
+            -f(a.occ.pelvis_acc_x_mps2) / G0_MPS2,
+            f(y[TH2] - y[TH]) * DEG,
+            f(a.occ.chest_ang_acc_radps2 - a.pitch_acc_radps2) * DEG,
+            f(y[TH3] - y[TH2]) * DEG,
+            f(a.occ.head_ang_acc_radps2 - a.occ.chest_ang_acc_radps2) * DEG,
+            f(y[TH3]) * DEG,
+            f(y[OM3]),
+            f(a.occ.head_ang_acc_radps2),
+            f(a.occ.head_acc_mps2) / G0_MPS2,
+            f(a.occ.chest_acc_mps2) / G0_MPS2,
+            f(a.occ.lap_belt_n),
+            f(a.occ.shoulder_belt_n),
+            f(a.occ.airbag_n),
+            f(a.occ.seat_pan_n),
+            f(a.occ.seat_back_nm),
+            f(a.occ.head_restraint_nm),
         ]);
     }
 

@@ -6,6 +6,7 @@
 
 use super::error::InputError;
 use crate::model::params::*;
+use crate::model::risk::*;
 use crate::model::suspension::static_loads;
 use crate::model::tyre::burckhardt_mu_f64;
 use serde::{Deserialize, Serialize};
@@ -25,6 +26,177 @@ pub struct Config {
     pub tyre: Tyre,
     pub abs: Abs,
     pub upc: Upc,
+    pub occupant: Occupant,
+    pub restraints: Restraints,
+    pub seat: Seat,
+    pub criteria: CriteriaConfig,
+    pub risks: Vec<RiskCurve>,
+    pub limits: Vec<Limit>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RestraintMode {
+    Consistent,
+    Paper,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Occupant {
+    pub restraint_mode: RestraintMode,
+    pub cg_height_nominal_m: f64,
+    pub pelvis_mass_kg: f64,
+    pub torso_mass_kg: f64,
+    pub head_mass_kg: f64,
+    pub torso_length_m: f64,
+    pub head_length_m: f64,
+    pub pelvis_offset_m: f64,
+    pub pelvis_angle_deg: f64,
+    pub shoulder_belt_contact_m: f64,
+    pub dring_offset_m: f64,
+    pub dring_angle_deg: f64,
+    pub airbag_offset_m: f64,
+    pub airbag_angle_deg: f64,
+    pub pelvis_inertia_kgm2: f64,
+    pub torso_inertia_kgm2: f64,
+    pub head_inertia_kgm2: f64,
+    pub hip_stiffness_nmprad: f64,
+    pub neck_stiffness_nmprad: f64,
+    pub joint_zeta: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Restraints {
+    pub belt_total_stiffness_npm: f64,
+    pub belt_shoulder_share: f64,
+    pub belt_zeta: f64,
+    pub lap_slack_m: f64,
+    pub shoulder_slack_m: f64,
+    pub airbag_stiffness_npm: f64,
+    pub airbag_zeta: f64,
+    pub airbag_slack_m: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Seat {
+    pub pan_stiffness_npm: f64,
+    pub pan_zeta: f64,
+    pub back_stiffness_nmprad: f64,
+    pub back_zeta: f64,
+    pub headrest_stiffness_nmprad: f64,
+    pub headrest_zeta: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CriteriaConfig {
+    pub occupant_window_s: f64,
+    pub sample_period_s: f64,
+    pub hic_window_s: f64,
+    pub clip_window_s: f64,
+    pub asi_window_s: f64,
+    pub asi_limit_g: f64,
+    pub bric_omega_crit_radps: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Criterion {
+    Hic15,
+    Bric,
+    HeadAngAccRadps2,
+    ChestClip3msG,
+    Asi,
+}
+
+impl Criterion {
+    pub fn index(self) -> u32 {
+        match self {
+            Criterion::Hic15 => CRITERION_HIC15,
+            Criterion::Bric => CRITERION_BRIC,
+            Criterion::HeadAngAccRadps2 => CRITERION_HEAD_ANG_ACC,
+            Criterion::ChestClip3msG => CRITERION_CHEST_CLIP,
+            Criterion::Asi => CRITERION_ASI,
+        }
+    }
+}
+
+/// A risk curve: `kind` selects the formula and which coefficients it takes.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+pub enum RiskCurve {
+    /// Φ((ln x − mu) / sigma)
+    Lognormal {
+        name: String,
+        criterion: Criterion,
+        mu: f64,
+        sigma: f64,
+    },
+    /// 1 / (1 + exp(a − b x))
+    Logistic {
+        name: String,
+        criterion: Criterion,
+        a: f64,
+        b: f64,
+    },
+    /// 1 − exp(−(x / scale)^shape)
+    Weibull {
+        name: String,
+        criterion: Criterion,
+        scale: f64,
+        shape: f64,
+    },
+    /// 1 if x > limit, else 0
+    Threshold {
+        name: String,
+        criterion: Criterion,
+        limit: f64,
+    },
+}
+
+impl RiskCurve {
+    pub fn name(&self) -> &str {
+        match self {
+            RiskCurve::Lognormal { name, .. }
+            | RiskCurve::Logistic { name, .. }
+            | RiskCurve::Weibull { name, .. }
+            | RiskCurve::Threshold { name, .. } => name,
+        }
+    }
+    /// (kind, criterion, a, b) as the model stores them.
+    fn slots(&self) -> (u32, Criterion, f64, f64) {
+        match *self {
+            RiskCurve::Lognormal {
+                criterion,
+                mu,
+                sigma,
+                ..
+            } => (RISK_LOGNORMAL, criterion, mu, sigma),
+            RiskCurve::Logistic {
+                criterion, a, b, ..
+            } => (RISK_LOGISTIC, criterion, a, b),
+            RiskCurve::Weibull {
+                criterion,
+                scale,
+                shape,
+                ..
+            } => (RISK_WEIBULL, criterion, scale, shape),
+            RiskCurve::Threshold {
+                criterion, limit, ..
+            } => (RISK_THRESHOLD, criterion, limit, 0.0),
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Limit {
+    pub name: String,
+    pub criterion: Criterion,
+    pub value: f64,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -520,8 +692,195 @@ pub fn validate(source: &str, c: &Config) -> Result<(), InputError> {
             format!("must be >= 3 (got {})", u.grid_points),
         ));
     }
+    validate_occupant(&k, c)?;
     schedule_ticks(&k, s)?;
+    criteria_samples(&k, c)?;
     Ok(())
+}
+
+fn validate_occupant(k: &Check, c: &Config) -> Result<(), InputError> {
+    let o = &c.occupant;
+    k.positive("occupant.cg_height_nominal_m", o.cg_height_nominal_m)?;
+    for (key, v) in [
+        ("occupant.pelvis_mass_kg", o.pelvis_mass_kg),
+        ("occupant.torso_mass_kg", o.torso_mass_kg),
+        ("occupant.head_mass_kg", o.head_mass_kg),
+        ("occupant.torso_length_m", o.torso_length_m),
+        ("occupant.head_length_m", o.head_length_m),
+        ("occupant.pelvis_offset_m", o.pelvis_offset_m),
+        (
+            "occupant.shoulder_belt_contact_m",
+            o.shoulder_belt_contact_m,
+        ),
+        ("occupant.dring_offset_m", o.dring_offset_m),
+        ("occupant.airbag_offset_m", o.airbag_offset_m),
+        ("occupant.pelvis_inertia_kgm2", o.pelvis_inertia_kgm2),
+        ("occupant.torso_inertia_kgm2", o.torso_inertia_kgm2),
+        ("occupant.head_inertia_kgm2", o.head_inertia_kgm2),
+    ] {
+        k.positive(key, v)?;
+    }
+    for (key, v) in [
+        ("occupant.pelvis_angle_deg", o.pelvis_angle_deg),
+        ("occupant.dring_angle_deg", o.dring_angle_deg),
+        ("occupant.airbag_angle_deg", o.airbag_angle_deg),
+    ] {
+        k.finite(key, v)?;
+    }
+    k.non_negative("occupant.hip_stiffness_nmprad", o.hip_stiffness_nmprad)?;
+    k.non_negative("occupant.neck_stiffness_nmprad", o.neck_stiffness_nmprad)?;
+    k.non_negative("occupant.joint_zeta", o.joint_zeta)?;
+    if o.shoulder_belt_contact_m > o.torso_length_m {
+        return Err(k.err(
+            "occupant.shoulder_belt_contact_m",
+            format!(
+                "must lie on the torso (<= torso_length_m = {})",
+                o.torso_length_m
+            ),
+        ));
+    }
+    let r = &c.restraints;
+    k.non_negative(
+        "restraints.belt_total_stiffness_npm",
+        r.belt_total_stiffness_npm,
+    )?;
+    k.fraction("restraints.belt_shoulder_share", r.belt_shoulder_share)?;
+    k.non_negative("restraints.belt_zeta", r.belt_zeta)?;
+    k.non_negative("restraints.lap_slack_m", r.lap_slack_m)?;
+    k.non_negative("restraints.shoulder_slack_m", r.shoulder_slack_m)?;
+    k.non_negative("restraints.airbag_stiffness_npm", r.airbag_stiffness_npm)?;
+    k.non_negative("restraints.airbag_zeta", r.airbag_zeta)?;
+    k.non_negative("restraints.airbag_slack_m", r.airbag_slack_m)?;
+    let se = &c.seat;
+    k.non_negative("seat.pan_stiffness_npm", se.pan_stiffness_npm)?;
+    k.non_negative("seat.pan_zeta", se.pan_zeta)?;
+    k.non_negative("seat.back_stiffness_nmprad", se.back_stiffness_nmprad)?;
+    k.non_negative("seat.back_zeta", se.back_zeta)?;
+    k.non_negative(
+        "seat.headrest_stiffness_nmprad",
+        se.headrest_stiffness_nmprad,
+    )?;
+    k.non_negative("seat.headrest_zeta", se.headrest_zeta)?;
+    let cr = &c.criteria;
+    k.positive("criteria.occupant_window_s", cr.occupant_window_s)?;
+    k.positive("criteria.asi_limit_g", cr.asi_limit_g)?;
+    k.positive("criteria.bric_omega_crit_radps", cr.bric_omega_crit_radps)?;
+    if c.risks.len() > RISK_SLOTS {
+        return Err(k.err(
+            "risks",
+            format!("at most {RISK_SLOTS} risk curves (got {})", c.risks.len()),
+        ));
+    }
+    for (i, risk) in c.risks.iter().enumerate() {
+        let key = |f: &str| format!("risks[{i}].{f}");
+        if risk.name().is_empty() || c.risks[..i].iter().any(|o| o.name() == risk.name()) {
+            return Err(k.err(
+                &key("name"),
+                format!(
+                    "risk names must be unique and non-empty (`{}`)",
+                    risk.name()
+                ),
+            ));
+        }
+        match *risk {
+            RiskCurve::Lognormal { mu, sigma, .. } => {
+                k.finite(&key("mu"), mu)?;
+                k.positive(&key("sigma"), sigma)?;
+            }
+            RiskCurve::Logistic { a, b, .. } => {
+                k.finite(&key("a"), a)?;
+                k.finite(&key("b"), b)?;
+            }
+            RiskCurve::Weibull { scale, shape, .. } => {
+                k.positive(&key("scale"), scale)?;
+                k.positive(&key("shape"), shape)?;
+            }
+            RiskCurve::Threshold { limit, .. } => k.finite(&key("limit"), limit)?,
+        }
+    }
+    if c.limits.len() > RISK_SLOTS {
+        return Err(k.err(
+            "limits",
+            format!("at most {RISK_SLOTS} limits (got {})", c.limits.len()),
+        ));
+    }
+    for (i, l) in c.limits.iter().enumerate() {
+        if l.name.is_empty() || c.limits[..i].iter().any(|o| o.name == l.name) {
+            return Err(k.err(
+                &format!("limits[{i}].name"),
+                format!("limit names must be unique and non-empty (`{}`)", l.name),
+            ));
+        }
+        k.finite(&format!("limits[{i}].value"), l.value)?;
+    }
+    Ok(())
+}
+
+/// Criteria sample grid and window lengths in samples, checked against the ring buffers.
+struct CriteriaSamples {
+    ticks: u32,
+    hic: u32,
+    clip: u32,
+    asi: u32,
+}
+
+fn criteria_samples(k: &Check, c: &Config) -> Result<CriteriaSamples, InputError> {
+    let cr = &c.criteria;
+    let s = &c.schedule;
+    let ticks = k.ticks(
+        "criteria.sample_period_s",
+        cr.sample_period_s,
+        s.dt_crash_s,
+        "schedule.dt_crash_s",
+    )?;
+    let pre = (s.dt_precrash_s / s.dt_crash_s).round() as u32;
+    let post = (s.dt_post_s / s.dt_crash_s).round() as u32;
+    if ticks % pre != 0 || ticks % post != 0 {
+        return Err(k.err(
+            "criteria.sample_period_s",
+            "must be a whole multiple of dt_precrash_s and dt_post_s".into(),
+        ));
+    }
+    let window = |key: &str, v: f64, ring: usize| -> Result<u32, InputError> {
+        let n = k.ticks(key, v, cr.sample_period_s, "criteria.sample_period_s")?;
+        if n as usize >= ring {
+            return Err(k.err(
+                key,
+                format!(
+                    "spans {n} samples; at most {} fit the ring buffer (raise sample_period_s)",
+                    ring - 1
+                ),
+            ));
+        }
+        Ok(n)
+    };
+    Ok(CriteriaSamples {
+        ticks,
+        hic: window(
+            "criteria.hic_window_s",
+            cr.hic_window_s,
+            crate::model::criteria::HIC_RING,
+        )?,
+        clip: window(
+            "criteria.clip_window_s",
+            cr.clip_window_s,
+            crate::model::criteria::CLIP_RING,
+        )?,
+        asi: window(
+            "criteria.asi_window_s",
+            cr.asi_window_s,
+            crate::model::criteria::ASI_RING,
+        )?,
+    })
+}
+
+/// A body-fixed point given as (distance, angle from vertical) from the CG, after the CG moves
+/// by `dh` (up positive): the point stays on the body, so its vertical offset from the CG
+/// changes by −dh.
+fn shift_point(dist_m: f64, angle_deg: f64, dh_m: f64) -> (f64, f64) {
+    let a = angle_deg.to_radians();
+    let (horizontal, vertical) = (dist_m * a.sin(), dist_m * a.cos() - dh_m);
+    (horizontal.hypot(vertical), horizontal.atan2(vertical))
 }
 
 /// The step schedule in ticks of `dt_crash_s`, checked to nest exactly.
@@ -596,6 +955,21 @@ fn pad_curve(c: &RailCurve, scale: f64) -> (f32, [f32; CURVE_POINTS], [f32; CURV
 }
 
 impl LoadedConfig {
+    pub fn risk_names(&self) -> Vec<String> {
+        self.config
+            .risks
+            .iter()
+            .map(|r| r.name().to_string())
+            .collect()
+    }
+    pub fn limit_names(&self) -> Vec<String> {
+        self.config.limits.iter().map(|l| l.name.clone()).collect()
+    }
+    /// The per-scenario output columns of this config.
+    pub fn columns(&self) -> Vec<crate::metrics::Column> {
+        crate::metrics::columns(&self.risk_names(), &self.limit_names())
+    }
+
     pub fn case(&self, id: u32) -> Result<&CaseDef, InputError> {
         self.config
             .cases
@@ -630,7 +1004,100 @@ impl LoadedConfig {
         let (l0, ldefl, lslope) = pad_curve(&c.rails.lower, c.rails.force_scale);
         let ty = &c.tyre;
         let deg = std::f64::consts::PI / 180.0;
+        let cs = criteria_samples(&k, c)?;
+        let o = &c.occupant;
+        let (m1, m2, m3) = (o.pelvis_mass_kg, o.torso_mass_kg, o.head_mass_kg);
+        let m_total = m1 + m2 + m3;
+        let (l2, l3) = (o.torso_length_m, o.head_length_m);
+        // Inertias about the hinge of what each seat contact and joint holds, upright.
+        let i_torso = o.torso_inertia_kgm2
+            + m2 * (l2 / 2.0).powi(2)
+            + o.head_inertia_kgm2
+            + m3 * (l2 + l3 / 2.0).powi(2);
+        let i_head = o.head_inertia_kgm2 + m3 * (l3 / 2.0).powi(2);
+        let damping = |zeta: f64, k: f64, inertia: f64| (2.0 * zeta * (k * inertia).sqrt()) as f32;
+        let dh = v.cg_height_m - o.cg_height_nominal_m;
+        let (l1, beta) = shift_point(o.pelvis_offset_m, o.pelvis_angle_deg, dh);
+        let (l5, gamma) = shift_point(o.dring_offset_m, o.dring_angle_deg, dh);
+        let (l6, eps) = shift_point(o.airbag_offset_m, o.airbag_angle_deg, dh);
+        let r = &c.restraints;
+        let k_shoulder = r.belt_total_stiffness_npm * r.belt_shoulder_share;
+        let k_lap = r.belt_total_stiffness_npm - k_shoulder;
+        let se = &c.seat;
+        let mut risk_kind = [0u32; RISK_SLOTS];
+        let mut risk_criterion = [0u32; RISK_SLOTS];
+        let mut risk_a = [0f32; RISK_SLOTS];
+        let mut risk_b = [0f32; RISK_SLOTS];
+        for (i, risk) in c.risks.iter().enumerate() {
+            let (kind, crit, a, b) = risk.slots();
+            risk_kind[i] = kind;
+            risk_criterion[i] = crit.index();
+            risk_a[i] = a as f32;
+            risk_b[i] = b as f32;
+        }
+        let mut limit_criterion = [0u32; RISK_SLOTS];
+        let mut limit_value = [0f32; RISK_SLOTS];
+        for (i, l) in c.limits.iter().enumerate() {
+            limit_criterion[i] = l.criterion.index();
+            limit_value[i] = l.value as f32;
+        }
         Ok(Params {
+            restraint_mode: match o.restraint_mode {
+                RestraintMode::Consistent => RESTRAINT_MODE_CONSISTENT,
+                RestraintMode::Paper => RESTRAINT_MODE_PAPER,
+            },
+            occupant_window_end_tick: t.precrash
+                + (c.criteria.occupant_window_s / c.schedule.dt_crash_s).round() as u32,
+            criteria_ticks: cs.ticks,
+            hic_window_samples: cs.hic,
+            clip_window_samples: cs.clip,
+            asi_window_samples: cs.asi,
+            risk_count: c.risks.len() as u32,
+            limit_count: c.limits.len() as u32,
+            risk_kind,
+            risk_criterion,
+            limit_criterion,
+            occ_m1_kg: m1 as f32,
+            occ_m2_kg: m2 as f32,
+            occ_m3_kg: m3 as f32,
+            occ_l1_m: l1 as f32,
+            occ_beta_rad: beta as f32,
+            occ_l2_m: l2 as f32,
+            occ_l3_m: l3 as f32,
+            occ_l4_m: o.shoulder_belt_contact_m as f32,
+            occ_l5_m: l5 as f32,
+            occ_gamma_rad: gamma as f32,
+            occ_l6_m: l6 as f32,
+            occ_eps_rad: eps as f32,
+            occ_i1_kgm2: o.pelvis_inertia_kgm2 as f32,
+            occ_i2_kgm2: o.torso_inertia_kgm2 as f32,
+            occ_i3_kgm2: o.head_inertia_kgm2 as f32,
+            hip_k_nmprad: o.hip_stiffness_nmprad as f32,
+            hip_c_nmsprad: damping(o.joint_zeta, o.hip_stiffness_nmprad, i_torso),
+            neck_k_nmprad: o.neck_stiffness_nmprad as f32,
+            neck_c_nmsprad: damping(o.joint_zeta, o.neck_stiffness_nmprad, i_head),
+            lap_k_npm: k_lap as f32,
+            lap_c_nspm: damping(r.belt_zeta, k_lap, m_total),
+            lap_slack_m: r.lap_slack_m as f32,
+            shoulder_k_npm: k_shoulder as f32,
+            shoulder_c_nspm: damping(r.belt_zeta, k_shoulder, m_total),
+            shoulder_slack_m: r.shoulder_slack_m as f32,
+            airbag_k_npm: r.airbag_stiffness_npm as f32,
+            airbag_c_nspm: damping(r.airbag_zeta, r.airbag_stiffness_npm, m3),
+            airbag_slack_m: r.airbag_slack_m as f32,
+            pan_k_npm: se.pan_stiffness_npm as f32,
+            pan_c_nspm: damping(se.pan_zeta, se.pan_stiffness_npm, m_total),
+            back_k_nmprad: se.back_stiffness_nmprad as f32,
+            back_c_nmsprad: damping(se.back_zeta, se.back_stiffness_nmprad, i_torso),
+            headrest_k_nmprad: se.headrest_stiffness_nmprad as f32,
+            headrest_c_nmsprad: damping(se.headrest_zeta, se.headrest_stiffness_nmprad, i_head),
+            criteria_period_s: c.criteria.sample_period_s as f32,
+            gravity_unit_mps2: crate::metrics::G0_MPS2 as f32,
+            asi_limit_g: c.criteria.asi_limit_g as f32,
+            bric_omega_crit_radps: c.criteria.bric_omega_crit_radps as f32,
+            risk_a,
+            risk_b,
+            limit_value,
             case_id: case.id,
             abs_on: case.abs as u32,
             upc_on: case.upc as u32,

@@ -64,6 +64,66 @@ pub fn paper_table(results: &[CaseResult]) -> String {
             pr,
         ));
     }
-    s.push_str("paper: peak pitch acc ~2400 deg/s^2 free rolling, ~1000 in cases 3 and 6, highest in case 5; bumper bottoms at 0.06-0.07 s\n");
+    s.push_str("paper: peak pitch acc ~2400 deg/s^2 free rolling, ~1000 in cases 3 and 6, highest in case 5; bumper bottoms at 0.06-0.07 s\n\n");
+    s.push_str(&occupant_table(results));
+    s
+}
+
+/// Occupant rows and the paper's occupant findings (it publishes orderings and reductions).
+fn occupant_table(results: &[CaseResult]) -> String {
+    let mut s = String::new();
+    s.push_str("case  name               pelvis  pelvis | chest  head  | head acc  head w | HIC15  BrIC  clip  ASI  | P(AIS3+)      P(conc.)\n");
+    s.push_str("                        disp m decel g| deg    deg   | rad/s^2   rad/s  |              g         | HIC    BrIC   rot.\n");
+    for r in results {
+        let v = |n: &str| num(r, n);
+        s.push_str(&format!(
+            "{:<5} {:<17} {:>6.3} {:>6.1} | {:>5.1} {:>5.1} | {:>8.0} {:>6.1} | {:>5.0} {:>5.2} {:>5.1} {:>4.2} | {:.4} {:.4} {:.4}\n",
+            r.case_id,
+            r.name,
+            v("max_pelvis_disp_m"),
+            v("peak_pelvis_decel_g"),
+            v("max_chest_angle_deg"),
+            v("max_head_angle_deg"),
+            v("peak_head_acc_radps2"),
+            v("peak_head_omega_radps"),
+            v("hic15"),
+            v("bric"),
+            v("chest_clip3ms_g"),
+            v("asi"),
+            r.outputs.risk[0],
+            r.outputs.risk[1],
+            r.outputs.risk[2],
+        ));
+    }
+    let by_case = |id: u32, n: &str| results.iter().find(|r| r.case_id == id).map(|r| num(r, n));
+    let reduction = |n: &str, abs_case: u32, upc_case: u32| match (
+        by_case(abs_case, n),
+        by_case(upc_case, n),
+    ) {
+        (Some(a), Some(u)) => format!("{:.1} deg", a - u),
+        _ => "-".into(),
+    };
+    let mean = |ids: [u32; 3]| {
+        let v: Vec<f64> = ids
+            .iter()
+            .filter_map(|&i| by_case(i, "max_pelvis_disp_m"))
+            .collect();
+        v.iter().sum::<f64>() / v.len().max(1) as f64
+    };
+    s.push_str(&format!(
+        "pelvis displacement, mean of cases 1-3 vs 4-6: {:.3} m vs {:.3} m (paper: much smaller with EB, VDCS effect negligible)\n",
+        mean([1, 2, 3]),
+        mean([4, 5, 6])
+    ));
+    s.push_str(&format!(
+        "chest rotation, ABS minus ABS + UPC: {} without EB (paper ~13), {} with EB (paper ~15)\n",
+        reduction("max_chest_angle_deg", 2, 3),
+        reduction("max_chest_angle_deg", 5, 6)
+    ));
+    s.push_str(&format!(
+        "head rotation, ABS minus ABS + UPC: {} without EB (paper ~20), {} with EB (paper ~15)\n",
+        reduction("max_head_angle_deg", 2, 3),
+        reduction("max_head_angle_deg", 5, 6)
+    ));
     s
 }

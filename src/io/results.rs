@@ -4,7 +4,7 @@ use super::csv::{fmt_num, fmt_text, fmt_value, CsvDoc};
 use super::error::AppError;
 use super::output_dir::OutputDir;
 use crate::cpu::history::{History, HISTORY_COLUMNS};
-use crate::metrics::METRICS;
+use crate::metrics::Column;
 use crate::model::Outputs;
 
 /// One integrated case, ready to write.
@@ -15,14 +15,14 @@ pub struct CaseResult {
     pub history: History,
 }
 
-pub fn summary_csv(results: &[CaseResult]) -> String {
+pub fn summary_csv(columns: &[Column], results: &[CaseResult]) -> String {
     let mut header = vec!["case", "name"];
-    header.extend(METRICS.iter().map(|m| m.name));
+    header.extend(columns.iter().map(|m| m.name.as_str()));
     header.extend(["steps", "status"]);
     let mut doc = CsvDoc::new(&header);
     for r in results {
         let mut cells = vec![r.case_id.to_string(), fmt_text(&r.name)];
-        cells.extend(METRICS.iter().map(|m| fmt_value((m.get)(&r.outputs))));
+        cells.extend(columns.iter().map(|m| fmt_value(m.get(&r.outputs))));
         cells.push(r.outputs.steps.to_string());
         cells.push(status_text(&r.outputs));
         doc.row(cells);
@@ -59,12 +59,16 @@ pub fn history_csv(h: &History) -> String {
 }
 
 /// Write `summary.csv` and one history per case into the (staging) directory.
-pub fn write_case_results(dir: &OutputDir, results: &[CaseResult]) -> Result<(), AppError> {
+pub fn write_case_results(
+    dir: &OutputDir,
+    columns: &[Column],
+    results: &[CaseResult],
+) -> Result<(), AppError> {
     for r in results {
         dir.write(
             &format!("histories/case{}.csv", r.case_id),
             &history_csv(&r.history),
         )?;
     }
-    dir.write("summary.csv", &summary_csv(results))
+    dir.write("summary.csv", &summary_csv(columns, results))
 }

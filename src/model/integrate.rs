@@ -5,14 +5,17 @@
 //! machine in bounded dispatches with `Sim` kept in a buffer, the CPU runs it to the end.
 
 use super::abs::abs_sample;
+use super::criteria::{asi_sample, clip_sample, hic_sample, Criteria};
 use super::fuzzy::upc_sample;
 use super::outputs::*;
 use super::params::{Params, ABS_MODEL_SLIP};
 use super::rails::*;
 use super::real::*;
+use super::risk::evaluate_risks;
+use super::scenario::scenario_rhs;
 use super::state::*;
 use super::suspension::suspension_forces;
-use super::vehicle::*;
+use super::vehicle::{axle_regime, kinetic_energy, AXLE_WHEEL};
 
 pub const PHASE_PRECRASH: u32 = 0;
 pub const PHASE_CRASH: u32 = 1;
@@ -33,6 +36,7 @@ pub struct Sim<T> {
     pub v0_prev_mps: T,
     pub err_prev_mps: T,
     pub energy_initial_j: T,
+    pub cr: Criteria<T>,
 }
 
 /// Receives the state at output ticks of the final pre-crash iteration and the crash.
@@ -74,6 +78,7 @@ pub fn sim_new<T: Real>(p: &Params) -> Sim<T> {
         v0_prev_mps: v0,
         err_prev_mps: T::zero(),
         energy_initial_j: T::zero(),
+        cr: Criteria::new(),
     };
     precrash_start(&mut sim, p);
     sim
@@ -90,6 +95,7 @@ fn precrash_start<T: Real>(sim: &mut Sim<T>, p: &Params) {
     sim.y[WF] = omega;
     sim.y[WR] = omega;
     sim.d = Discrete::new();
+    sim.cr = Criteria::new();
     sim.out = bytemuck::Zeroable::zeroed();
     sim.out.steps = steps;
     sim.out.t_zero_velocity_s = NEVER_S;
@@ -184,10 +190,10 @@ fn controllers_sample<T: Real>(sim: &mut Sim<T>, p: &Params) {
 #[inline]
 pub fn rk4_step<T: Real>(p: &Params, d: &Discrete<T>, y: &State<T>, h: T) -> (State<T>, Aux<T>) {
     let half = h * c(0.5);
-    let (k1, aux) = vehicle_rhs(p, d, y);
-    let (k2, _) = vehicle_rhs(p, d, &(y + k1 * half));
-    let (k3, _) = vehicle_rhs(p, d, &(y + k2 * half));
-    let (k4, _) = vehicle_rhs(p, d, &(y + k3 * h));
+    let (k1, aux) = scenario_rhs(p, d, y);
+    let (k2, _) = scenario_rhs(p, d, &(y + k1 * half));
+    let (k3, _) = scenario_rhs(p, d, &(y + k2 * half));
+    let (k4, _) = scenario_rhs(p, d, &(y + k3 * h));
     let y_new = y + (k1 + (k2 + k3) * c::<T>(2.0) + k4) * (h / c(6.0));
     (y_new, aux)
 }
@@ -246,9 +252,65 @@ fn observe<T: Real, R: Recorder<T>>(sim: &mut Sim<T>, p: &Params, t: T, aux: &Au
             o.rebound_speed_mps = o.rebound_speed_mps.max(-y[VX].to_f32());
         }
     }
-    if sim.tick.is_multiple_of(p.output_ticks) {
-        rec.record(t, y, aux);
+    observe_occupant(sim, p, aux);
+    if sim.tick.is_multiple_of(p.criteria_ticks) {
+        let decel_g = aux.decel_mps2 / c::<T>(p.gravity_unit_mps2);
+        asi_sample(p, &mut sim.cr, decel_g);
+        if in_occupant_window(sim, p) {
+            hic_sample(
+                p,
+                &mut sim.cr,
+                aux.occ.head_acc_mps2 / c::<T>(p.gravity_unit_mps2),
+            );
+            clip_sample(
+                p,
+                &mut sim.cr,
+                aux.occ.chest_acc_mps2 / c::<T>(p.gravity_unit_mps2),
+            );
+        }
     }
+    if sim.tick.is_multiple_of(p.output_ticks) {
+        rec.record(t, &sim.y, aux);
+    }
+}
+
+/// Contact (t = 0) to the end of the occupant window: primary and secondary impact.
+fn in_occupant_window<T: Real>(sim: &Sim<T>, p: &Params) -> bool {
+    sim.d.crash && sim.tick <= p.occupant_window_end_tick
+}
+
+/// Occupant peaks: kinematics over the occupant window, staying in the seat over the run.
+fn observe_occupant<T: Real>(sim: &mut Sim<T>, p: &Params, aux: &Aux<T>) {
+    let window = in_occupant_window(sim, p);
+    let y = &sim.y;
+    let o = &mut sim.out;
+    let f = |v: T| v.to_f32();
+    o.min_pelvis_disp_m = o.min_pelvis_disp_m.min(f(y[XI]));
+    o.max_abs_body_angle_rad = o
+        .max_abs_body_angle_rad
+        .max(f(abs(y[TH2])))
+        .max(f(abs(y[TH3])));
+    if !window {
+        return;
+    }
+    let a = &aux.occ;
+    let chest_rel_acc = f(a.chest_ang_acc_radps2 - aux.pitch_acc_radps2);
+    o.max_pelvis_disp_m = o.max_pelvis_disp_m.max(f(y[XI]));
+    o.peak_pelvis_decel_mps2 = o.peak_pelvis_decel_mps2.max(f(-a.pelvis_acc_x_mps2));
+    o.max_chest_angle_rad = o.max_chest_angle_rad.max(f(y[TH2] - y[TH]));
+    o.peak_chest_acc_radps2 = o.peak_chest_acc_radps2.max(chest_rel_acc);
+    o.min_chest_acc_radps2 = o.min_chest_acc_radps2.min(chest_rel_acc);
+    o.max_head_angle_rad = o.max_head_angle_rad.max(f(y[TH3] - y[TH2]));
+    o.peak_head_acc_radps2 = o.peak_head_acc_radps2.max(f(abs(a.head_ang_acc_radps2)));
+    o.peak_head_rel_acc_radps2 = o
+        .peak_head_rel_acc_radps2
+        .max(f(abs(a.head_ang_acc_radps2 - a.chest_ang_acc_radps2)));
+    o.peak_head_omega_radps = o.peak_head_omega_radps.max(f(abs(y[OM3])));
+    o.peak_head_accel_mps2 = o.peak_head_accel_mps2.max(f(a.head_acc_mps2));
+    o.peak_chest_accel_mps2 = o.peak_chest_accel_mps2.max(f(a.chest_acc_mps2));
+    o.peak_lap_belt_n = o.peak_lap_belt_n.max(f(a.lap_belt_n));
+    o.peak_shoulder_belt_n = o.peak_shoulder_belt_n.max(f(a.shoulder_belt_n));
+    o.peak_airbag_n = o.peak_airbag_n.max(f(a.airbag_n));
 }
 
 /// Discrete updates at the end of a step (state `sim.y` at tick `sim.tick`).
@@ -330,7 +392,7 @@ fn after_step<T: Real>(sim: &mut Sim<T>, p: &Params, t_before: T, vx_before: T) 
 /// End of the run: last observation, energy balance, numerical health.
 fn finish<T: Real, R: Recorder<T>>(sim: &mut Sim<T>, p: &Params, rec: &mut R) {
     let t = time_at::<T>(p, sim.tick);
-    let (_, aux) = vehicle_rhs(p, &sim.d, &sim.y);
+    let (_, aux) = scenario_rhs(p, &sim.d, &sim.y);
     observe(sim, p, t, &aux, rec);
     let y = &sim.y;
     let ke = kinetic_energy(p, &sim.d, y);
@@ -350,7 +412,12 @@ fn finish<T: Real, R: Recorder<T>>(sim: &mut Sim<T>, p: &Params, rec: &mut R) {
     o.energy_kinetic_final_j = ke.to_f32();
     o.energy_residual_j = residual.to_f32();
     o.energy_residual_frac = (abs(residual) / e_in).to_f32();
-    let finite = y.iter().all(|v| v.is_finite()) && residual.is_finite();
+    o.hic15 = sim.cr.hic15.to_f32();
+    o.chest_clip3ms_g = sim.cr.clip_g.to_f32();
+    o.asi = sim.cr.asi.to_f32();
+    o.bric = o.peak_head_omega_radps / p.bric_omega_crit_radps;
+    evaluate_risks(p, o);
+    let finite = y.iter().all(|v| v.is_finite()) && residual.is_finite() && o.hic15.is_finite();
     if !finite {
         o.status |= STATUS_NAN;
     } else if o.energy_residual_frac > p.energy_residual_tolerance {

@@ -3,14 +3,18 @@
 //! `shaders/` mirrors these files one to one (same split, function names and order).
 
 pub mod abs;
+pub mod criteria;
 pub mod curve;
 pub mod fuzzy;
 pub mod integrate;
 pub mod layout;
+pub mod occupant;
 pub mod outputs;
 pub mod params;
 pub mod rails;
 pub mod real;
+pub mod risk;
+pub mod scenario;
 pub mod state;
 pub mod suspension;
 pub mod tyre;

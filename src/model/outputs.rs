@@ -3,6 +3,7 @@
 //! The integrator updates it while it runs (peaks, first times, flags), so no time history is
 //! needed to produce it. SI units; conversion to degrees, g and km/h happens only in `io`.
 
+use super::params::RISK_SLOTS;
 use crate::flat_struct;
 
 /// `status` bits: a scenario with any of them set is counted as failed, never aggregated.
@@ -58,6 +59,31 @@ flat_struct! {
         pub energy_kinetic_final_j: f32,
         pub energy_residual_j: f32,
         pub energy_residual_frac: f32,
+        // --- occupant, over the occupant window --------------------------------------------------
+        pub max_pelvis_disp_m: f32,
+        pub peak_pelvis_decel_mps2: f32,
+        pub max_chest_angle_rad: f32,
+        pub peak_chest_acc_radps2: f32,
+        pub min_chest_acc_radps2: f32,
+        pub max_head_angle_rad: f32,
+        pub peak_head_acc_radps2: f32,
+        pub peak_head_rel_acc_radps2: f32,
+        pub peak_head_omega_radps: f32,
+        pub peak_head_accel_mps2: f32,
+        pub peak_chest_accel_mps2: f32,
+        pub peak_lap_belt_n: f32,
+        pub peak_shoulder_belt_n: f32,
+        pub peak_airbag_n: f32,
+        // --- occupant, over the whole run ------------------------------------------------------
+        pub min_pelvis_disp_m: f32,
+        pub max_abs_body_angle_rad: f32,
+        // --- criteria, risks, limits -----------------------------------------------------------
+        pub hic15: f32,
+        pub bric: f32,
+        pub chest_clip3ms_g: f32,
+        pub asi: f32,
+        pub risk: [f32; RISK_SLOTS],
+        pub exceeds: [u32; RISK_SLOTS],
     }
 }
 

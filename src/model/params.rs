@@ -13,6 +13,10 @@ pub const ABS_MODEL_SLIP: u32 = 0;
 pub const ABS_MODEL_IDEAL: u32 = 1;
 pub const D1_MODE_FIX: u32 = 0;
 pub const D1_MODE_PAPER: u32 = 1;
+pub const RESTRAINT_MODE_CONSISTENT: u32 = 0;
+pub const RESTRAINT_MODE_PAPER: u32 = 1;
+/// Risk-curve and limit slots (see `risk`).
+pub const RISK_SLOTS: usize = 4;
 
 flat_struct! {
     /// One scenario, fully resolved. All members are 4 bytes wide, so the layout has no padding
@@ -25,6 +29,7 @@ flat_struct! {
         pub eb_on: u32,
         pub abs_model: u32,
         pub d1_mode: u32,
+        pub restraint_mode: u32,
         // --- step schedule (ticks of tick_s) ----------------------------------------------
         pub v0_iterations: u32,
         pub precrash_ticks: u32,
@@ -36,6 +41,17 @@ flat_struct! {
         pub controller_ticks: u32,
         pub output_ticks: u32,
         pub upc_grid_points: u32,
+        /// Occupant window [0, occupant_window_s] as the last tick inside it.
+        pub occupant_window_end_tick: u32,
+        pub criteria_ticks: u32,
+        pub hic_window_samples: u32,
+        pub clip_window_samples: u32,
+        pub asi_window_samples: u32,
+        pub risk_count: u32,
+        pub limit_count: u32,
+        pub risk_kind: [u32; RISK_SLOTS],
+        pub risk_criterion: [u32; RISK_SLOTS],
+        pub limit_criterion: [u32; RISK_SLOTS],
         pub tick_s: f32,
         pub t0_s: f32,
         pub controller_period_s: f32,
@@ -99,5 +115,50 @@ flat_struct! {
         pub upc_rate_scale_radps: f32,
         pub upc_force_max_n: f32,
         pub upc_lag_s: f32,
+        // --- occupant: masses, lengths (l1..l6), point angles, inertias ---------------------
+        pub occ_m1_kg: f32,
+        pub occ_m2_kg: f32,
+        pub occ_m3_kg: f32,
+        pub occ_l1_m: f32,
+        pub occ_beta_rad: f32,
+        pub occ_l2_m: f32,
+        pub occ_l3_m: f32,
+        pub occ_l4_m: f32,
+        pub occ_l5_m: f32,
+        pub occ_gamma_rad: f32,
+        pub occ_l6_m: f32,
+        pub occ_eps_rad: f32,
+        pub occ_i1_kgm2: f32,
+        pub occ_i2_kgm2: f32,
+        pub occ_i3_kgm2: f32,
+        pub hip_k_nmprad: f32,
+        pub hip_c_nmsprad: f32,
+        pub neck_k_nmprad: f32,
+        pub neck_c_nmsprad: f32,
+        // --- restraints and seat ------------------------------------------------------------
+        pub lap_k_npm: f32,
+        pub lap_c_nspm: f32,
+        pub lap_slack_m: f32,
+        pub shoulder_k_npm: f32,
+        pub shoulder_c_nspm: f32,
+        pub shoulder_slack_m: f32,
+        pub airbag_k_npm: f32,
+        pub airbag_c_nspm: f32,
+        pub airbag_slack_m: f32,
+        pub pan_k_npm: f32,
+        pub pan_c_nspm: f32,
+        pub back_k_nmprad: f32,
+        pub back_c_nmsprad: f32,
+        pub headrest_k_nmprad: f32,
+        pub headrest_c_nmsprad: f32,
+        // --- criteria and risk curves ---------------------------------------------------------
+        pub criteria_period_s: f32,
+        /// The unit "g" (standard gravity) in which HIC, the clip and ASI are defined.
+        pub gravity_unit_mps2: f32,
+        pub asi_limit_g: f32,
+        pub bric_omega_crit_radps: f32,
+        pub risk_a: [f32; RISK_SLOTS],
+        pub risk_b: [f32; RISK_SLOTS],
+        pub limit_value: [f32; RISK_SLOTS],
     }
 }

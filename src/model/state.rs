@@ -2,6 +2,7 @@
 //! changes only between steps (contact memory, latches, held controller outputs).
 
 use super::abs::AbsChannel;
+use super::occupant::OccupantAux;
 use nalgebra::SVector;
 
 /// Continuous states. Energy terms are integrated powers: the balance then checks the
@@ -27,7 +28,13 @@ pub const E_TYRE_F: usize = 17;
 pub const E_TYRE_R: usize = 18;
 pub const E_SUSP: usize = 19;
 pub const E_ACTIVE: usize = 20;
-pub const NS: usize = 21;
+pub const XI: usize = 21; // occupant: pelvis travel relative to the body (m)
+pub const TH2: usize = 22; // chest angle from vertical, forward positive (rad)
+pub const TH3: usize = 23; // head angle from vertical (rad)
+pub const VXI: usize = 24;
+pub const OM2: usize = 25;
+pub const OM3: usize = 26;
+pub const NS: usize = 27;
 
 pub type State<T> = SVector<T, NS>;
 
@@ -92,4 +99,24 @@ impl<T: nalgebra::RealField + Copy> Default for Discrete<T> {
     fn default() -> Self {
         Self::new()
     }
+}
+
+/// Quantities of the right-hand side worth observing (peaks, histories).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Aux<T> {
+    pub decel_mps2: T,
+    pub pitch_acc_radps2: T,
+    pub rail_upper_n: T,
+    pub rail_lower_n: T,
+    pub defl_upper_m: T,
+    pub defl_lower_m: T,
+    pub susp_front_n: T,
+    pub susp_rear_n: T,
+    pub normal_front_n: T,
+    pub normal_rear_n: T,
+    pub tyre_front_n: T,
+    pub tyre_rear_n: T,
+    pub slip_front: T,
+    pub slip_rear: T,
+    pub occ: OccupantAux<T>,
 }

@@ -13,25 +13,6 @@ pub const AXLE_FREE: u32 = 0; // free rolling, or wheels crushed against the bar
 pub const AXLE_SLIDE: u32 = 1; // ideal ABS (μ_abs), or locked at low speed (μ_slide)
 pub const AXLE_WHEEL: u32 = 2; // wheel spin state, Burckhardt slip, ABS torque
 
-/// Quantities of the right-hand side worth observing (peaks, histories).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Aux<T> {
-    pub decel_mps2: T,
-    pub pitch_acc_radps2: T,
-    pub rail_upper_n: T,
-    pub rail_lower_n: T,
-    pub defl_upper_m: T,
-    pub defl_lower_m: T,
-    pub susp_front_n: T,
-    pub susp_rear_n: T,
-    pub normal_front_n: T,
-    pub normal_rear_n: T,
-    pub tyre_front_n: T,
-    pub tyre_rear_n: T,
-    pub slip_front: T,
-    pub slip_rear: T,
-}
-
 /// One axle's tyre force, wheel and brake rates and the power its tyre and brake dissipate.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct AxleOut<T> {
