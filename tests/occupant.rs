@@ -192,7 +192,7 @@ fn criteria_on_the_fly_equal_brute_force_on_the_history() {
         let col = |n: &str| h.column(n).unwrap();
         let t = col("t_s");
         let every = 5; // criteria grid: 5e-4 s = 5 rows
-        let on_grid = |i: usize| i % every == 0;
+        let on_grid = |i: usize| i.is_multiple_of(every);
         let in_window = |i: usize| t[i] > -1e-9 && t[i] < 0.3 + 1e-9;
         let (head_g, chest_g, decel_g) =
             (col("head_accel_g"), col("chest_accel_g"), col("decel_g"));

@@ -80,7 +80,7 @@ fn impact_speed_is_the_configured_speed_in_all_cases() {
         }
     }
     // Braked cases start faster: MODEL.md expects v0 of about 100–115 km/h.
-    for o in &six(Precision::F64)[..] {
+    for o in six(Precision::F64) {
         let v0 = o.v0_mps as f64 * 3.6;
         if (o.v0_mps as f64 - v).abs() > 1e-3 {
             assert!((100.0..115.0).contains(&v0), "v0 {v0} km/h");
@@ -97,9 +97,8 @@ fn halving_every_step_changes_headline_metrics_by_under_half_a_percent() {
     ]);
     let halved = run_six(&fine, Precision::F64);
     for (i, (a, b)) in six(Precision::F64).iter().zip(&halved).enumerate() {
-        assert_eq!(
+        assert!(
             b.steps > a.steps * 19 / 10,
-            true,
             "halved run took twice the steps"
         );
         for (name, x, y, d) in headline_diffs(a, b) {
