@@ -247,6 +247,26 @@ fn paper_writes_six_histories_and_the_summary_columns() {
         "energy_bumper_j",
         "energy_brakes_j",
         "energy_residual_frac",
+        "max_pelvis_disp_m",
+        "peak_pelvis_decel_g",
+        "max_chest_angle_deg",
+        "peak_chest_acc_degps2",
+        "min_chest_acc_degps2",
+        "max_head_angle_deg",
+        "peak_head_acc_radps2",
+        "peak_head_omega_radps",
+        "peak_head_accel_g",
+        "hic15",
+        "bric",
+        "chest_clip3ms_g",
+        "asi",
+        "p_head_ais3_hic",
+        "p_head_ais3_bric",
+        "p_concussion_rotational",
+        "exceeds_hic15_700",
+        "exceeds_head_acc_9400",
+        "exceeds_chest_clip_60g",
+        "exceeds_asi_1",
     ] {
         assert!(header.contains(&required), "summary.csv lacks {required}");
     }
@@ -272,7 +292,18 @@ fn paper_writes_six_histories_and_the_summary_columns() {
     for case in 1..=6 {
         let h = std::fs::read_to_string(out.join(format!("histories/case{case}.csv"))).unwrap();
         let mut hl = h.lines();
-        assert!(hl.next().unwrap().starts_with("t_s,x_m,"));
+        let cols = hl.next().unwrap();
+        assert!(cols.starts_with("t_s,x_m,"));
+        for c in [
+            "pelvis_disp_m",
+            "pelvis_decel_g",
+            "chest_angle_deg",
+            "chest_acc_degps2",
+            "head_angle_deg",
+            "head_acc_degps2",
+        ] {
+            assert!(cols.split(',').any(|h| h == c), "history lacks {c}");
+        }
         let times: Vec<f64> = hl
             .map(|l| l.split(',').next().unwrap().parse().unwrap())
             .collect();

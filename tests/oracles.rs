@@ -87,3 +87,38 @@ fn quasi_static_braking_pitch_matches_spring_balance() {
         "pitch {got} vs {expected}"
     );
 }
+
+/// The paper's options are selectable and do what they say.
+#[test]
+fn paper_options_change_the_model_as_documented() {
+    let base = paper_config(&[]);
+    let per_wheel = paper_config(&["options.suspension_per_wheel=true"]);
+    let (a, b) = (base.resolve(2).unwrap(), per_wheel.resolve(2).unwrap());
+    assert_eq!(b.k_f_npm, 2.0 * a.k_f_npm);
+    assert_eq!(b.c_r_nspm, 2.0 * a.c_r_nspm);
+    // Stiffer suspension: less braking pitch at impact.
+    let (oa, ob) = (
+        run(&base, 2, Precision::F64),
+        run(&per_wheel, 2, Precision::F64),
+    );
+    assert!(ob.pitch_at_impact_rad < 0.7 * oa.pitch_at_impact_rad);
+    // The printed d1 moves the upper rail force's line of action: a different pitch response.
+    let paper_d1 = paper_config(&["options.d1_mode=paper"]);
+    let oc = run(&paper_d1, 1, Precision::F64);
+    let o1 = run(&base, 1, Precision::F64);
+    assert!((oc.max_pitch_rad - o1.max_pitch_rad).abs() > 0.01);
+    assert!(
+        oc.energy_residual_frac < 1e-9,
+        "the work booked is the work done, in either mode"
+    );
+    // The ideal ABS brakes at mu_abs: v0 - v_impact = mu_abs g 1.5 s, nearly.
+    let ideal = paper_config(&["options.abs_model=ideal"]);
+    let od = run(&ideal, 2, Precision::F64);
+    assert_eq!(od.status, 0);
+    let dv = (od.v0_mps - od.impact_speed_mps) as f64;
+    assert!((dv - 0.9 * 9.81 * 1.5).abs() < 0.2, "dv {dv}");
+    // The printed restraint form runs and differs.
+    let pr = paper_config(&["occupant.restraint_mode=paper"]);
+    let oe = run(&pr, 1, Precision::F64);
+    assert!((oe.max_chest_angle_rad - o1.max_chest_angle_rad).abs() > 1e-3);
+}
