@@ -1,124 +1,96 @@
-//! Time histories of one scenario (MODEL.md section 5), recorded by the CPU path.
-
-use crate::model::state::Aux;
-use crate::model::state::*;
-use crate::model::{Real, Recorder};
+//! Time histories of one scenario as recorded by the CPU path, and the display units of every
+//! channel (shared with the GPU path's recordings).
 
 use crate::metrics::G0_MPS2;
+use crate::model::history::{history_channels, HISTORY_CHANNELS};
+use crate::model::state::{Aux, State};
+use crate::model::{Real, Recorder};
 
 const DEG: f64 = 180.0 / std::f64::consts::PI;
 
-/// Column names, `t_s` first; units in the names.
-pub const HISTORY_COLUMNS: &[&str] = &[
-    "t_s",
-    "x_m",
-    "speed_mps",
-    "decel_g",
-    "pitch_deg",
-    "pitch_rate_degps",
-    "pitch_acc_degps2",
-    "heave_m",
-    "bumper_stroke_m",
-    "rail_upper_force_n",
-    "rail_lower_force_n",
-    "rail_upper_defl_m",
-    "rail_lower_defl_m",
-    "tyre_load_front_n",
-    "tyre_load_rear_n",
-    "brake_force_front_n",
-    "brake_force_rear_n",
-    "slip_front",
-    "slip_rear",
-    "brake_torque_front_nm",
-    "brake_torque_rear_nm",
-    "u_front_n",
-    "u_rear_n",
-    "pelvis_disp_m",
-    "pelvis_decel_g",
-    "chest_angle_deg",
-    "chest_acc_degps2",
-    "head_angle_deg",
-    "head_acc_degps2",
-    "head_abs_angle_deg",
-    "head_omega_radps",
-    "head_abs_acc_radps2",
-    "head_accel_g",
-    "chest_accel_g",
-    "lap_belt_n",
-    "shoulder_belt_n",
-    "airbag_n",
-    "seat_pan_n",
-    "seat_back_nm",
-    "head_restraint_nm",
+/// Column names with units, `t_s` first, and the factor from the SI channel to that unit.
+pub const HISTORY_COLUMNS: [(&str, f64); HISTORY_CHANNELS] = [
+    ("t_s", 1.0),
+    ("x_m", 1.0),
+    ("speed_mps", 1.0),
+    ("decel_g", 1.0 / G0_MPS2),
+    ("pitch_deg", DEG),
+    ("pitch_rate_degps", DEG),
+    ("pitch_acc_degps2", DEG),
+    ("heave_m", 1.0),
+    ("bumper_stroke_m", 1.0),
+    ("rail_upper_force_n", 1.0),
+    ("rail_lower_force_n", 1.0),
+    ("rail_upper_defl_m", 1.0),
+    ("rail_lower_defl_m", 1.0),
+    ("tyre_load_front_n", 1.0),
+    ("tyre_load_rear_n", 1.0),
+    ("brake_force_front_n", 1.0),
+    ("brake_force_rear_n", 1.0),
+    ("slip_front", 1.0),
+    ("slip_rear", 1.0),
+    ("brake_torque_front_nm", 1.0),
+    ("brake_torque_rear_nm", 1.0),
+    ("u_front_n", 1.0),
+    ("u_rear_n", 1.0),
+    ("pelvis_disp_m", 1.0),
+    ("pelvis_decel_g", 1.0 / G0_MPS2),
+    ("chest_angle_deg", DEG),
+    ("chest_acc_degps2", DEG),
+    ("head_angle_deg", DEG),
+    ("head_acc_degps2", DEG),
+    ("head_abs_angle_deg", DEG),
+    ("head_omega_radps", 1.0),
+    ("head_abs_acc_radps2", 1.0),
+    ("head_accel_g", 1.0 / G0_MPS2),
+    ("chest_accel_g", 1.0 / G0_MPS2),
+    ("lap_belt_n", 1.0),
+    ("shoulder_belt_n", 1.0),
+    ("airbag_n", 1.0),
+    ("seat_pan_n", 1.0),
+    ("seat_back_nm", 1.0),
+    ("head_restraint_nm", 1.0),
 ];
 
-/// Rows of `HISTORY_COLUMNS`, in time order.
-#[derive(Debug, Clone, Default)]
+/// Rows in display units, in time order; x is 0 at contact (negative before).
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct History {
-    pub rows: Vec<Vec<f64>>,
-    precrash_rows: usize,
+    pub rows: Vec<[f64; HISTORY_CHANNELS]>,
 }
 
 impl History {
     pub fn column(&self, name: &str) -> Option<Vec<f64>> {
-        let i = HISTORY_COLUMNS.iter().position(|c| *c == name)?;
+        let i = HISTORY_COLUMNS.iter().position(|c| c.0 == name)?;
         Some(self.rows.iter().map(|r| r[i]).collect())
+    }
+
+    /// Build from SI rows (as any recorder stores them), given the pre-crash travel.
+    pub fn from_si_rows(rows: impl IntoIterator<Item = [f64; HISTORY_CHANNELS]>, precrash_travel_m: f64) -> Self {
+        let rows = rows
+            .into_iter()
+            .map(|mut r| {
+                if r[0] < 0.0 {
+                    // Before contact x counted from t0; the travel to contact makes it relative.
+                    r[1] -= precrash_travel_m;
+                }
+                for (v, (_, scale)) in r.iter_mut().zip(HISTORY_COLUMNS.iter()) {
+                    *v *= scale;
+                }
+                r
+            })
+            .collect();
+        Self { rows }
     }
 }
 
-impl<T: Real> Recorder<T> for History {
-    fn record(&mut self, t_s: T, y: &State<T>, a: &Aux<T>) {
-        let f = |v: T| v.to_f64();
-        self.rows.push(vec![
-            f(t_s),
-            f(y[X]),
-            f(y[VX]),
-            f(a.decel_mps2) / G0_MPS2,
-            f(y[TH]) * DEG,
-            f(y[OM]) * DEG,
-            f(a.pitch_acc_radps2) * DEG,
-            f(y[Z]),
-            f(y[XCL]),
-            f(a.rail_upper_n),
-            f(a.rail_lower_n),
-            f(a.defl_upper_m),
-            f(a.defl_lower_m),
-            f(a.normal_front_n),
-            f(a.normal_rear_n),
-            f(a.tyre_front_n),
-            f(a.tyre_rear_n),
-            f(a.slip_front),
-            f(a.slip_rear),
-            f(y[TBF]),
-            f(y[TBR]),
-            f(y[UF]),
-            f(y[UR]),
-            f(y[XI]),
-            -f(a.occ.pelvis_acc_x_mps2) / G0_MPS2,
-            f(y[TH2] - y[TH]) * DEG,
-            f(a.occ.chest_ang_acc_radps2 - a.pitch_acc_radps2) * DEG,
-            f(y[TH3] - y[TH2]) * DEG,
-            f(a.occ.head_ang_acc_radps2 - a.occ.chest_ang_acc_radps2) * DEG,
-            f(y[TH3]) * DEG,
-            f(y[OM3]),
-            f(a.occ.head_ang_acc_radps2),
-            f(a.occ.head_acc_mps2) / G0_MPS2,
-            f(a.occ.chest_acc_mps2) / G0_MPS2,
-            f(a.occ.lap_belt_n),
-            f(a.occ.shoulder_belt_n),
-            f(a.occ.airbag_n),
-            f(a.occ.seat_pan_n),
-            f(a.occ.seat_back_nm),
-            f(a.occ.head_restraint_nm),
-        ]);
-    }
+/// Collects SI rows while a scenario runs.
+#[derive(Default)]
+pub struct SiRecorder {
+    pub rows: Vec<[f64; HISTORY_CHANNELS]>,
+}
 
-    /// Pre-crash rows were recorded with x from t0; shift them so x = 0 at contact.
-    fn contact(&mut self, travel_m: T) {
-        let travel = travel_m.to_f64();
-        for row in &mut self.rows[self.precrash_rows..] {
-            row[1] -= travel;
-        }
-        self.precrash_rows = self.rows.len();
+impl<T: Real> Recorder<T> for SiRecorder {
+    fn record(&mut self, t_s: T, y: &State<T>, a: &Aux<T>) {
+        self.rows.push(history_channels(t_s, y, a).map(|v| v.to_f64()));
     }
 }

@@ -4,7 +4,7 @@ pub mod history;
 
 use crate::model::integrate::simulate;
 use crate::model::{NoRecord, Outputs, Params};
-use history::History;
+use history::{History, SiRecorder};
 use rayon::prelude::*;
 
 /// Float type of the CPU integration.
@@ -35,12 +35,12 @@ pub fn run_scenario(p: &Params, precision: Precision) -> Outputs {
 
 /// One scenario with its time histories.
 pub fn run_with_history(p: &Params, precision: Precision) -> (Outputs, History) {
-    let mut h = History::default();
+    let mut rec = SiRecorder::default();
     let out = match precision {
-        Precision::F32 => simulate::<f32, _>(p, &mut h),
-        Precision::F64 => simulate::<f64, _>(p, &mut h),
+        Precision::F32 => simulate::<f32, _>(p, &mut rec),
+        Precision::F64 => simulate::<f64, _>(p, &mut rec),
     };
-    (out, h)
+    (out, History::from_si_rows(rec.rows, out.precrash_travel_m as f64))
 }
 
 /// Many scenarios in parallel; results in input order.

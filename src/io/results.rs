@@ -51,7 +51,8 @@ pub fn status_text(o: &Outputs) -> String {
 }
 
 pub fn history_csv(h: &History) -> String {
-    let mut doc = CsvDoc::new(HISTORY_COLUMNS);
+    let names: Vec<&str> = HISTORY_COLUMNS.iter().map(|c| c.0).collect();
+    let mut doc = CsvDoc::new(&names);
     for row in &h.rows {
         doc.row(row.iter().map(|v| fmt_num(*v)));
     }

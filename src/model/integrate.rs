@@ -42,8 +42,6 @@ pub struct Sim<T> {
 /// Receives the state at output ticks of the final pre-crash iteration and the crash.
 pub trait Recorder<T> {
     fn record(&mut self, t_s: T, y: &State<T>, aux: &Aux<T>);
-    /// Contact reached after `travel_m` of pre-crash travel (x restarts from 0 here).
-    fn contact(&mut self, _travel_m: T) {}
 }
 
 /// Records nothing.
@@ -109,7 +107,7 @@ fn precrash_start<T: Real>(sim: &mut Sim<T>, p: &Params) {
 }
 
 /// End of a pre-crash integration at t = 0: next secant guess, or contact.
-fn precrash_end<T: Real, R: Recorder<T>>(sim: &mut Sim<T>, p: &Params, rec: &mut R) {
+fn precrash_end<T: Real>(sim: &mut Sim<T>, p: &Params) {
     let err = sim.y[VX] - c::<T>(p.impact_speed_mps);
     sim.iteration += 1;
     if sim.iteration < solve_iterations(p) {
@@ -128,7 +126,6 @@ fn precrash_end<T: Real, R: Recorder<T>>(sim: &mut Sim<T>, p: &Params, rec: &mut
     if abs(err) > c(p.v0_tolerance_mps) {
         sim.out.status |= STATUS_V0_NOT_CONVERGED;
     }
-    rec.contact(sim.y[X]);
     impact_start(sim, p);
 }
 
@@ -136,6 +133,7 @@ fn precrash_end<T: Real, R: Recorder<T>>(sim: &mut Sim<T>, p: &Params, rec: &mut
 /// member is released at the body's speed.
 fn impact_start<T: Real>(sim: &mut Sim<T>, p: &Params) {
     let vx = sim.y[VX];
+    sim.out.precrash_travel_m = sim.y[X].to_f32();
     sim.d.crash = true;
     sim.y[X] = T::zero();
     sim.y[XCL] = T::zero();
@@ -436,7 +434,7 @@ pub fn sim_advance<T: Real, R: Recorder<T>>(
     let mut taken = 0;
     while taken < max_steps && sim.phase != PHASE_DONE {
         if sim.phase == PHASE_PRECRASH && sim.tick == p.precrash_ticks {
-            precrash_end(sim, p, rec);
+            precrash_end(sim, p);
             continue;
         }
         if sim.tick >= p.total_ticks {

@@ -6,6 +6,7 @@ pub mod abs;
 pub mod criteria;
 pub mod curve;
 pub mod fuzzy;
+pub mod history;
 pub mod integrate;
 pub mod layout;
 pub mod occupant;

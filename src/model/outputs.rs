@@ -27,6 +27,8 @@ flat_struct! {
         pub v0_mps: f32,
         pub impact_speed_mps: f32,
         pub v0_error_mps: f32,
+        /// Body travel from t0 to contact (pre-crash history rows are shifted by it).
+        pub precrash_travel_m: f32,
         pub pitch_at_impact_rad: f32,
         pub max_deformation_m: f32,
         pub t_max_deformation_s: f32,
