@@ -5,6 +5,7 @@
 //! ← the `crashsweep` binary.
 
 pub mod cpu;
+pub mod gpu;
 pub mod io;
 pub mod metrics;
 pub mod model;

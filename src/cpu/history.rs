@@ -65,7 +65,10 @@ impl History {
     }
 
     /// Build from SI rows (as any recorder stores them), given the pre-crash travel.
-    pub fn from_si_rows(rows: impl IntoIterator<Item = [f64; HISTORY_CHANNELS]>, precrash_travel_m: f64) -> Self {
+    pub fn from_si_rows(
+        rows: impl IntoIterator<Item = [f64; HISTORY_CHANNELS]>,
+        precrash_travel_m: f64,
+    ) -> Self {
         let rows = rows
             .into_iter()
             .map(|mut r| {
@@ -91,6 +94,7 @@ pub struct SiRecorder {
 
 impl<T: Real> Recorder<T> for SiRecorder {
     fn record(&mut self, t_s: T, y: &State<T>, a: &Aux<T>) {
-        self.rows.push(history_channels(t_s, y, a).map(|v| v.to_f64()));
+        self.rows
+            .push(history_channels(t_s, y, a).map(|v| v.to_f64()));
     }
 }

@@ -40,7 +40,10 @@ pub fn run_with_history(p: &Params, precision: Precision) -> (Outputs, History) 
         Precision::F32 => simulate::<f32, _>(p, &mut rec),
         Precision::F64 => simulate::<f64, _>(p, &mut rec),
     };
-    (out, History::from_si_rows(rec.rows, out.precrash_travel_m as f64))
+    (
+        out,
+        History::from_si_rows(rec.rows, out.precrash_travel_m as f64),
+    )
 }
 
 /// Many scenarios in parallel; results in input order.

@@ -42,9 +42,9 @@ pub fn abs_sample<T: Real>(
     torque_max_nm: T,
 ) -> AbsChannel<T> {
     let r = c::<T>(p.wheel_radius_m);
-    let target = c::<T>(p.abs_target_slip);
-    let err = omega - (T::one() - target) * vx / r;
-    let feed = r * burckhardt_mu(p, target) * normal_n;
+    let slip_target = c::<T>(p.abs_target_slip);
+    let err = omega - (T::one() - slip_target) * vx / r;
+    let feed = r * burckhardt_mu(p, slip_target) * normal_n;
     let integral = ch.integral_rad + err * c::<T>(p.controller_period_s);
     let raw = feed + c::<T>(p.abs_kp_nms) * err + c::<T>(p.abs_ki_nm) * integral;
     let cmd = clamp(raw, T::zero(), torque_max_nm);

@@ -1,0 +1,71 @@
+// Mirror of src/model/criteria.rs: windowed criteria with ring buffers.
+
+const HIC_RING: u32 = 64u;
+const CLIP_RING: u32 = 16u;
+const ASI_RING: u32 = 128u;
+
+struct Criteria {
+    hic_samples: u32,
+    hic_last_g: f32,
+    hic_cum: array<f32, 64>,
+    hic15: f32,
+    clip_samples: u32,
+    clip_ring: array<f32, 16>,
+    clip_g: f32,
+    asi_samples: u32,
+    asi_last_g: f32,
+    asi_cum: array<f32, 128>,
+    asi: f32,
+}
+
+fn criteria_new() -> Criteria {
+    var cr: Criteria;
+    return cr;
+}
+
+fn hic_sample(cr: ptr<function, Criteria>, head_g: f32) {
+    let dt = p.criteria_period_s;
+    let n = (*cr).hic_samples;
+    let prev = (*cr).hic_cum[(n + HIC_RING - 1u) % HIC_RING];
+    let cum = select(prev + 0.5 * ((*cr).hic_last_g + head_g) * dt, 0.0, n == 0u);
+    (*cr).hic_cum[n % HIC_RING] = cum;
+    for (var k = 1u; k <= p.hic_window_samples; k++) {
+        if (k <= n) {
+            let width = f32(k) * dt;
+            let avg = (cum - (*cr).hic_cum[(n - k) % HIC_RING]) / width;
+            let hic = width * avg * avg * sqrt(max(avg, 0.0));
+            (*cr).hic15 = max((*cr).hic15, hic);
+        }
+    }
+    (*cr).hic_last_g = head_g;
+    (*cr).hic_samples = n + 1u;
+}
+
+fn clip_sample(cr: ptr<function, Criteria>, chest_g: f32) {
+    let n = (*cr).clip_samples;
+    (*cr).clip_ring[n % CLIP_RING] = chest_g;
+    let w = p.clip_window_samples;
+    if (n >= w) {
+        var lowest = chest_g;
+        for (var k = 1u; k <= w; k++) {
+            lowest = min(lowest, (*cr).clip_ring[(n - k) % CLIP_RING]);
+        }
+        (*cr).clip_g = max((*cr).clip_g, lowest);
+    }
+    (*cr).clip_samples = n + 1u;
+}
+
+fn asi_sample(cr: ptr<function, Criteria>, decel_g: f32) {
+    let dt = p.criteria_period_s;
+    let n = (*cr).asi_samples;
+    let prev = (*cr).asi_cum[(n + ASI_RING - 1u) % ASI_RING];
+    let cum = select(prev + 0.5 * ((*cr).asi_last_g + decel_g) * dt, 0.0, n == 0u);
+    (*cr).asi_cum[n % ASI_RING] = cum;
+    let w = p.asi_window_samples;
+    if (n >= w) {
+        let avg = (cum - (*cr).asi_cum[(n - w) % ASI_RING]) / (f32(w) * dt);
+        (*cr).asi = max((*cr).asi, abs(avg) / p.asi_limit_g);
+    }
+    (*cr).asi_last_g = decel_g;
+    (*cr).asi_samples = n + 1u;
+}

@@ -1,0 +1,75 @@
+// The batch kernels (host side: src/gpu/batch.rs): one invocation per scenario. `init` runs
+// sim_new; `advance` runs at most ctl.max_steps RK4 steps and keeps the Sim in its buffer, so no
+// dispatch runs long and the host can report progress between dispatches.
+
+struct Control {
+    count: u32,
+    max_steps: u32,
+    record_count: u32,
+    record_every: u32,
+    record_rows: u32,
+    pad0: u32,
+    pad1: u32,
+    pad2: u32,
+}
+
+@group(0) @binding(0) var<storage, read> params_in: array<Params>;
+@group(0) @binding(1) var<storage, read_write> sims: array<Sim>;
+@group(0) @binding(2) var<storage, read_write> outputs: array<Outputs>;
+@group(0) @binding(3) var<storage, read_write> history: array<f32>;
+@group(0) @binding(4) var<storage, read_write> unfinished: atomic<u32>;
+@group(0) @binding(5) var<uniform> ctl: Control;
+
+// The scenario's parameters, read once per dispatch; every model function reads them here.
+var<private> p: Params;
+var<private> scenario: u32;
+
+// Recorder: history rows of the first ctl.record_count scenarios, every record_every-th sample.
+fn record(sample: u32, channels: array<f32, 40>) {
+    if (scenario >= ctl.record_count || sample % ctl.record_every != 0u) {
+        return;
+    }
+    let row = sample / ctl.record_every;
+    if (row >= ctl.record_rows) {
+        return;
+    }
+    var ch = channels;
+    let base = (scenario * ctl.record_rows + row) * HISTORY_CHANNELS;
+    for (var c = 0u; c < HISTORY_CHANNELS; c++) {
+        history[base + c] = ch[c];
+    }
+}
+
+@compute @workgroup_size(64)
+fn init(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i = gid.x;
+    if (i >= ctl.count) {
+        return;
+    }
+    scenario = i;
+    p = params_in[i];
+    var sim: Sim;
+    sim_new(&sim);
+    sims[i] = sim;
+}
+
+@compute @workgroup_size(64)
+fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i = gid.x;
+    if (i >= ctl.count) {
+        return;
+    }
+    var sim = sims[i];
+    if (sim.phase == PHASE_DONE) {
+        return;
+    }
+    scenario = i;
+    p = params_in[i];
+    let done = sim_advance(&sim, ctl.max_steps);
+    sims[i] = sim;
+    if (done) {
+        outputs[i] = sim.out;
+    } else {
+        atomicAdd(&unfinished, 1u);
+    }
+}
