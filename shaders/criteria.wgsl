@@ -1,4 +1,7 @@
-// Mirror of src/model/criteria.rs: windowed criteria with ring buffers.
+// Mirror of src/model/criteria.rs: windowed criteria with ring buffers. The rings live in a
+// storage buffer (kernel.wgsl: `rings[scenario]`), not in the scenario's local state: a
+// dynamically indexed array inside a local struct sends the whole struct to scratch memory on
+// lavapipe (and spills on GPUs); the samples are rare, so global memory costs nothing here.
 
 const HIC_RING: u32 = 64u;
 const CLIP_RING: u32 = 16u;
@@ -7,15 +10,18 @@ const ASI_RING: u32 = 128u;
 struct Criteria {
     hic_samples: u32,
     hic_last_g: f32,
-    hic_cum: array<f32, 64>,
     hic15: f32,
     clip_samples: u32,
-    clip_ring: array<f32, 16>,
     clip_g: f32,
     asi_samples: u32,
     asi_last_g: f32,
-    asi_cum: array<f32, 128>,
     asi: f32,
+}
+
+struct Rings {
+    hic_cum: array<f32, 64>,
+    clip_ring: array<f32, 16>,
+    asi_cum: array<f32, 128>,
 }
 
 fn criteria_new() -> Criteria {
@@ -26,13 +32,13 @@ fn criteria_new() -> Criteria {
 fn hic_sample(cr: ptr<function, Criteria>, head_g: f32) {
     let dt = p.criteria_period_s;
     let n = (*cr).hic_samples;
-    let prev = (*cr).hic_cum[(n + HIC_RING - 1u) % HIC_RING];
+    let prev = rings[scenario].hic_cum[(n + HIC_RING - 1u) % HIC_RING];
     let cum = select(prev + 0.5 * ((*cr).hic_last_g + head_g) * dt, 0.0, n == 0u);
-    (*cr).hic_cum[n % HIC_RING] = cum;
+    rings[scenario].hic_cum[n % HIC_RING] = cum;
     for (var k = 1u; k <= p.hic_window_samples; k++) {
         if (k <= n) {
             let width = f32(k) * dt;
-            let avg = (cum - (*cr).hic_cum[(n - k) % HIC_RING]) / width;
+            let avg = (cum - rings[scenario].hic_cum[(n - k) % HIC_RING]) / width;
             let hic = width * avg * avg * sqrt(max(avg, 0.0));
             (*cr).hic15 = max((*cr).hic15, hic);
         }
@@ -43,12 +49,12 @@ fn hic_sample(cr: ptr<function, Criteria>, head_g: f32) {
 
 fn clip_sample(cr: ptr<function, Criteria>, chest_g: f32) {
     let n = (*cr).clip_samples;
-    (*cr).clip_ring[n % CLIP_RING] = chest_g;
+    rings[scenario].clip_ring[n % CLIP_RING] = chest_g;
     let w = p.clip_window_samples;
     if (n >= w) {
         var lowest = chest_g;
         for (var k = 1u; k <= w; k++) {
-            lowest = min(lowest, (*cr).clip_ring[(n - k) % CLIP_RING]);
+            lowest = min(lowest, rings[scenario].clip_ring[(n - k) % CLIP_RING]);
         }
         (*cr).clip_g = max((*cr).clip_g, lowest);
     }
@@ -58,12 +64,12 @@ fn clip_sample(cr: ptr<function, Criteria>, chest_g: f32) {
 fn asi_sample(cr: ptr<function, Criteria>, decel_g: f32) {
     let dt = p.criteria_period_s;
     let n = (*cr).asi_samples;
-    let prev = (*cr).asi_cum[(n + ASI_RING - 1u) % ASI_RING];
+    let prev = rings[scenario].asi_cum[(n + ASI_RING - 1u) % ASI_RING];
     let cum = select(prev + 0.5 * ((*cr).asi_last_g + decel_g) * dt, 0.0, n == 0u);
-    (*cr).asi_cum[n % ASI_RING] = cum;
+    rings[scenario].asi_cum[n % ASI_RING] = cum;
     let w = p.asi_window_samples;
     if (n >= w) {
-        let avg = (cum - (*cr).asi_cum[(n - w) % ASI_RING]) / (f32(w) * dt);
+        let avg = (cum - rings[scenario].asi_cum[(n - w) % ASI_RING]) / (f32(w) * dt);
         (*cr).asi = max((*cr).asi, abs(avg) / p.asi_limit_g);
     }
     (*cr).asi_last_g = decel_g;

@@ -60,5 +60,6 @@ fn upc_sample(z: f32, th: f32, om: f32) -> vec2<f32> {
     let fmax = p.upc_force_max_n;
     let uf = clamp(u, -fmax, fmax);
     let limit = p.susp_travel_m;
-    return vec2<f32>(travel_cut(uf, front_travel(z, th), limit), travel_cut(-uf, rear_travel(z, th), limit));
+    let a = sincos(th);
+    return vec2<f32>(travel_cut(uf, front_travel(z, a), limit), travel_cut(-uf, rear_travel(z, a), limit));
 }

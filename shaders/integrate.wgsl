@@ -60,6 +60,7 @@ fn precrash_start(sim: ptr<function, Sim>) {
     (*sim).y.wf = omega;
     (*sim).y.wr = omega;
     (*sim).d = discrete_new();
+    (*sim).d.occupant_on = select(0u, 1u, is_final_iteration(sim));
     (*sim).cr = criteria_new();
     var out: Outputs;
     (*sim).out = out;
@@ -114,7 +115,7 @@ fn impact_start(sim: ptr<function, Sim>) {
 fn controllers_sample(sim: ptr<function, Sim>) {
     let y = (*sim).y;
     if (p.abs_on != 0u && p.abs_model == ABS_MODEL_SLIP) {
-        let fs = suspension_forces(y.z, y.vz, y.th, y.om, y.uf, y.ur);
+        let fs = suspension_forces(y.z, y.vz, sincos(y.th), y.om, y.uf, y.ur);
         if (axle_regime((*sim).d, true) == AXLE_WHEEL) {
             let nf = p.static_load_front_n - fs.x;
             (*sim).d.abs_front = abs_sample((*sim).d.abs_front, y.vx, y.wf, nf, p.brake_torque_max_front_nm);
@@ -131,19 +132,14 @@ fn controllers_sample(sim: ptr<function, Sim>) {
     }
 }
 
-// The new state, with the observables of the first stage.
-struct Step {
-    y: State,
-    aux: Aux,
-}
-
-fn rk4_step(d: Discrete, y: State, h: f32) -> Step {
+// The last three RK4 stages, given the first (whose observables are used, and dropped, before
+// these run: keeping them alive across three right-hand sides costs registers).
+fn rk4_rest(d: Discrete, y: State, k1: State, h: f32) -> State {
     let half = h * 0.5;
-    let k1 = scenario_rhs(d, y);
-    let k2 = scenario_rhs(d, state_axpy(y, k1.dy, half));
+    let k2 = scenario_rhs(d, state_axpy(y, k1, half));
     let k3 = scenario_rhs(d, state_axpy(y, k2.dy, half));
     let k4 = scenario_rhs(d, state_axpy(y, k3.dy, h));
-    return Step(state_rk4(y, k1.dy, k2.dy, k3.dy, k4.dy, h), k1.aux);
+    return state_rk4(y, k1, k2.dy, k3.dy, k4.dy, h);
 }
 
 fn step_ticks(sim: ptr<function, Sim>) -> u32 {
@@ -199,15 +195,19 @@ fn observe(sim: ptr<function, Sim>, t: f32, aux: Aux) {
     }
     observe_occupant(sim, aux);
     if ((*sim).tick % p.criteria_ticks == 0u) {
+        // Through a local copy: naga 30's SPIR-V writer fails on a pointer to a member of a
+        // pointer argument passed on to another function.
+        var cr = (*sim).cr;
         let decel_g = aux.decel_mps2 / p.gravity_unit_mps2;
-        asi_sample(&(*sim).cr, decel_g);
+        asi_sample(&cr, decel_g);
         if (in_occupant_window(sim)) {
-            hic_sample(&(*sim).cr, aux.occ.head_acc_mps2 / p.gravity_unit_mps2);
-            clip_sample(&(*sim).cr, aux.occ.chest_acc_mps2 / p.gravity_unit_mps2);
+            hic_sample(&cr, aux.occ.head_acc_mps2 / p.gravity_unit_mps2);
+            clip_sample(&cr, aux.occ.chest_acc_mps2 / p.gravity_unit_mps2);
         }
+        (*sim).cr = cr;
     }
     if ((*sim).tick % p.output_ticks == 0u) {
-        record((*sim).tick / p.output_ticks, history_channels(t, (*sim).y, aux));
+        record((*sim).tick / p.output_ticks, t, (*sim).y, aux);
     }
 }
 
@@ -250,8 +250,9 @@ fn after_step(sim: ptr<function, Sim>, t_before: f32, vx_before: f32) {
             let frac = vx_before / (vx_before - (*sim).y.vx);
             (*sim).out.t_zero_velocity_s = t_before + (t - t_before) * frac;
         }
-        let du = upper_rail_deflection((*sim).y.x, (*sim).y.th, upper_rail_gap());
-        let dl = lower_rail_deflection((*sim).y.x, (*sim).y.xcl, (*sim).y.th);
+        let pitch = sincos((*sim).y.th);
+        let du = upper_rail_deflection((*sim).y.x, pitch, upper_rail_gap());
+        let dl = lower_rail_deflection((*sim).y.x, (*sim).y.xcl, pitch);
         (*sim).d.max_defl_upper_m = max((*sim).d.max_defl_upper_m, du);
         (*sim).d.max_defl_lower_m = max((*sim).d.max_defl_lower_m, dl);
         if ((*sim).d.rails_on != 0u && (*sim).d.stopped != 0u) {
@@ -331,7 +332,9 @@ fn finish(sim: ptr<function, Sim>) {
     (*sim).out.chest_clip3ms_g = (*sim).cr.clip_g;
     (*sim).out.asi = (*sim).cr.asi;
     (*sim).out.bric = (*sim).out.peak_head_omega_radps / p.bric_omega_crit_radps;
-    evaluate_risks(&(*sim).out);
+    var out = (*sim).out;
+    evaluate_risks(&out);
+    (*sim).out = out;
     let finite = state_is_finite(y) && is_finite_f32(residual) && is_finite_f32((*sim).out.hic15);
     if (!finite) {
         (*sim).out.status |= STATUS_NAN;
@@ -341,15 +344,13 @@ fn finish(sim: ptr<function, Sim>) {
     (*sim).phase = PHASE_DONE;
 }
 
+// finish() runs after the step loop, not inside it: its extra right-hand side in the loop body
+// costs every step (a large loop body is slow on lavapipe).
 fn sim_advance(sim: ptr<function, Sim>, max_steps: u32) -> bool {
     var taken = 0u;
-    while (taken < max_steps && (*sim).phase != PHASE_DONE) {
+    while (taken < max_steps && (*sim).phase != PHASE_DONE && (*sim).tick < p.total_ticks) {
         if ((*sim).phase == PHASE_PRECRASH && (*sim).tick == p.precrash_ticks) {
             precrash_end(sim);
-            continue;
-        }
-        if ((*sim).tick >= p.total_ticks) {
-            finish(sim);
             continue;
         }
         if ((*sim).tick % p.controller_ticks == 0u) {
@@ -358,14 +359,18 @@ fn sim_advance(sim: ptr<function, Sim>, max_steps: u32) -> bool {
         let n = step_ticks(sim);
         let t = time_at((*sim).tick);
         let h = f32(n) * p.tick_s;
-        let s = rk4_step((*sim).d, (*sim).y, h);
-        observe(sim, t, s.aux);
+        let k1 = scenario_rhs((*sim).d, (*sim).y);
+        observe(sim, t, k1.aux);
+        let y_new = rk4_rest((*sim).d, (*sim).y, k1.dy, h);
         let vx_before = (*sim).y.vx;
-        (*sim).y = s.y;
+        (*sim).y = y_new;
         (*sim).tick += n;
         (*sim).out.steps += 1u;
         taken += 1u;
         after_step(sim, t, vx_before);
+    }
+    if ((*sim).phase != PHASE_DONE && (*sim).tick >= p.total_ticks) {
+        finish(sim);
     }
     return (*sim).phase == PHASE_DONE;
 }

@@ -19,13 +19,21 @@ struct Control {
 @group(0) @binding(3) var<storage, read_write> history: array<f32>;
 @group(0) @binding(4) var<storage, read_write> unfinished: atomic<u32>;
 @group(0) @binding(5) var<uniform> ctl: Control;
+@group(0) @binding(6) var<storage, read_write> rings: array<Rings>;
 
 // The scenario's parameters, read once per dispatch; every model function reads them here.
 var<private> p: Params;
 var<private> scenario: u32;
 
+// Whether this pipeline records histories at all: a pipeline constant, so the batches that record
+// nothing run a kernel without the history writes (their mere presence slows lavapipe ~1.6x).
+override RECORD_HISTORY: bool = false;
+
 // Recorder: history rows of the first ctl.record_count scenarios, every record_every-th sample.
-fn record(sample: u32, channels: array<f32, 40>) {
+fn record(sample: u32, t: f32, y: State, aux: Aux) {
+    if (!RECORD_HISTORY) {
+        return;
+    }
     if (scenario >= ctl.record_count || sample % ctl.record_every != 0u) {
         return;
     }
@@ -33,11 +41,7 @@ fn record(sample: u32, channels: array<f32, 40>) {
     if (row >= ctl.record_rows) {
         return;
     }
-    var ch = channels;
-    let base = (scenario * ctl.record_rows + row) * HISTORY_CHANNELS;
-    for (var c = 0u; c < HISTORY_CHANNELS; c++) {
-        history[base + c] = ch[c];
-    }
+    history_channels((scenario * ctl.record_rows + row) * HISTORY_CHANNELS, t, y, aux);
 }
 
 @compute @workgroup_size(64)

@@ -34,11 +34,16 @@ fn deflection_rate(def: Deflection, qd: vec3<f32>, om: f32) -> f32 {
     return def.d_xi * qd.x + def.d_th2 * qd.y + def.d_th3 * qd.z + def.d_th * om;
 }
 
+fn point_angle(s: f32, co: f32) -> vec2<f32> {
+    return vec2<f32>(s, co);
+}
+
 // (p(th), dp/dth)
-fn pelvis_pitch_travel(th: f32) -> vec2<f32> {
+fn pelvis_pitch_travel(pitch: vec2<f32>) -> vec2<f32> {
     let l1 = p.occ_l1_m;
-    let beta = p.occ_beta_rad;
-    return vec2<f32>(l1 * (sin(beta) - sin(beta - th)), l1 * cos(beta - th));
+    let beta = point_angle(p.occ_sin_beta, p.occ_cos_beta);
+    let bt = angle_sub(beta, pitch);
+    return vec2<f32>(l1 * (beta.x - bt.x), l1 * bt.y);
 }
 
 fn paper_restraints() -> bool {
@@ -49,34 +54,36 @@ fn lap_deflection(q: vec3<f32>) -> Deflection {
     return Deflection(q.x, 1.0, 0.0, 0.0, 0.0);
 }
 
-fn shoulder_deflection(th: f32, q: vec3<f32>) -> Deflection {
-    let pp = pelvis_pitch_travel(th);
+fn shoulder_deflection(pitch: vec2<f32>, q: vec3<f32>, t2: vec2<f32>) -> Deflection {
+    let pp = pelvis_pitch_travel(pitch);
     let keep = select(1.0, 0.0, paper_restraints());
     let l4 = p.occ_l4_m;
     let l5 = p.occ_l5_m;
-    let gamma = p.occ_gamma_rad;
+    let gamma = point_angle(p.occ_sin_gamma, p.occ_cos_gamma);
+    let gt = angle_sub(gamma, pitch);
     return Deflection(
-        q.x + keep * pp.x + l4 * sin(q.y) - l5 * (sin(gamma) - sin(gamma - th)),
+        q.x + keep * pp.x + l4 * t2.x - l5 * (gamma.x - gt.x),
         1.0,
-        l4 * cos(q.y),
+        l4 * t2.y,
         0.0,
-        keep * pp.y - l5 * cos(gamma - th),
+        keep * pp.y - l5 * gt.y,
     );
 }
 
-fn airbag_deflection(th: f32, q: vec3<f32>) -> Deflection {
-    let pp = pelvis_pitch_travel(th);
+fn airbag_deflection(pitch: vec2<f32>, q: vec3<f32>, t2: vec2<f32>, t3: vec2<f32>) -> Deflection {
+    let pp = pelvis_pitch_travel(pitch);
     let keep = select(1.0, 0.0, paper_restraints());
     let l2 = p.occ_l2_m;
     let a3 = p.occ_l3_m * 0.5;
     let l6 = p.occ_l6_m;
-    let eps = p.occ_eps_rad;
+    let eps = point_angle(p.occ_sin_eps, p.occ_cos_eps);
+    let et = angle_add(eps, pitch);
     return Deflection(
-        q.x + keep * pp.x + l2 * sin(q.y) + a3 * sin(q.z) - l6 * (sin(eps + th) - sin(eps)),
+        q.x + keep * pp.x + l2 * t2.x + a3 * t3.x - l6 * (et.x - eps.x),
         1.0,
-        l2 * cos(q.y),
-        a3 * cos(q.z),
-        keep * pp.y - l6 * cos(eps + th),
+        l2 * t2.y,
+        a3 * t3.y,
+        keep * pp.y - l6 * et.y,
     );
 }
 
@@ -90,7 +97,7 @@ fn restraint_force(k: f32, cd: f32, slack: f32, def: Deflection, rate: f32) -> f
     return select(contact_force(k, cd, pen, rate), two_sided, paper_restraints());
 }
 
-fn mass_matrix(q: vec3<f32>) -> mat3x3<f32> {
+fn mass_matrix(t2: vec2<f32>, t3: vec2<f32>) -> mat3x3<f32> {
     let m1 = p.occ_m1_kg;
     let m2 = p.occ_m2_kg;
     let m3 = p.occ_m3_kg;
@@ -99,10 +106,10 @@ fn mass_matrix(q: vec3<f32>) -> mat3x3<f32> {
     let a3 = p.occ_l3_m * 0.5;
     let b2 = m2 * a2 + m3 * l2;
     let m11 = m1 + m2 + m3;
-    let m12 = b2 * cos(q.y);
-    let m13 = m3 * a3 * cos(q.z);
+    let m12 = b2 * t2.y;
+    let m13 = m3 * a3 * t3.y;
     let m22 = m2 * a2 * a2 + m3 * l2 * l2 + p.occ_i2_kgm2;
-    let m23 = m3 * l2 * a3 * cos(q.y - q.z);
+    let m23 = m3 * l2 * a3 * angle_sub(t2, t3).y;
     let m33 = m3 * a3 * a3 + p.occ_i3_kgm2;
     return mat3x3<f32>(vec3<f32>(m11, m12, m13), vec3<f32>(m12, m22, m23), vec3<f32>(m13, m23, m33));
 }
@@ -135,22 +142,25 @@ fn occupant_rhs(dr: Drive, q: vec3<f32>, qd: vec3<f32>, airbag_on: bool) -> Occu
     let m3 = p.occ_m3_kg;
     let mtot = p.occ_m1_kg + m2 + m3;
     let l1 = p.occ_l1_m;
-    let beta = p.occ_beta_rad;
     let l2 = p.occ_l2_m;
     let a2 = p.occ_l2_m * 0.5;
     let a3 = p.occ_l3_m * 0.5;
     let b2 = m2 * a2 + m3 * l2;
-    let s2 = sin(q.y);
-    let c2 = cos(q.y);
-    let s3 = sin(q.z);
-    let c3 = cos(q.z);
+    let pitch = sincos(dr.th);
+    let t2 = sincos(q.y);
+    let t3 = sincos(q.z);
+    let s2 = t2.x;
+    let c2 = t2.y;
+    let s3 = t3.x;
+    let c3 = t3.y;
     let w2 = qd.y;
     let w3 = qd.z;
     let g = p.gravity_mps2;
 
     // Acceleration of the pelvis point carried by the body.
-    let sb = sin(beta - dr.th);
-    let cb = cos(beta - dr.th);
+    let bt = angle_sub(point_angle(p.occ_sin_beta, p.occ_cos_beta), pitch);
+    let sb = bt.x;
+    let cb = bt.y;
     let a0x = dr.acc_x + l1 * (cb * dr.th_acc + sb * dr.om * dr.om);
     let a0y = l1 * (sb * dr.th_acc - cb * dr.om * dr.om);
 
@@ -165,9 +175,9 @@ fn occupant_rhs(dr: Drive, q: vec3<f32>, qd: vec3<f32>, airbag_on: bool) -> Occu
     var aux: OccupantAux;
     let lap = lap_deflection(q);
     aux.lap_belt_n = restraint_force(p.lap_k_npm, p.lap_c_nspm, p.lap_slack_m, lap, deflection_rate(lap, qd, dr.om));
-    let sh = shoulder_deflection(dr.th, q);
+    let sh = shoulder_deflection(pitch, q, t2);
     aux.shoulder_belt_n = restraint_force(p.shoulder_k_npm, p.shoulder_c_nspm, p.shoulder_slack_m, sh, deflection_rate(sh, qd, dr.om));
-    let ab = airbag_deflection(dr.th, q);
+    let ab = airbag_deflection(pitch, q, t2, t3);
     let ab_force = restraint_force(p.airbag_k_npm, p.airbag_c_nspm, p.airbag_slack_m, ab, deflection_rate(ab, qd, dr.om));
     aux.airbag_n = select(0.0, ab_force, airbag_on);
     f.x -= aux.lap_belt_n * lap.d_xi;
@@ -189,12 +199,12 @@ fn occupant_rhs(dr: Drive, q: vec3<f32>, qd: vec3<f32>, airbag_on: bool) -> Occu
     f.z += aux.head_restraint_nm;
 
     // Inertial terms of the moving base and the chain's velocity-squared terms.
-    let s23 = sin(q.y - q.z);
+    let s23 = angle_sub(t2, t3).x;
     f.x += -mtot * a0x + b2 * s2 * w2 * w2 + m3 * a3 * s3 * w3 * w3;
     f.y += -b2 * (c2 * a0x - s2 * a0y) - m3 * l2 * a3 * s23 * w3 * w3;
     f.z += -m3 * a3 * (c3 * a0x - s3 * a0y) + m3 * l2 * a3 * s23 * w2 * w2;
 
-    let qdd = solve_spd3(mass_matrix(q), f);
+    let qdd = solve_spd3(mass_matrix(t2, t3), f);
 
     // World-frame accelerations of the three CGs.
     let d1 = qdd.x;

@@ -1,27 +1,26 @@
 // Mirror of src/model/rails.rs: rail attachment geometry and rail forces.
 
-// l (cos th - 1) as -2 l sin^2(th/2): no cancellation near th = 0.
-fn chord_drop(l: f32, th: f32) -> f32 {
-    let s = sin(th * 0.5);
-    return -(l + l) * s * s;
+// l (cos th - 1) as -l sin^2 th / (1 + cos th): no cancellation near th = 0.
+fn chord_drop(l: f32, a: vec2<f32>) -> f32 {
+    return -l * a.x * a.x / (1.0 + a.y);
 }
 
-fn moment_arm_upper(th: f32) -> f32 {
-    let e1 = p.e1_m * cos(th);
-    let lf = p.l_f_m * sin(th);
+fn moment_arm_upper(a: vec2<f32>) -> f32 {
+    let e1 = p.e1_m * a.y;
+    let lf = p.l_f_m * a.x;
     return select(e1 - lf, e1 + lf, p.d1_mode == D1_MODE_PAPER);
 }
 
-fn moment_arm_lower(th: f32) -> f32 {
-    return p.e2_m * cos(th) + p.l_f_m * sin(th);
+fn moment_arm_lower(a: vec2<f32>) -> f32 {
+    return p.e2_m * a.y + p.l_f_m * a.x;
 }
 
-fn upper_rail_deflection(x: f32, th: f32, gap: f32) -> f32 {
-    return x + p.e1_m * sin(th) + chord_drop(p.l_f_m, th) - gap;
+fn upper_rail_deflection(x: f32, a: vec2<f32>, gap: f32) -> f32 {
+    return x + p.e1_m * a.x + chord_drop(p.l_f_m, a) - gap;
 }
 
-fn lower_rail_deflection(x: f32, x_cl: f32, th: f32) -> f32 {
-    return x - x_cl - p.e2_m * sin(th) + chord_drop(p.l_f_m, th);
+fn lower_rail_deflection(x: f32, x_cl: f32, a: vec2<f32>) -> f32 {
+    return x - x_cl - p.e2_m * a.x + chord_drop(p.l_f_m, a);
 }
 
 fn upper_rail_gap() -> f32 {

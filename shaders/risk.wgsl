@@ -44,18 +44,24 @@ fn criterion_value(o: Outputs, index: u32) -> f32 {
     }
 }
 
-// Unrolled over the four slots (no loop against lavapipe's budget).
-fn evaluate_risk_slot(o: ptr<function, Outputs>, i: u32) {
-    let x = criterion_value(*o, p.risk_criterion[i]);
-    let r = risk_curve(p.risk_kind[i], p.risk_a[i], p.risk_b[i], x);
-    (*o).risk[i] = select(0.0, r, i < p.risk_count);
-    let over = i < p.limit_count && criterion_value(*o, p.limit_criterion[i]) > p.limit_value[i];
-    (*o).exceeds[i] = select(0u, 1u, over);
+// Each slot written with a literal index: a computed index into a local array would send the
+// whole scenario state to scratch memory on lavapipe.
+fn risk_slot(o: Outputs, slot: u32, kind: u32, crit: u32, a: f32, b: f32) -> f32 {
+    return select(0.0, risk_curve(kind, a, b, criterion_value(o, crit)), slot < p.risk_count);
+}
+
+fn limit_slot(o: Outputs, slot: u32, crit: u32, value: f32) -> u32 {
+    return select(0u, 1u, slot < p.limit_count && criterion_value(o, crit) > value);
 }
 
 fn evaluate_risks(o: ptr<function, Outputs>) {
-    evaluate_risk_slot(o, 0u);
-    evaluate_risk_slot(o, 1u);
-    evaluate_risk_slot(o, 2u);
-    evaluate_risk_slot(o, 3u);
+    let v = *o;
+    (*o).risk[0] = risk_slot(v, 0u, p.risk_kind[0], p.risk_criterion[0], p.risk_a[0], p.risk_b[0]);
+    (*o).risk[1] = risk_slot(v, 1u, p.risk_kind[1], p.risk_criterion[1], p.risk_a[1], p.risk_b[1]);
+    (*o).risk[2] = risk_slot(v, 2u, p.risk_kind[2], p.risk_criterion[2], p.risk_a[2], p.risk_b[2]);
+    (*o).risk[3] = risk_slot(v, 3u, p.risk_kind[3], p.risk_criterion[3], p.risk_a[3], p.risk_b[3]);
+    (*o).exceeds[0] = limit_slot(v, 0u, p.limit_criterion[0], p.limit_value[0]);
+    (*o).exceeds[1] = limit_slot(v, 1u, p.limit_criterion[1], p.limit_value[1]);
+    (*o).exceeds[2] = limit_slot(v, 2u, p.limit_criterion[2], p.limit_value[2]);
+    (*o).exceeds[3] = limit_slot(v, 3u, p.limit_criterion[3], p.limit_value[3]);
 }

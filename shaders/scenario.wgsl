@@ -2,6 +2,9 @@
 
 fn scenario_rhs(d: Discrete, y: State) -> Deriv {
     var r = vehicle_rhs(d, y);
+    if (d.occupant_on == 0u) {
+        return r;
+    }
     let drive = Drive(r.dy.vx, y.th, y.om, r.dy.om);
     let q = vec3<f32>(y.xi, y.th2, y.th3);
     let qd = vec3<f32>(y.vxi, y.om2, y.om3);

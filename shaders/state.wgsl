@@ -103,35 +103,36 @@ fn state_rk4(y: State, k1: State, k2: State, k3: State, k4: State, h: f32) -> St
     );
 }
 
+// `&`, not `&&`: no short-circuit branches (naga 30's SPIR-V writer mishandles calls in them).
 fn state_is_finite(y: State) -> bool {
     var ok = true;
-    ok = ok && is_finite_f32(y.x);
-    ok = ok && is_finite_f32(y.vx);
-    ok = ok && is_finite_f32(y.z);
-    ok = ok && is_finite_f32(y.vz);
-    ok = ok && is_finite_f32(y.th);
-    ok = ok && is_finite_f32(y.om);
-    ok = ok && is_finite_f32(y.xcl);
-    ok = ok && is_finite_f32(y.vcl);
-    ok = ok && is_finite_f32(y.wf);
-    ok = ok && is_finite_f32(y.wr);
-    ok = ok && is_finite_f32(y.tbf);
-    ok = ok && is_finite_f32(y.tbr);
-    ok = ok && is_finite_f32(y.uf);
-    ok = ok && is_finite_f32(y.ur);
-    ok = ok && is_finite_f32(y.e_rail_u);
-    ok = ok && is_finite_f32(y.e_rail_l);
-    ok = ok && is_finite_f32(y.e_bumper);
-    ok = ok && is_finite_f32(y.e_tyre_f);
-    ok = ok && is_finite_f32(y.e_tyre_r);
-    ok = ok && is_finite_f32(y.e_susp);
-    ok = ok && is_finite_f32(y.e_active);
-    ok = ok && is_finite_f32(y.xi);
-    ok = ok && is_finite_f32(y.th2);
-    ok = ok && is_finite_f32(y.th3);
-    ok = ok && is_finite_f32(y.vxi);
-    ok = ok && is_finite_f32(y.om2);
-    ok = ok && is_finite_f32(y.om3);
+    ok = ok & is_finite_f32(y.x);
+    ok = ok & is_finite_f32(y.vx);
+    ok = ok & is_finite_f32(y.z);
+    ok = ok & is_finite_f32(y.vz);
+    ok = ok & is_finite_f32(y.th);
+    ok = ok & is_finite_f32(y.om);
+    ok = ok & is_finite_f32(y.xcl);
+    ok = ok & is_finite_f32(y.vcl);
+    ok = ok & is_finite_f32(y.wf);
+    ok = ok & is_finite_f32(y.wr);
+    ok = ok & is_finite_f32(y.tbf);
+    ok = ok & is_finite_f32(y.tbr);
+    ok = ok & is_finite_f32(y.uf);
+    ok = ok & is_finite_f32(y.ur);
+    ok = ok & is_finite_f32(y.e_rail_u);
+    ok = ok & is_finite_f32(y.e_rail_l);
+    ok = ok & is_finite_f32(y.e_bumper);
+    ok = ok & is_finite_f32(y.e_tyre_f);
+    ok = ok & is_finite_f32(y.e_tyre_r);
+    ok = ok & is_finite_f32(y.e_susp);
+    ok = ok & is_finite_f32(y.e_active);
+    ok = ok & is_finite_f32(y.xi);
+    ok = ok & is_finite_f32(y.th2);
+    ok = ok & is_finite_f32(y.th3);
+    ok = ok & is_finite_f32(y.vxi);
+    ok = ok & is_finite_f32(y.om2);
+    ok = ok & is_finite_f32(y.om3);
     return ok;
 }
 
@@ -142,6 +143,7 @@ fn is_finite_f32(v: f32) -> bool {
 
 struct Discrete {
     crash: u32,
+    occupant_on: u32,
     rails_on: u32,
     stopped: u32,
     stop_tick: u32,
@@ -161,7 +163,7 @@ struct Discrete {
 }
 
 fn discrete_new() -> Discrete {
-    return Discrete(0u, 1u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0.0, 0.0, AbsChannel(0.0, 0.0), AbsChannel(0.0, 0.0), 0.0, 0.0, 0.0, 0.0);
+    return Discrete(0u, 0u, 1u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0.0, 0.0, AbsChannel(0.0, 0.0), AbsChannel(0.0, 0.0), 0.0, 0.0, 0.0, 0.0);
 }
 
 struct Aux {

@@ -56,24 +56,24 @@ fn vehicle_rhs(d: Discrete, y: State) -> Deriv {
     let vx = y.vx;
     let z = y.z;
     let vz = y.vz;
-    let th = y.th;
     let om = y.om;
+    let pitch = sincos(y.th);
     var dy = state_zero();
     var aux: Aux;
 
     // Front-end rails: only after contact, and until they are switched off.
     let contact = d.crash != 0u && d.rails_on != 0u;
     let crash = d.crash != 0u;
-    let du = upper_rail_deflection(x, th, upper_rail_gap());
-    let dl = lower_rail_deflection(x, y.xcl, th);
+    let du = upper_rail_deflection(x, pitch, upper_rail_gap());
+    let dl = lower_rail_deflection(x, y.xcl, pitch);
     aux.defl_upper_m = select(0.0, du, crash);
     aux.defl_lower_m = select(0.0, dl, crash);
     aux.rail_upper_n = select(0.0, upper_rail_force(aux.defl_upper_m, d.max_defl_upper_m), contact);
     aux.rail_lower_n = select(0.0, lower_rail_force(aux.defl_lower_m, d.max_defl_lower_m), contact);
     let fu = aux.rail_upper_n;
     let fl = aux.rail_lower_n;
-    let d1 = moment_arm_upper(th);
-    let d2 = moment_arm_lower(th);
+    let d1 = moment_arm_upper(pitch);
+    let d2 = moment_arm_lower(pitch);
 
     // Extendable bumper.
     let free_cl = cross_member_free(d);
@@ -81,7 +81,7 @@ fn vehicle_rhs(d: Discrete, y: State) -> Deriv {
     let damper = p.bumper_damping_nspm * vcl;
 
     // Suspension and tyre loads.
-    let fs = suspension_forces(z, vz, th, om, y.uf, y.ur);
+    let fs = suspension_forces(z, vz, pitch, om, y.uf, y.ur);
     let fsf = fs.x;
     let fsr = fs.y;
     aux.susp_front_n = fsf;

@@ -4,6 +4,7 @@
 
 use crashsweep::cpu::{self, Precision};
 use crashsweep::model::occupant::{mass_matrix, occupant_energy, occupant_rhs, Drive};
+use crashsweep::model::real::sincos;
 use crashsweep::model::risk::{
     normal_cdf, risk_curve, RISK_LOGISTIC, RISK_LOGNORMAL, RISK_WEIBULL,
 };
@@ -103,7 +104,7 @@ fn mass_matrix_is_symmetric_positive_definite_over_the_angle_range() {
     for i in -12..=12 {
         for j in -12..=12 {
             let q = Vector3::new(0.1, i as f64 * 0.25, j as f64 * 0.25);
-            let m = mass_matrix(&p, &q);
+            let m = mass_matrix(&p, sincos(q[1]), sincos(q[2]));
             assert_eq!(m, m.transpose());
             let eig = m.symmetric_eigenvalues();
             assert!(eig.iter().all(|e| *e > 0.0), "eigenvalues {eig:?} at {q:?}");

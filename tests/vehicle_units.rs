@@ -4,6 +4,7 @@ use crashsweep::model::curve::{curve_force, curve_load};
 use crashsweep::model::fuzzy::{fuzzy_output, travel_cut, upc_sample};
 use crashsweep::model::params::{Params, CURVE_POINTS, D1_MODE_PAPER};
 use crashsweep::model::rails::*;
+use crashsweep::model::real::sincos;
 use crashsweep::model::suspension::{axle_force, static_loads, suspension_forces};
 use crashsweep::model::tyre::burckhardt_mu;
 
@@ -75,18 +76,18 @@ fn moment_arms_and_deflections_follow_the_rotated_attachment_points() {
     let th: f64 = 0.2;
     let (e1, e2, lf) = (p.e1_m as f64, p.e2_m as f64, p.l_f_m as f64);
     assert!((e1 - 0.12).abs() < 1e-6 && (e2 - 0.28).abs() < 1e-6);
-    assert!((moment_arm_upper(&p, th) - (e1 * th.cos() - lf * th.sin())).abs() < 1e-12);
-    assert!((moment_arm_lower(&p, th) - (e2 * th.cos() + lf * th.sin())).abs() < 1e-12);
+    assert!((moment_arm_upper(&p, sincos(th)) - (e1 * th.cos() - lf * th.sin())).abs() < 1e-12);
+    assert!((moment_arm_lower(&p, sincos(th)) - (e2 * th.cos() + lf * th.sin())).abs() < 1e-12);
     // Upper point (lf, e1) rotated nose-down by th moves forward by e1 sin th + lf (cos th - 1).
-    let du = upper_rail_deflection(&p, 0.3, th, 0.05);
+    let du = upper_rail_deflection(&p, 0.3, sincos(th), 0.05);
     assert!((du - (0.3 + e1 * th.sin() + lf * (th.cos() - 1.0) - 0.05)).abs() < 1e-12);
-    let dl = lower_rail_deflection(&p, 0.3, 0.1, th);
+    let dl = lower_rail_deflection(&p, 0.3, 0.1, sincos(th));
     assert!((dl - (0.3 - 0.1 - e2 * th.sin() + lf * (th.cos() - 1.0))).abs() < 1e-12);
     // f32 keeps the small-angle chord drop precise (no cos - 1 cancellation).
-    let drop32 = chord_drop(1.185f32, 1e-3f32) as f64;
+    let drop32 = chord_drop(1.185f32, sincos(1e-3f32)) as f64;
     assert!((drop32 - 1.185 * ((1e-3f64).cos() - 1.0)).abs() < 1e-12);
     p.d1_mode = D1_MODE_PAPER;
-    assert!((moment_arm_upper(&p, th) - (e1 * th.cos() + lf * th.sin())).abs() < 1e-12);
+    assert!((moment_arm_upper(&p, sincos(th)) - (e1 * th.cos() + lf * th.sin())).abs() < 1e-12);
     // With the EB the upper rails start loading only after the stroke.
     let eb = paper_params(4);
     assert!((upper_rail_gap::<f64>(&eb) - 0.4).abs() < 1e-7);
@@ -170,7 +171,7 @@ fn wheel_lift_off_caps_the_suspension_force_at_the_static_load() {
     assert_eq!(axle_force(1e4f64, 0.0, 0.1, 0.0, 0.0, 3000.0), 1000.0);
     let p = paper_params(1);
     // Rear extended by 0.5 m (nose-down pitch): the rear wheel hangs, its load is zero.
-    let (_, fr) = suspension_forces(&p, 0.0f64, 0.0, 0.32, 0.0, 0.0, 0.0);
+    let (_, fr) = suspension_forces(&p, 0.0f64, 0.0, sincos(0.32), 0.0, 0.0, 0.0);
     assert_eq!(fr, p.static_load_rear_n as f64);
 }
 

@@ -1,1 +1,6 @@
+pub mod batch;
+pub mod context;
 pub mod shader;
+
+pub use batch::{GpuEngine, GpuRun, RunOptions};
+pub use context::{list_adapters, GpuContext, GpuError};

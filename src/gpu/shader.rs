@@ -6,6 +6,7 @@
 pub const SHADER_FILES: &[(&str, &str)] = &[
     ("params.wgsl", include_str!("../../shaders/params.wgsl")),
     ("outputs.wgsl", include_str!("../../shaders/outputs.wgsl")),
+    ("real.wgsl", include_str!("../../shaders/real.wgsl")),
     ("state.wgsl", include_str!("../../shaders/state.wgsl")),
     ("curve.wgsl", include_str!("../../shaders/curve.wgsl")),
     ("rails.wgsl", include_str!("../../shaders/rails.wgsl")),

@@ -65,8 +65,9 @@ pub fn upc_sample<T: Real>(p: &Params, z: T, th: T, om: T) -> (T, T) {
     let fmax = c::<T>(p.upc_force_max_n);
     let uf = clamp(u, -fmax, fmax);
     let limit = c::<T>(p.susp_travel_m);
+    let a = sincos(th);
     (
-        travel_cut(uf, front_travel(p, z, th), limit),
-        travel_cut(-uf, rear_travel(p, z, th), limit),
+        travel_cut(uf, front_travel(p, z, a), limit),
+        travel_cut(-uf, rear_travel(p, z, a), limit),
     )
 }

@@ -93,6 +93,7 @@ fn precrash_start<T: Real>(sim: &mut Sim<T>, p: &Params) {
     sim.y[WF] = omega;
     sim.y[WR] = omega;
     sim.d = Discrete::new();
+    sim.d.occupant_on = is_final_iteration(sim, p);
     sim.cr = Criteria::new();
     sim.out = bytemuck::Zeroable::zeroed();
     sim.out.steps = steps;
@@ -152,7 +153,7 @@ fn controllers_sample<T: Real>(sim: &mut Sim<T>, p: &Params) {
     let y = &sim.y;
     let d = &mut sim.d;
     if p.abs_on != 0 && p.abs_model == ABS_MODEL_SLIP {
-        let (fsf, fsr) = suspension_forces(p, y[Z], y[VZ], y[TH], y[OM], y[UF], y[UR]);
+        let (fsf, fsr) = suspension_forces(p, y[Z], y[VZ], sincos(y[TH]), y[OM], y[UF], y[UR]);
         if axle_regime(p, d, true) == AXLE_WHEEL {
             let nf = c::<T>(p.static_load_front_n) - fsf;
             d.abs_front = abs_sample(
@@ -183,17 +184,21 @@ fn controllers_sample<T: Real>(sim: &mut Sim<T>, p: &Params) {
     }
 }
 
-/// One classical RK4 step of length h; also returns the observables at the step's start (the
-/// first stage), so observing costs no extra right-hand-side call.
+/// The last three stages of a classical RK4 step of length h, given the first, k1, whose
+/// observables the caller has already used: observing costs no extra right-hand-side call.
 #[inline]
-pub fn rk4_step<T: Real>(p: &Params, d: &Discrete<T>, y: &State<T>, h: T) -> (State<T>, Aux<T>) {
+pub fn rk4_rest<T: Real>(
+    p: &Params,
+    d: &Discrete<T>,
+    y: &State<T>,
+    k1: &State<T>,
+    h: T,
+) -> State<T> {
     let half = h * c(0.5);
-    let (k1, aux) = scenario_rhs(p, d, y);
     let (k2, _) = scenario_rhs(p, d, &(y + k1 * half));
     let (k3, _) = scenario_rhs(p, d, &(y + k2 * half));
     let (k4, _) = scenario_rhs(p, d, &(y + k3 * h));
-    let y_new = y + (k1 + (k2 + k3) * c::<T>(2.0) + k4) * (h / c(6.0));
-    (y_new, aux)
+    y + (k1 + (k2 + k3) * c::<T>(2.0) + k4) * (h / c(6.0))
 }
 
 fn step_ticks<T: Real>(sim: &Sim<T>, p: &Params) -> u32 {
@@ -324,8 +329,9 @@ fn after_step<T: Real>(sim: &mut Sim<T>, p: &Params, t_before: T, vx_before: T) 
             let frac = vx_before / (vx_before - y[VX]);
             o.t_zero_velocity_s = (t_before + (t - t_before) * frac).to_f32();
         }
-        let du = upper_rail_deflection(p, y[X], y[TH], upper_rail_gap(p));
-        let dl = lower_rail_deflection(p, y[X], y[XCL], y[TH]);
+        let pitch = sincos(y[TH]);
+        let du = upper_rail_deflection(p, y[X], pitch, upper_rail_gap(p));
+        let dl = lower_rail_deflection(p, y[X], y[XCL], pitch);
         d.max_defl_upper_m = max(d.max_defl_upper_m, du);
         d.max_defl_lower_m = max(d.max_defl_lower_m, dl);
         if d.rails_on && d.stopped {
@@ -432,13 +438,9 @@ pub fn sim_advance<T: Real, R: Recorder<T>>(
     rec: &mut R,
 ) -> bool {
     let mut taken = 0;
-    while taken < max_steps && sim.phase != PHASE_DONE {
+    while taken < max_steps && sim.phase != PHASE_DONE && sim.tick < p.total_ticks {
         if sim.phase == PHASE_PRECRASH && sim.tick == p.precrash_ticks {
             precrash_end(sim, p);
-            continue;
-        }
-        if sim.tick >= p.total_ticks {
-            finish(sim, p, rec);
             continue;
         }
         if sim.tick.is_multiple_of(p.controller_ticks) {
@@ -447,14 +449,18 @@ pub fn sim_advance<T: Real, R: Recorder<T>>(
         let n = step_ticks(sim, p);
         let t = time_at::<T>(p, sim.tick);
         let h = T::of_u32(n) * c::<T>(p.tick_s);
-        let (y_new, aux) = rk4_step(p, &sim.d, &sim.y, h);
+        let (k1, aux) = scenario_rhs(p, &sim.d, &sim.y);
         observe(sim, p, t, &aux, rec);
+        let y_new = rk4_rest(p, &sim.d, &sim.y, &k1, h);
         let vx_before = sim.y[VX];
         sim.y = y_new;
         sim.tick += n;
         sim.out.steps += 1;
         taken += 1;
         after_step(sim, p, t, vx_before);
+    }
+    if sim.phase != PHASE_DONE && sim.tick >= p.total_ticks {
+        finish(sim, p, rec);
     }
     sim.phase == PHASE_DONE
 }

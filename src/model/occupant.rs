@@ -50,11 +50,19 @@ impl<T: Real> Deflection<T> {
     }
 }
 
-/// Pelvis carried round the vehicle CG by pitch: p(θ) = l1 (sin β − sin(β − θ)).
+/// Angles of the body-fixed points, as (sin, cos).
 #[inline]
-pub fn pelvis_pitch_travel<T: Real>(p: &Params, th: T) -> (T, T) {
-    let (l1, beta) = (c::<T>(p.occ_l1_m), c::<T>(p.occ_beta_rad));
-    (l1 * (sin(beta) - sin(beta - th)), l1 * cos(beta - th))
+fn point_angle<T: Real>(s: f32, co: f32) -> SinCos<T> {
+    SinCos { s: c(s), c: c(co) }
+}
+
+/// Pelvis carried round the vehicle CG by pitch: p(θ) = l1 (sin β − sin(β − θ)), and dp/dθ.
+#[inline]
+pub fn pelvis_pitch_travel<T: Real>(p: &Params, pitch: SinCos<T>) -> (T, T) {
+    let l1 = c::<T>(p.occ_l1_m);
+    let beta = point_angle::<T>(p.occ_sin_beta, p.occ_cos_beta);
+    let bt = angle_sub(beta, pitch);
+    (l1 * (beta.s - bt.s), l1 * bt.c)
 }
 
 /// Whether the printed Eq. 15 is selected: its deflections omit the pelvis pitch term.
@@ -77,36 +85,47 @@ pub fn lap_deflection<T: Real>(q: &Vector3<T>) -> Deflection<T> {
 
 /// δ2 = ξ + p(θ) + l4 sin θ2 − l5 (sin γ − sin(γ − θ)): shoulder belt contact against the D-ring.
 #[inline]
-pub fn shoulder_deflection<T: Real>(p: &Params, th: T, q: &Vector3<T>) -> Deflection<T> {
-    let (pp, dpp) = pelvis_pitch_travel(p, th);
+pub fn shoulder_deflection<T: Real>(
+    p: &Params,
+    pitch: SinCos<T>,
+    q: &Vector3<T>,
+    t2: SinCos<T>,
+) -> Deflection<T> {
+    let (pp, dpp) = pelvis_pitch_travel(p, pitch);
     let keep = select(T::one(), T::zero(), paper_restraints(p));
-    let (l4, l5, gamma) = (
-        c::<T>(p.occ_l4_m),
-        c::<T>(p.occ_l5_m),
-        c::<T>(p.occ_gamma_rad),
-    );
+    let (l4, l5) = (c::<T>(p.occ_l4_m), c::<T>(p.occ_l5_m));
+    let gamma = point_angle::<T>(p.occ_sin_gamma, p.occ_cos_gamma);
+    let gt = angle_sub(gamma, pitch);
     Deflection {
-        delta: q[0] + keep * pp + l4 * sin(q[1]) - l5 * (sin(gamma) - sin(gamma - th)),
+        delta: q[0] + keep * pp + l4 * t2.s - l5 * (gamma.s - gt.s),
         d_xi: T::one(),
-        d_th2: l4 * cos(q[1]),
+        d_th2: l4 * t2.c,
         d_th3: T::zero(),
-        d_th: keep * dpp - l5 * cos(gamma - th),
+        d_th: keep * dpp - l5 * gt.c,
     }
 }
 
 /// δ3 = ξ + p(θ) + l2 sin θ2 + (l3/2) sin θ3 − l6 (sin(ε + θ) − sin ε): head against the airbag.
 #[inline]
-pub fn airbag_deflection<T: Real>(p: &Params, th: T, q: &Vector3<T>) -> Deflection<T> {
-    let (pp, dpp) = pelvis_pitch_travel(p, th);
+pub fn airbag_deflection<T: Real>(
+    p: &Params,
+    pitch: SinCos<T>,
+    q: &Vector3<T>,
+    t2: SinCos<T>,
+    t3: SinCos<T>,
+) -> Deflection<T> {
+    let (pp, dpp) = pelvis_pitch_travel(p, pitch);
     let keep = select(T::one(), T::zero(), paper_restraints(p));
     let (l2, a3) = (c::<T>(p.occ_l2_m), c::<T>(p.occ_l3_m) * c(0.5));
-    let (l6, eps) = (c::<T>(p.occ_l6_m), c::<T>(p.occ_eps_rad));
+    let l6 = c::<T>(p.occ_l6_m);
+    let eps = point_angle::<T>(p.occ_sin_eps, p.occ_cos_eps);
+    let et = angle_add(eps, pitch);
     Deflection {
-        delta: q[0] + keep * pp + l2 * sin(q[1]) + a3 * sin(q[2]) - l6 * (sin(eps + th) - sin(eps)),
+        delta: q[0] + keep * pp + l2 * t2.s + a3 * t3.s - l6 * (et.s - eps.s),
         d_xi: T::one(),
-        d_th2: l2 * cos(q[1]),
-        d_th3: a3 * cos(q[2]),
-        d_th: keep * dpp - l6 * cos(eps + th),
+        d_th2: l2 * t2.c,
+        d_th3: a3 * t3.c,
+        d_th: keep * dpp - l6 * et.c,
     }
 }
 
@@ -141,7 +160,7 @@ pub fn restraint_force<T: Real>(
 }
 
 /// M(q): symmetric positive definite for any angles (it is a kinetic energy's Hessian).
-pub fn mass_matrix<T: Real>(p: &Params, q: &Vector3<T>) -> Matrix3<T> {
+pub fn mass_matrix<T: Real>(p: &Params, t2: SinCos<T>, t3: SinCos<T>) -> Matrix3<T> {
     let (m1, m2, m3) = (
         c::<T>(p.occ_m1_kg),
         c::<T>(p.occ_m2_kg),
@@ -154,10 +173,10 @@ pub fn mass_matrix<T: Real>(p: &Params, q: &Vector3<T>) -> Matrix3<T> {
     );
     let b2 = m2 * a2 + m3 * l2;
     let m11 = m1 + m2 + m3;
-    let m12 = b2 * cos(q[1]);
-    let m13 = m3 * a3 * cos(q[2]);
+    let m12 = b2 * t2.c;
+    let m13 = m3 * a3 * t3.c;
     let m22 = m2 * a2 * a2 + m3 * l2 * l2 + c::<T>(p.occ_i2_kgm2);
-    let m23 = m3 * l2 * a3 * cos(q[1] - q[2]);
+    let m23 = m3 * l2 * a3 * angle_sub(t2, t3).c;
     let m33 = m3 * a3 * a3 + c::<T>(p.occ_i3_kgm2);
     Matrix3::new(m11, m12, m13, m12, m22, m23, m13, m23, m33)
 }
@@ -172,19 +191,22 @@ pub fn occupant_rhs<T: Real>(
 ) -> (Vector3<T>, OccupantAux<T>) {
     let (m2, m3) = (c::<T>(p.occ_m2_kg), c::<T>(p.occ_m3_kg));
     let mtot = c::<T>(p.occ_m1_kg) + m2 + m3;
-    let (l1, beta) = (c::<T>(p.occ_l1_m), c::<T>(p.occ_beta_rad));
+    let l1 = c::<T>(p.occ_l1_m);
     let (l2, a2, a3) = (
         c::<T>(p.occ_l2_m),
         c::<T>(p.occ_l2_m) * c(0.5),
         c::<T>(p.occ_l3_m) * c(0.5),
     );
     let b2 = m2 * a2 + m3 * l2;
-    let (s2, c2, s3, c3) = (sin(q[1]), cos(q[1]), sin(q[2]), cos(q[2]));
+    let pitch = sincos(dr.th);
+    let (t2, t3) = (sincos(q[1]), sincos(q[2]));
+    let (s2, c2, s3, c3) = (t2.s, t2.c, t3.s, t3.c);
     let (w2, w3) = (qd[1], qd[2]);
     let g = c::<T>(p.gravity_mps2);
 
     // Acceleration of the pelvis point carried by the body (x and pitch prescribed).
-    let (sb, cb) = (sin(beta - dr.th), cos(beta - dr.th));
+    let bt = angle_sub(point_angle::<T>(p.occ_sin_beta, p.occ_cos_beta), pitch);
+    let (sb, cb) = (bt.s, bt.c);
     let a0x = dr.acc_x + l1 * (cb * dr.th_acc + sb * dr.om * dr.om);
     let a0y = l1 * (sb * dr.th_acc - cb * dr.om * dr.om);
 
@@ -206,7 +228,7 @@ pub fn occupant_rhs<T: Real>(
         &lap,
         lap.rate(qd, dr.om),
     );
-    let sh = shoulder_deflection(p, dr.th, q);
+    let sh = shoulder_deflection(p, pitch, q, t2);
     aux.shoulder_belt_n = restraint_force(
         p,
         p.shoulder_k_npm,
@@ -215,7 +237,7 @@ pub fn occupant_rhs<T: Real>(
         &sh,
         sh.rate(qd, dr.om),
     );
-    let ab = airbag_deflection(p, dr.th, q);
+    let ab = airbag_deflection(p, pitch, q, t2, t3);
     let ab_force = restraint_force(
         p,
         p.airbag_k_npm,
@@ -254,12 +276,12 @@ pub fn occupant_rhs<T: Real>(
     f[2] += aux.head_restraint_nm;
 
     // Inertial terms of the moving base and the velocity-squared terms of the chain.
-    let s23 = sin(q[1] - q[2]);
+    let s23 = angle_sub(t2, t3).s;
     f[0] += -mtot * a0x + b2 * s2 * w2 * w2 + m3 * a3 * s3 * w3 * w3;
     f[1] += -b2 * (c2 * a0x - s2 * a0y) - m3 * l2 * a3 * s23 * w3 * w3;
     f[2] += -m3 * a3 * (c3 * a0x - s3 * a0y) + m3 * l2 * a3 * s23 * w2 * w2;
 
-    let mm = mass_matrix(p, q);
+    let mm = mass_matrix(p, t2, t3);
     let nan = T::zero() / T::zero();
     let qdd = mm
         .cholesky()
@@ -297,16 +319,20 @@ pub fn occupant_energy<T: Real>(
         c::<T>(p.occ_m2_kg),
         c::<T>(p.occ_m3_kg),
     );
-    let (l1, beta) = (c::<T>(p.occ_l1_m), c::<T>(p.occ_beta_rad));
+    let l1 = c::<T>(p.occ_l1_m);
     let (l2, a2, a3) = (
         c::<T>(p.occ_l2_m),
         c::<T>(p.occ_l2_m) * c(0.5),
         c::<T>(p.occ_l3_m) * c(0.5),
     );
     let half = c::<T>(0.5);
-    let (s2, c2, s3, c3) = (sin(q[1]), cos(q[1]), sin(q[2]), cos(q[2]));
-    let vx1 = qd[0] + l1 * cos(beta - th) * om;
-    let vy1 = l1 * sin(beta - th) * om;
+    let pitch = sincos(th);
+    let (t2, t3) = (sincos(q[1]), sincos(q[2]));
+    let (s2, c2, s3, c3) = (t2.s, t2.c, t3.s, t3.c);
+    let beta = point_angle::<T>(p.occ_sin_beta, p.occ_cos_beta);
+    let bt = angle_sub(beta, pitch);
+    let vx1 = qd[0] + l1 * bt.c * om;
+    let vy1 = l1 * bt.s * om;
     let vx2 = vx1 + a2 * c2 * qd[1];
     let vy2 = vy1 - a2 * s2 * qd[1];
     let vx3 = vx1 + l2 * c2 * qd[1] + a3 * c3 * qd[2];
@@ -318,7 +344,7 @@ pub fn occupant_energy<T: Real>(
             + c::<T>(p.occ_i1_kgm2) * om * om
             + c::<T>(p.occ_i2_kgm2) * qd[1] * qd[1]
             + c::<T>(p.occ_i3_kgm2) * qd[2] * qd[2]);
-    let y1 = l1 * (cos(beta - th) - cos(beta));
+    let y1 = l1 * (bt.c - beta.c);
     let y2 = y1 + a2 * c2;
     let y3 = y1 + l2 * c2 + a3 * c3;
     let spring = |k: f32, pen: T| select(T::zero(), half * c::<T>(k) * pen * pen, pen > T::zero());
@@ -333,7 +359,7 @@ pub fn occupant_energy<T: Real>(
     let airbag = restraint(
         p.airbag_k_npm,
         p.airbag_slack_m,
-        airbag_deflection(p, th, q),
+        airbag_deflection(p, pitch, q, t2, t3),
     );
     let potential = c::<T>(p.gravity_mps2) * (m1 * y1 + m2 * y2 + m3 * y3)
         + half * c::<T>(p.hip_k_nmprad) * (q[1] - th) * (q[1] - th)
@@ -342,7 +368,7 @@ pub fn occupant_energy<T: Real>(
         + restraint(
             p.shoulder_k_npm,
             p.shoulder_slack_m,
-            shoulder_deflection(p, th, q),
+            shoulder_deflection(p, pitch, q, t2),
         )
         + select(T::zero(), airbag, airbag_on)
         + spring(p.pan_k_npm, -q[0])

@@ -1,41 +1,42 @@
 //! Front-end rails: attachment geometry (paper Eqs. 5–6, Eq. 5 corrected) and rail forces.
+//! Angles arrive as (sin θ, cos θ), computed once per right-hand side.
 
 use super::curve::curve_force;
 use super::params::{Params, D1_MODE_PAPER};
 use super::real::*;
 
-/// l (cosθ − 1) written as −2 l sin²(θ/2): no cancellation near θ = 0, which matters in f32.
+/// l (cosθ − 1) written as −l sin²θ / (1 + cosθ): no cancellation near θ = 0, which matters
+/// in f32.
 #[inline]
-pub fn chord_drop<T: Real>(l: T, th: T) -> T {
-    let s = sin(th * c(0.5));
-    -(l + l) * s * s
+pub fn chord_drop<T: Real>(l: T, a: SinCos<T>) -> T {
+    -l * a.s * a.s / (T::one() + a.c)
 }
 
 /// Vertical offset d1 of the upper rail force from the CG. The consistent form has −l_f sinθ
 /// (the paper's Eq. 5 prints +, kept as `d1_mode = "paper"`).
 #[inline]
-pub fn moment_arm_upper<T: Real>(p: &Params, th: T) -> T {
-    let e1 = c::<T>(p.e1_m) * cos(th);
-    let lf = c::<T>(p.l_f_m) * sin(th);
+pub fn moment_arm_upper<T: Real>(p: &Params, a: SinCos<T>) -> T {
+    let e1 = c::<T>(p.e1_m) * a.c;
+    let lf = c::<T>(p.l_f_m) * a.s;
     select(e1 - lf, e1 + lf, p.d1_mode == D1_MODE_PAPER)
 }
 
 /// Vertical offset d2 of the lower rail force from the CG (paper Eq. 6).
 #[inline]
-pub fn moment_arm_lower<T: Real>(p: &Params, th: T) -> T {
-    c::<T>(p.e2_m) * cos(th) + c::<T>(p.l_f_m) * sin(th)
+pub fn moment_arm_lower<T: Real>(p: &Params, a: SinCos<T>) -> T {
+    c::<T>(p.e2_m) * a.c + c::<T>(p.l_f_m) * a.s
 }
 
 /// δ_u: the upper attachment point (l_f, +e1) rotated with θ, minus the gap to the barrier.
 #[inline]
-pub fn upper_rail_deflection<T: Real>(p: &Params, x: T, th: T, gap: T) -> T {
-    x + c::<T>(p.e1_m) * sin(th) + chord_drop(c(p.l_f_m), th) - gap
+pub fn upper_rail_deflection<T: Real>(p: &Params, x: T, a: SinCos<T>, gap: T) -> T {
+    x + c::<T>(p.e1_m) * a.s + chord_drop(c(p.l_f_m), a) - gap
 }
 
 /// δ_l: the lower attachment point (l_f, −e2) rotated with θ, against the lower cross member.
 #[inline]
-pub fn lower_rail_deflection<T: Real>(p: &Params, x: T, x_cl: T, th: T) -> T {
-    x - x_cl - c::<T>(p.e2_m) * sin(th) + chord_drop(c(p.l_f_m), th)
+pub fn lower_rail_deflection<T: Real>(p: &Params, x: T, x_cl: T, a: SinCos<T>) -> T {
+    x - x_cl - c::<T>(p.e2_m) * a.s + chord_drop(c(p.l_f_m), a)
 }
 
 /// Gap the upper rails close before they load: the bumper stroke comes first with the EB.

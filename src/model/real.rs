@@ -122,3 +122,37 @@ pub fn sign<T: Real>(x: T) -> T {
         T::zero()
     }
 }
+
+/// sin and cos of one angle, computed once and shared: trigonometry dominates the right-hand
+/// side's cost, on lavapipe most of all. (WGSL: a vec2, x = sin, y = cos.)
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SinCos<T> {
+    pub s: T,
+    pub c: T,
+}
+
+#[inline(always)]
+pub fn sincos<T: Real>(th: T) -> SinCos<T> {
+    SinCos {
+        s: sin(th),
+        c: cos(th),
+    }
+}
+
+/// sin and cos of (a − b) from those of a and b.
+#[inline(always)]
+pub fn angle_sub<T: Real>(a: SinCos<T>, b: SinCos<T>) -> SinCos<T> {
+    SinCos {
+        s: a.s * b.c - a.c * b.s,
+        c: a.c * b.c + a.s * b.s,
+    }
+}
+
+/// sin and cos of (a + b) from those of a and b.
+#[inline(always)]
+pub fn angle_add<T: Real>(a: SinCos<T>, b: SinCos<T>) -> SinCos<T> {
+    SinCos {
+        s: a.s * b.c + a.c * b.s,
+        c: a.c * b.c - a.s * b.s,
+    }
+}

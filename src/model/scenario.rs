@@ -11,6 +11,9 @@ use nalgebra::Vector3;
 /// θ̈ of the same stage and does not act back.
 pub fn scenario_rhs<T: Real>(p: &Params, d: &Discrete<T>, y: &State<T>) -> (State<T>, Aux<T>) {
     let (mut dy, mut aux) = vehicle_rhs(p, d, y);
+    if !d.occupant_on {
+        return (dy, aux);
+    }
     let drive = Drive {
         acc_x: dy[VX],
         th: y[TH],

@@ -43,6 +43,9 @@ pub type State<T> = SVector<T, NS>;
 pub struct Discrete<T> {
     /// t ≥ 0: rails and bumper exist.
     pub crash: bool,
+    /// The occupant is integrated: in the final pre-crash iteration and after. The solve's
+    /// earlier iterations need only the vehicle (one-way coupling), at half the cost.
+    pub occupant_on: bool,
     pub rails_on: bool,
     /// ẋ has reached 0 (end of compression).
     pub stopped: bool,
@@ -69,6 +72,7 @@ impl<T: nalgebra::RealField + Copy> Discrete<T> {
     pub fn new() -> Self {
         Self {
             crash: false,
+            occupant_on: false,
             rails_on: true,
             stopped: false,
             stop_tick: 0,

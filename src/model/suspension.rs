@@ -15,14 +15,14 @@ pub fn static_loads(mass_kg: f64, gravity_mps2: f64, l_f_m: f64, l_r_m: f64) -> 
 
 /// Front suspension extension z − l_f sinθ (positive: body above its static height).
 #[inline]
-pub fn front_travel<T: Real>(p: &Params, z: T, th: T) -> T {
-    z - c::<T>(p.l_f_m) * sin(th)
+pub fn front_travel<T: Real>(p: &Params, z: T, a: SinCos<T>) -> T {
+    z - c::<T>(p.l_f_m) * a.s
 }
 
 /// Rear suspension extension z + l_r sinθ.
 #[inline]
-pub fn rear_travel<T: Real>(p: &Params, z: T, th: T) -> T {
-    z + c::<T>(p.l_r_m) * sin(th)
+pub fn rear_travel<T: Real>(p: &Params, z: T, a: SinCos<T>) -> T {
+    z + c::<T>(p.l_r_m) * a.s
 }
 
 /// Spring/damper/actuator force of one axle, positive in tension, capped at the static load
@@ -34,12 +34,20 @@ pub fn axle_force<T: Real>(k: T, cd: T, travel: T, travel_rate: T, u: T, static_
 
 /// (F_Sf, F_Sr) of paper Eqs. 9–10 with lift-off.
 #[inline]
-pub fn suspension_forces<T: Real>(p: &Params, z: T, vz: T, th: T, om: T, uf: T, ur: T) -> (T, T) {
-    let cth = cos(th);
+pub fn suspension_forces<T: Real>(
+    p: &Params,
+    z: T,
+    vz: T,
+    a: SinCos<T>,
+    om: T,
+    uf: T,
+    ur: T,
+) -> (T, T) {
+    let cth = a.c;
     let ff = axle_force(
         c(p.k_f_npm),
         c(p.c_f_nspm),
-        front_travel(p, z, th),
+        front_travel(p, z, a),
         vz - c::<T>(p.l_f_m) * om * cth,
         uf,
         c(p.static_load_front_n),
@@ -47,7 +55,7 @@ pub fn suspension_forces<T: Real>(p: &Params, z: T, vz: T, th: T, om: T, uf: T, 
     let fr = axle_force(
         c(p.k_r_npm),
         c(p.c_r_nspm),
-        rear_travel(p, z, th),
+        rear_travel(p, z, a),
         vz + c::<T>(p.l_r_m) * om * cth,
         ur,
         c(p.static_load_rear_n),

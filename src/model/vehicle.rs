@@ -96,15 +96,16 @@ pub fn kinetic_energy<T: Real>(p: &Params, d: &Discrete<T>, y: &State<T>) -> T {
 
 /// dy/dt of the vehicle and the observed quantities at (y, d).
 pub fn vehicle_rhs<T: Real>(p: &Params, d: &Discrete<T>, y: &State<T>) -> (State<T>, Aux<T>) {
-    let (x, vx, z, vz, th, om) = (y[X], y[VX], y[Z], y[VZ], y[TH], y[OM]);
+    let (x, vx, z, vz, om) = (y[X], y[VX], y[Z], y[VZ], y[OM]);
+    let pitch = sincos(y[TH]);
     let mut dy = State::<T>::zeros();
     let mut aux = Aux::<T>::default();
 
     // Front-end rails: only after contact, and until they are switched off.
     let contact = d.crash && d.rails_on;
     // Before contact x is travel since t0, so deflections mean nothing yet: report 0.
-    let du = upper_rail_deflection(p, x, th, upper_rail_gap(p));
-    let dl = lower_rail_deflection(p, x, y[XCL], th);
+    let du = upper_rail_deflection(p, x, pitch, upper_rail_gap(p));
+    let dl = lower_rail_deflection(p, x, y[XCL], pitch);
     aux.defl_upper_m = select(T::zero(), du, d.crash);
     aux.defl_lower_m = select(T::zero(), dl, d.crash);
     aux.rail_upper_n = select(
@@ -118,8 +119,8 @@ pub fn vehicle_rhs<T: Real>(p: &Params, d: &Discrete<T>, y: &State<T>) -> (State
         contact,
     );
     let (fu, fl) = (aux.rail_upper_n, aux.rail_lower_n);
-    let d1 = moment_arm_upper(p, th);
-    let d2 = moment_arm_lower(p, th);
+    let d1 = moment_arm_upper(p, pitch);
+    let d2 = moment_arm_lower(p, pitch);
 
     // Extendable bumper: the lower rails push the cross member into the damped cylinders.
     let free_cl = cross_member_free(p, d);
@@ -127,7 +128,7 @@ pub fn vehicle_rhs<T: Real>(p: &Params, d: &Discrete<T>, y: &State<T>) -> (State
     let damper = c::<T>(p.bumper_damping_nspm) * vcl;
 
     // Suspension and tyre loads.
-    let (fsf, fsr) = suspension_forces(p, z, vz, th, om, y[UF], y[UR]);
+    let (fsf, fsr) = suspension_forces(p, z, vz, pitch, om, y[UF], y[UR]);
     aux.susp_front_n = fsf;
     aux.susp_rear_n = fsr;
     aux.normal_front_n = c::<T>(p.static_load_front_n) - fsf;

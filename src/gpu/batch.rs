@@ -1,0 +1,518 @@
+//! The GPU batch engine: one invocation per scenario, the time loop split over dispatches of at
+//! most `steps_per_dispatch` RK4 steps with each scenario's `Sim` kept in a storage buffer.
+//! Pipelines and buffers are created once and reused for every batch.
+
+use super::context::{GpuContext, GpuError};
+use super::shader::{kernel_source, struct_layout, validate_wgsl};
+use crate::model::history::HISTORY_CHANNELS;
+use crate::model::{Outputs, Params};
+use std::time::Duration;
+use wgpu::util::DeviceExt;
+
+const WORKGROUP: u32 = 64;
+/// How long one submission may take before we call the device hung.
+const SUBMIT_TIMEOUT: Duration = Duration::from_secs(120);
+
+/// How a batch run is cut up and what it records.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    /// RK4 steps per dispatch. lavapipe silently ends a shader loop after 65,535 iterations of
+    /// all its loops together; about 20 loop iterations per step stay well inside it at 1,000.
+    pub steps_per_dispatch: u32,
+    /// Scenarios per batch; `None` sizes batches from the device's limits.
+    pub batch_size: Option<usize>,
+    /// Record histories of the first `record` scenarios (all in the first batch).
+    pub record: usize,
+    /// Keep every n-th output sample of those histories (1 = all, at the config's output rate).
+    pub record_every: u32,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        Self {
+            steps_per_dispatch: 1000,
+            batch_size: None,
+            record: 0,
+            record_every: 1,
+        }
+    }
+}
+
+/// Results in input order; histories as SI rows (see `model::history`).
+pub struct GpuRun {
+    pub outputs: Vec<Outputs>,
+    pub histories: Vec<Vec<[f32; HISTORY_CHANNELS]>>,
+    pub dispatches: usize,
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct Control {
+    count: u32,
+    max_steps: u32,
+    record_count: u32,
+    record_every: u32,
+    record_rows: u32,
+    pad: [u32; 3],
+}
+
+struct Buffers {
+    capacity: usize,
+    record_floats: usize,
+    params: wgpu::Buffer,
+    // Only the kernels touch the scenario states; held here for their lifetime.
+    _sims: wgpu::Buffer,
+    _rings: wgpu::Buffer,
+    outputs: wgpu::Buffer,
+    history: wgpu::Buffer,
+    unfinished: wgpu::Buffer,
+    control: wgpu::Buffer,
+    readback: wgpu::Buffer,
+    counter_readback: wgpu::Buffer,
+    history_readback: wgpu::Buffer,
+    bind_group: wgpu::BindGroup,
+}
+
+pub struct GpuEngine {
+    pub ctx: GpuContext,
+    init: wgpu::ComputePipeline,
+    advance: wgpu::ComputePipeline,
+    advance_recording: wgpu::ComputePipeline,
+    layout: wgpu::BindGroupLayout,
+    sim_bytes: u64,
+    rings_bytes: u64,
+    buffers: Option<Buffers>,
+}
+
+fn scoped<T>(
+    ctx: &GpuContext,
+    filter: wgpu::ErrorFilter,
+    f: impl FnOnce() -> T,
+) -> (T, Option<wgpu::Error>) {
+    let scope = ctx.device.push_error_scope(filter);
+    let v = f();
+    (v, pollster::block_on(scope.pop()))
+}
+
+impl GpuEngine {
+    /// Validate the shaders (naga, for a readable error), then build both pipelines.
+    pub fn new(ctx: GpuContext) -> Result<Self, GpuError> {
+        let src = kernel_source();
+        let module = validate_wgsl(&src).map_err(GpuError::Shader)?;
+        let span = |name: &str| {
+            struct_layout(&module, name)
+                .map(|(_, span)| span as u64)
+                .ok_or_else(|| GpuError::Shader(format!("no {name} struct")))
+        };
+        let (sim_bytes, rings_bytes) = (span("Sim")?, span("Rings")?);
+        let ((shader, layout, init, advance, advance_recording), err) =
+            scoped(&ctx, wgpu::ErrorFilter::Validation, || {
+                let shader = ctx
+                    .device
+                    .create_shader_module(wgpu::ShaderModuleDescriptor {
+                        label: Some("crashsweep model"),
+                        source: wgpu::ShaderSource::Wgsl(src.as_str().into()),
+                    });
+                let storage = |binding, read_only| wgpu::BindGroupLayoutEntry {
+                    binding,
+                    visibility: wgpu::ShaderStages::COMPUTE,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Storage { read_only },
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                };
+                let layout =
+                    ctx.device
+                        .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                            label: Some("crashsweep bindings"),
+                            entries: &[
+                                storage(0, true),
+                                storage(1, false),
+                                storage(2, false),
+                                storage(3, false),
+                                storage(4, false),
+                                storage(6, false),
+                                wgpu::BindGroupLayoutEntry {
+                                    binding: 5,
+                                    visibility: wgpu::ShaderStages::COMPUTE,
+                                    ty: wgpu::BindingType::Buffer {
+                                        ty: wgpu::BufferBindingType::Uniform,
+                                        has_dynamic_offset: false,
+                                        min_binding_size: None,
+                                    },
+                                    count: None,
+                                },
+                            ],
+                        });
+                let pl = ctx
+                    .device
+                    .create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                        label: Some("crashsweep"),
+                        bind_group_layouts: &[Some(&layout)],
+                        immediate_size: 0,
+                    });
+                let pipeline = |entry: &str, record: bool| {
+                    let constants = [("RECORD_HISTORY", if record { 1.0 } else { 0.0 })];
+                    ctx.device
+                        .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                            label: Some(entry),
+                            layout: Some(&pl),
+                            module: &shader,
+                            entry_point: Some(entry),
+                            compilation_options: wgpu::PipelineCompilationOptions {
+                                constants: &constants,
+                                ..Default::default()
+                            },
+                            cache: None,
+                        })
+                };
+                let init = pipeline("init", false);
+                let advance = pipeline("advance", false);
+                let advance_recording = pipeline("advance", true);
+                (shader, layout, init, advance, advance_recording)
+            });
+        drop(shader);
+        if let Some(e) = err {
+            return Err(GpuError::Shader(e.to_string()));
+        }
+        ctx.check_health()?;
+        Ok(Self {
+            ctx,
+            init,
+            advance,
+            advance_recording,
+            layout,
+            sim_bytes,
+            rings_bytes,
+            buffers: None,
+        })
+    }
+
+    pub fn adapter_name(&self) -> &str {
+        &self.ctx.summary.name
+    }
+
+    /// The largest batch the device's binding and buffer limits allow.
+    pub fn max_batch(&self) -> usize {
+        let l = &self.ctx.limits;
+        let per_binding = l.max_storage_buffer_binding_size.min(l.max_buffer_size);
+        let widest = self
+            .sim_bytes
+            .max(self.rings_bytes)
+            .max(std::mem::size_of::<Params>() as u64)
+            .max(std::mem::size_of::<Outputs>() as u64);
+        let by_memory = (per_binding / widest) as usize;
+        let by_grid = l.max_compute_workgroups_per_dimension as usize * WORKGROUP as usize;
+        by_memory.min(by_grid).max(1)
+    }
+
+    fn ensure_buffers(&mut self, capacity: usize, record_floats: usize) -> Result<(), GpuError> {
+        if let Some(b) = &self.buffers {
+            if b.capacity >= capacity && b.record_floats >= record_floats {
+                return Ok(());
+            }
+        }
+        self.buffers = None;
+        let dev = &self.ctx.device;
+        let n = capacity as u64;
+        let out_bytes = n * std::mem::size_of::<Outputs>() as u64;
+        let hist_bytes = (record_floats.max(1) * 4) as u64;
+        let storage = wgpu::BufferUsages::STORAGE
+            | wgpu::BufferUsages::COPY_DST
+            | wgpu::BufferUsages::COPY_SRC;
+        let buf = |label: &str, size: u64, usage| {
+            dev.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size,
+                usage,
+                mapped_at_creation: false,
+            })
+        };
+        let (b, err) = scoped(&self.ctx, wgpu::ErrorFilter::OutOfMemory, || {
+            let params = buf("params", n * std::mem::size_of::<Params>() as u64, storage);
+            let sims = buf("sims", n * self.sim_bytes, storage);
+            let outputs = buf("outputs", out_bytes, storage);
+            let history = buf("history", hist_bytes, storage);
+            let unfinished = buf("unfinished", 4, storage);
+            let rings = buf("criteria rings", n * self.rings_bytes, storage);
+            let control = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("control"),
+                contents: bytemuck::bytes_of(&<Control as bytemuck::Zeroable>::zeroed()),
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            });
+            let read = wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST;
+            let readback = buf("outputs readback", out_bytes, read);
+            let counter_readback = buf("counter readback", 4, read);
+            let history_readback = buf("history readback", hist_bytes, read);
+            let bind_group = dev.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("crashsweep"),
+                layout: &self.layout,
+                entries: &[
+                    wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: params.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: sims.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 2,
+                        resource: outputs.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 3,
+                        resource: history.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 4,
+                        resource: unfinished.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 5,
+                        resource: control.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 6,
+                        resource: rings.as_entire_binding(),
+                    },
+                ],
+            });
+            Buffers {
+                capacity,
+                record_floats,
+                params,
+                _sims: sims,
+                _rings: rings,
+                outputs,
+                history,
+                unfinished,
+                control,
+                readback,
+                counter_readback,
+                history_readback,
+                bind_group,
+            }
+        });
+        if let Some(e) = err {
+            return Err(GpuError::Allocation(format!("{capacity} scenarios: {e}")));
+        }
+        self.ctx.check_health()?;
+        self.buffers = Some(b);
+        Ok(())
+    }
+
+    fn submit_and_wait(&self, encoder: wgpu::CommandEncoder) -> Result<(), GpuError> {
+        let (idx, err) = scoped(&self.ctx, wgpu::ErrorFilter::Validation, || {
+            self.ctx.queue.submit([encoder.finish()])
+        });
+        if let Some(e) = err {
+            return Err(GpuError::Validation(e.to_string()));
+        }
+        self.ctx
+            .device
+            .poll(wgpu::PollType::Wait {
+                submission_index: Some(idx),
+                timeout: Some(SUBMIT_TIMEOUT),
+            })
+            .map_err(|e| GpuError::Timeout(e.to_string()))?;
+        self.ctx.check_health()
+    }
+
+    fn read(&self, buffer: &wgpu::Buffer, bytes: u64) -> Result<Vec<u8>, GpuError> {
+        let slice = buffer.slice(..bytes);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        self.ctx
+            .device
+            .poll(wgpu::PollType::Wait {
+                submission_index: None,
+                timeout: Some(SUBMIT_TIMEOUT),
+            })
+            .map_err(|e| GpuError::Timeout(e.to_string()))?;
+        rx.recv()
+            .map_err(|e| GpuError::Lost(e.to_string()))?
+            .map_err(|e| GpuError::Lost(format!("map failed: {e}")))?;
+        let data = slice
+            .get_mapped_range()
+            .map_err(|e| GpuError::Lost(format!("map failed: {e:?}")))?
+            .to_vec();
+        buffer.unmap();
+        Ok(data)
+    }
+
+    /// Integrate every scenario; `progress(done)` is called between batches.
+    pub fn run(
+        &mut self,
+        params: &[Params],
+        opts: &RunOptions,
+        progress: &mut dyn FnMut(usize),
+    ) -> Result<GpuRun, GpuError> {
+        let mut batch = opts
+            .batch_size
+            .unwrap_or(usize::MAX)
+            .min(self.max_batch())
+            .min(params.len().max(1));
+        if opts.record > batch {
+            batch = opts.record.min(self.max_batch());
+        }
+        let rows = params
+            .iter()
+            .take(opts.record)
+            .map(|p| record_rows(p, opts.record_every))
+            .max()
+            .unwrap_or(0);
+        let record_floats = opts.record * rows as usize * HISTORY_CHANNELS;
+        // A refused allocation halves the batch until it fits.
+        loop {
+            match self.ensure_buffers(batch, record_floats) {
+                Ok(()) => break,
+                Err(GpuError::Allocation(_)) if batch > opts.record.max(WORKGROUP as usize) => {
+                    batch /= 2
+                }
+                Err(e) => return Err(e),
+            }
+        }
+        let mut out = GpuRun {
+            outputs: Vec::with_capacity(params.len()),
+            histories: Vec::new(),
+            dispatches: 0,
+        };
+        for (bi, chunk) in params.chunks(batch).enumerate() {
+            let record = if bi == 0 {
+                opts.record.min(chunk.len())
+            } else {
+                0
+            };
+            let part = self.run_batch(chunk, opts, record, rows)?;
+            out.outputs.extend(part.outputs);
+            out.histories.extend(part.histories);
+            out.dispatches += part.dispatches;
+            progress(out.outputs.len());
+        }
+        Ok(out)
+    }
+
+    fn run_batch(
+        &self,
+        params: &[Params],
+        opts: &RunOptions,
+        record: usize,
+        rows: u32,
+    ) -> Result<GpuRun, GpuError> {
+        let b = self.buffers.as_ref().expect("buffers allocated");
+        let n = params.len();
+        let q = &self.ctx.queue;
+        q.write_buffer(&b.params, 0, bytemuck::cast_slice(params));
+        let control = Control {
+            count: n as u32,
+            max_steps: opts.steps_per_dispatch.max(1),
+            record_count: record as u32,
+            record_every: opts.record_every.max(1),
+            record_rows: rows,
+            pad: [0; 3],
+        };
+        q.write_buffer(&b.control, 0, bytemuck::bytes_of(&control));
+        let groups = (n as u32).div_ceil(WORKGROUP);
+        let dispatch = |enc: &mut wgpu::CommandEncoder, pipeline: &wgpu::ComputePipeline| {
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: None,
+                timestamp_writes: None,
+            });
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(0, &b.bind_group, &[]);
+            pass.dispatch_workgroups(groups, 1, 1);
+        };
+        let mut enc = self.ctx.device.create_command_encoder(&Default::default());
+        dispatch(&mut enc, &self.init);
+        self.submit_and_wait(enc)?;
+        // Enough dispatches for the longest possible schedule, then it is a bug, not a wait.
+        let bound = params.iter().map(max_steps).max().unwrap_or(0);
+        let max_dispatches = (bound / control.max_steps as u64 + 2) as usize;
+        let mut dispatches = 0;
+        loop {
+            if dispatches > max_dispatches {
+                return Err(GpuError::Unfinished(format!(
+                    "scenarios still running after {dispatches} dispatches"
+                )));
+            }
+            let mut enc = self.ctx.device.create_command_encoder(&Default::default());
+            enc.clear_buffer(&b.unfinished, 0, None);
+            dispatch(
+                &mut enc,
+                if record > 0 {
+                    &self.advance_recording
+                } else {
+                    &self.advance
+                },
+            );
+            enc.copy_buffer_to_buffer(&b.unfinished, 0, &b.counter_readback, 0, 4);
+            self.submit_and_wait(enc)?;
+            dispatches += 1;
+            let left = u32::from_le_bytes(
+                self.read(&b.counter_readback, 4)?[..4]
+                    .try_into()
+                    .expect("4 bytes"),
+            );
+            if left == 0 {
+                break;
+            }
+        }
+        let out_bytes = (n * std::mem::size_of::<Outputs>()) as u64;
+        let hist_floats = record * rows as usize * HISTORY_CHANNELS;
+        let mut enc = self.ctx.device.create_command_encoder(&Default::default());
+        enc.copy_buffer_to_buffer(&b.outputs, 0, &b.readback, 0, out_bytes);
+        if hist_floats > 0 {
+            enc.copy_buffer_to_buffer(
+                &b.history,
+                0,
+                &b.history_readback,
+                0,
+                (hist_floats * 4) as u64,
+            );
+        }
+        self.submit_and_wait(enc)?;
+        let outputs: Vec<Outputs> =
+            bytemuck::pod_collect_to_vec(&self.read(&b.readback, out_bytes)?);
+        let mut histories = Vec::new();
+        if hist_floats > 0 {
+            let floats: Vec<f32> = bytemuck::pod_collect_to_vec(
+                &self.read(&b.history_readback, (hist_floats * 4) as u64)?,
+            );
+            for (s, p) in params.iter().enumerate().take(record) {
+                let rows_of = record_rows(p, control.record_every) as usize;
+                let base = s * rows as usize * HISTORY_CHANNELS;
+                histories.push(
+                    (0..rows_of)
+                        .map(|r| {
+                            let at = base + r * HISTORY_CHANNELS;
+                            floats[at..at + HISTORY_CHANNELS].try_into().expect("row")
+                        })
+                        .collect(),
+                );
+            }
+        }
+        Ok(GpuRun {
+            outputs,
+            histories,
+            dispatches,
+        })
+    }
+}
+
+/// History rows of one scenario: every output tick from t0 to t_end, thinned by `every`.
+pub fn record_rows(p: &Params, every: u32) -> u32 {
+    let samples = p.total_ticks / p.output_ticks + 1;
+    samples.div_ceil(every.max(1))
+}
+
+/// An upper bound of the RK4 steps a scenario can take (all solve iterations, the crash phase
+/// at the fine step throughout).
+pub fn max_steps(p: &Params) -> u64 {
+    let pre = (p.precrash_ticks / p.pre_step_ticks) as u64 * p.v0_iterations.max(1) as u64;
+    pre + (p.total_ticks - p.precrash_ticks) as u64 + 2
+}
