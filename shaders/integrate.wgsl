@@ -30,7 +30,7 @@ fn solve_iterations() -> u32 {
 }
 
 fn time_at(tick: u32) -> f32 {
-    return p.t0_s + f32(tick) * p.tick_s;
+    return (f32(tick) - f32(p.precrash_ticks)) * p.tick_s;
 }
 
 fn sim_new(sim: ptr<function, Sim>) {

@@ -4,8 +4,11 @@
 //! Layers, top-down: `model` (physics, no I/O) ← `cpu` (integrate batches) ← `io` (config, CSV)
 //! ← the `crashsweep` binary.
 
+pub mod backend;
+pub mod consistency;
 pub mod cpu;
 pub mod gpu;
 pub mod io;
 pub mod metrics;
 pub mod model;
+pub mod sweep;

@@ -1,13 +1,16 @@
 //! The `crashsweep` command line: argument parsing only; the work lives in the library.
 
-use clap::{Parser, Subcommand};
-use crashsweep::cpu::{self, Precision};
+use clap::{Args, Parser, Subcommand};
+use crashsweep::backend::{BackendChoice, BackendSpec, Runner};
+use crashsweep::consistency::compare;
+use crashsweep::cpu::Precision;
+use crashsweep::gpu::{list_adapters, RunOptions};
 use crashsweep::io::config::{load_config, LoadedConfig};
 use crashsweep::io::error::AppError;
 use crashsweep::io::output_dir::OutputDir;
 use crashsweep::io::paper_table::paper_table;
 use crashsweep::io::results::{write_case_results, CaseResult};
-use rayon::prelude::*;
+use crashsweep::sweep::verify_inputs;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -22,6 +25,41 @@ struct Cli {
     command: Command,
 }
 
+/// Where scenarios run.
+#[derive(Args, Clone)]
+struct BackendArgs {
+    /// auto (a working GPU adapter, else the CPU), cpu (the reference path) or gpu.
+    #[arg(long, default_value = "cpu")]
+    backend: BackendChoice,
+    /// Use the first adapter whose name contains this (case-insensitive); see `devices`.
+    #[arg(long)]
+    adapter: Option<String>,
+    /// CPU float type: f64 (reference) or f32 (for `verify`, the CPU path it compares against).
+    #[arg(long, default_value = "f64")]
+    precision: Precision,
+    /// RK4 steps per GPU dispatch.
+    #[arg(long, default_value_t = 1000)]
+    steps_per_dispatch: u32,
+    /// Scenarios per GPU batch (default: as many as the device's limits allow).
+    #[arg(long)]
+    batch_size: Option<usize>,
+}
+
+impl BackendArgs {
+    fn spec(&self) -> BackendSpec {
+        BackendSpec {
+            choice: self.backend,
+            adapter: self.adapter.clone(),
+            precision: self.precision,
+            gpu: RunOptions {
+                steps_per_dispatch: self.steps_per_dispatch,
+                batch_size: self.batch_size,
+                ..Default::default()
+            },
+        }
+    }
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Run the paper's six cases and compare with the paper's figures.
@@ -33,12 +71,11 @@ enum Command {
         /// Replace an existing output directory.
         #[arg(long)]
         force: bool,
-        /// CPU float type: f64 (reference) or f32.
-        #[arg(long, default_value = "f64")]
-        precision: Precision,
         /// Override a config value, e.g. --set vehicle.mass_kg=1300 (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
+        #[command(flatten)]
+        backend: BackendArgs,
     },
     /// Run one scenario of a config.
     Run {
@@ -52,32 +89,58 @@ enum Command {
         out: PathBuf,
         #[arg(long)]
         force: bool,
-        #[arg(long, default_value = "f64")]
-        precision: Precision,
+        #[command(flatten)]
+        backend: BackendArgs,
     },
+    /// List the GPU adapters wgpu sees, with the limits that matter here.
+    Devices,
+    /// Integrate N random scenarios on the CPU (--precision, f64 by default) and on the GPU and compare every metric.
+    Verify {
+        #[arg(long, default_value_t = 1000)]
+        n: usize,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        #[arg(long, default_value = "configs/paper.toml")]
+        config: PathBuf,
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+        #[command(flatten)]
+        backend: BackendArgs,
+    },
+}
+
+fn open_runner(args: &BackendArgs) -> Result<Runner, AppError> {
+    let (runner, notice) =
+        Runner::open(&args.spec()).map_err(|e| AppError::Runtime(e.to_string()))?;
+    if let Some(n) = notice {
+        eprintln!("{n}");
+    }
+    eprintln!("backend: {}", runner.describe());
+    Ok(runner)
 }
 
 fn run_cases(
     cfg: &LoadedConfig,
     ids: &[u32],
-    precision: Precision,
+    args: &BackendArgs,
 ) -> Result<Vec<CaseResult>, AppError> {
     let params = ids
         .iter()
         .map(|&id| cfg.resolve(id))
         .collect::<Result<Vec<_>, _>>()?;
+    let mut runner = open_runner(args)?;
+    let result = runner
+        .run(&params, params.len(), &mut |_| {})
+        .map_err(|e| AppError::Runtime(e.to_string()))?;
     Ok(ids
-        .par_iter()
-        .zip(params.par_iter())
-        .map(|(&id, p)| {
-            let (outputs, history) = cpu::run_with_history(p, precision);
-            let name = cfg.case(id).map(|c| c.name.clone()).unwrap_or_default();
-            CaseResult {
-                case_id: id,
-                name,
-                outputs,
-                history,
-            }
+        .iter()
+        .zip(result.outputs)
+        .zip(result.histories)
+        .map(|((&id, outputs), history)| CaseResult {
+            case_id: id,
+            name: cfg.case(id).map(|c| c.name.clone()).unwrap_or_default(),
+            outputs,
+            history,
         })
         .collect())
 }
@@ -101,22 +164,96 @@ fn write_and_report(
     Ok(())
 }
 
-fn main_inner() -> Result<(), AppError> {
+fn devices() -> Result<(), AppError> {
+    let adapters = list_adapters();
+    if adapters.is_empty() {
+        println!("no adapters (install a Vulkan driver, e.g. `apt-get install mesa-vulkan-drivers`; WGPU_BACKEND restricts the backends)");
+    }
+    for a in adapters {
+        println!("{}", a.name);
+        println!(
+            "  backend {}, type {}, driver {}",
+            a.backend, a.device_type, a.driver
+        );
+        println!(
+            "  max storage binding {} MiB, max buffer {} MiB, workgroups/dim {}, invocations/workgroup {}, storage buffers/stage {}, SHADER_F64 {}",
+            a.max_storage_buffer_binding_size >> 20,
+            a.max_buffer_size >> 20,
+            a.max_compute_workgroups_per_dimension,
+            a.max_compute_invocations_per_workgroup,
+            a.max_storage_buffers_per_shader_stage,
+            if a.shader_f64 { "yes" } else { "no" }
+        );
+    }
+    Ok(())
+}
+
+fn verify(n: usize, seed: u64, cfg: &LoadedConfig, args: &BackendArgs) -> Result<bool, AppError> {
+    let cases: Vec<u32> = cfg.config.cases.iter().map(|c| c.id).collect();
+    let params = verify_inputs(seed, n, &cases)
+        .iter()
+        .map(|s| s.resolve(cfg))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut gpu_args = args.clone();
+    if gpu_args.backend == BackendChoice::Cpu {
+        gpu_args.backend = BackendChoice::Gpu;
+    }
+    let mut gpu = open_runner(&gpu_args)?;
+    if !gpu.is_gpu() {
+        return Err(AppError::Runtime(
+            "verify needs a GPU adapter (none works here)".into(),
+        ));
+    }
+    let t = std::time::Instant::now();
+    let g = gpu
+        .run(&params, 0, &mut |_| {})
+        .map_err(|e| AppError::Runtime(e.to_string()))?;
+    let gpu_s = t.elapsed().as_secs_f64();
+    let mut cpu = Runner::Cpu(args.precision);
+    let t = std::time::Instant::now();
+    let c = cpu
+        .run(&params, 0, &mut |_| {})
+        .map_err(|e| AppError::Runtime(e.to_string()))?;
+    let cpu_s = t.elapsed().as_secs_f64();
+    let report = compare(&cfg.columns(), &c.outputs, &g.outputs);
+    print!("{}", report.table());
+    println!(
+        "reference {}: {:.1} s ({:.1} scenarios/s); {}: {:.1} s ({:.1} scenarios/s)",
+        cpu.describe(),
+        cpu_s,
+        n as f64 / cpu_s,
+        gpu.describe(),
+        gpu_s,
+        n as f64 / gpu_s
+    );
+    println!(
+        "{}",
+        if report.ok() {
+            "verify: PASS"
+        } else {
+            "verify: FAIL (a tolerance is broken)"
+        }
+    );
+    Ok(report.ok())
+}
+
+fn main_inner() -> Result<bool, AppError> {
     let cli = Cli::parse();
     match cli.command {
         Command::Paper {
             config,
             out,
             force,
-            precision,
             sets,
+            backend,
         } => {
             let cfg = load_config(&config, &sets)?;
             refuse_existing(&out, force)?;
             let ids: Vec<u32> = cfg.config.cases.iter().map(|c| c.id).collect();
-            let results = run_cases(&cfg, &ids, precision)?;
+            let results = run_cases(&cfg, &ids, &backend)?;
             print!("{}", paper_table(&results));
-            write_and_report(&cfg, &out, force, &results)
+            write_and_report(&cfg, &out, force, &results)?;
+            Ok(true)
         }
         Command::Run {
             config,
@@ -124,13 +261,28 @@ fn main_inner() -> Result<(), AppError> {
             sets,
             out,
             force,
-            precision,
+            backend,
         } => {
             let cfg = load_config(&config, &sets)?;
             cfg.case(case)?;
             refuse_existing(&out, force)?;
-            let results = run_cases(&cfg, &[case], precision)?;
-            write_and_report(&cfg, &out, force, &results)
+            let results = run_cases(&cfg, &[case], &backend)?;
+            write_and_report(&cfg, &out, force, &results)?;
+            Ok(true)
+        }
+        Command::Devices => devices().map(|_| true),
+        Command::Verify {
+            n,
+            seed,
+            config,
+            sets,
+            backend,
+        } => {
+            if n == 0 {
+                return Err(AppError::Refused("--n: must be at least 1".into()));
+            }
+            let cfg = load_config(&config, &sets)?;
+            verify(n, seed, &cfg, &backend)
         }
     }
 }
@@ -148,7 +300,8 @@ fn refuse_existing(out: &Path, force: bool) -> Result<(), AppError> {
 
 fn main() -> ExitCode {
     match main_inner() {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::from(1),
         Err(e) => {
             eprintln!("error: {e}");
             ExitCode::from(e.exit_code() as u8)

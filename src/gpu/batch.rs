@@ -95,10 +95,14 @@ fn scoped<T>(
 }
 
 impl GpuEngine {
-    /// Validate the shaders (naga, for a readable error), then build both pipelines.
+    /// Validate the shaders (naga, for a readable error), then build the pipelines.
     pub fn new(ctx: GpuContext) -> Result<Self, GpuError> {
-        let src = kernel_source();
-        let module = validate_wgsl(&src).map_err(GpuError::Shader)?;
+        Self::from_source(ctx, &kernel_source())
+    }
+
+    /// As `new`, from a given WGSL source (tests feed it broken shaders).
+    pub fn from_source(ctx: GpuContext, src: &str) -> Result<Self, GpuError> {
+        let module = validate_wgsl(src).map_err(GpuError::Shader)?;
         let span = |name: &str| {
             struct_layout(&module, name)
                 .map(|(_, span)| span as u64)
@@ -111,7 +115,7 @@ impl GpuEngine {
                     .device
                     .create_shader_module(wgpu::ShaderModuleDescriptor {
                         label: Some("crashsweep model"),
-                        source: wgpu::ShaderSource::Wgsl(src.as_str().into()),
+                        source: wgpu::ShaderSource::Wgsl(src.into()),
                     });
                 let storage = |binding, read_only| wgpu::BindGroupLayoutEntry {
                     binding,

@@ -57,9 +57,11 @@ pub fn solve_iterations(p: &Params) -> u32 {
     select(1, p.v0_iterations.max(1), p.abs_on != 0)
 }
 
+/// Time of a tick, counted from contact in whole ticks: exactly 0 at contact in any float type
+/// (t0 + tick · dt is not, and the sign of t decides which history rows precede contact).
 #[inline]
 pub fn time_at<T: Real>(p: &Params, tick: u32) -> T {
-    c::<T>(p.t0_s) + T::of_u32(tick) * c::<T>(p.tick_s)
+    (T::of_u32(tick) - T::of_u32(p.precrash_ticks)) * c::<T>(p.tick_s)
 }
 
 pub fn sim_new<T: Real>(p: &Params) -> Sim<T> {

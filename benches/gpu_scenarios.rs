@@ -1,0 +1,116 @@
+//! Scenarios per second of the whole model, CPU f64, CPU f32 and GPU, at N = 1,000, 10,000 and
+//! 100,000 random scenarios (MODEL.md section 7's ranges, all six cases), with `iter_custom`
+//! timing whole batches. Pipelines and buffers are built once, outside the timing.
+//!
+//! One sample is one batch of N, so N = 100,000 on a small CPU takes a while: pick the grid
+//! with CRASHSWEEP_BENCH_SIZES=1000,10000 and CRASHSWEEP_BENCH_BACKENDS=cpu-f64,cpu-f32,gpu.
+
+use crashsweep::backend::{BackendChoice, BackendSpec, Runner};
+use crashsweep::cpu::{run_batch, Precision};
+use crashsweep::io::config::load_config;
+use crashsweep::model::Params;
+use crashsweep::sweep::verify_inputs;
+use criterion::{
+    criterion_group, criterion_main, BenchmarkId, Criterion, SamplingMode, Throughput,
+};
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+fn env_list(key: &str, default: &str) -> Vec<String> {
+    std::env::var(key)
+        .unwrap_or_else(|_| default.into())
+        .split(',')
+        .map(|s| s.trim().to_string())
+        .filter(|s| !s.is_empty())
+        .collect()
+}
+
+fn scenarios(n: usize) -> Vec<Params> {
+    let cfg = load_config(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/paper.toml"),
+        &[],
+    )
+    .unwrap();
+    verify_inputs(2024, n, &[1, 2, 3, 4, 5, 6])
+        .iter()
+        .map(|s| s.resolve(&cfg).unwrap())
+        .collect()
+}
+
+fn bench(c: &mut Criterion) {
+    let sizes: Vec<usize> = env_list("CRASHSWEEP_BENCH_SIZES", "1000,10000,100000")
+        .iter()
+        .map(|s| s.parse().expect("size"))
+        .collect();
+    let backends = env_list("CRASHSWEEP_BENCH_BACKENDS", "cpu-f64,cpu-f32,gpu");
+    let spec = BackendSpec {
+        choice: BackendChoice::Gpu,
+        adapter: std::env::var("CRASHSWEEP_ADAPTER").ok(),
+        ..Default::default()
+    };
+    let mut engine = if backends.iter().any(|b| b == "gpu") {
+        match Runner::open(&spec) {
+            Ok((r, _)) => {
+                eprintln!("gpu bench: {}", r.describe());
+                Some(r)
+            }
+            Err(e) => {
+                eprintln!("SKIP gpu bench: {e}");
+                None
+            }
+        }
+    } else {
+        None
+    };
+    eprintln!("cpu bench: {} rayon threads", rayon::current_num_threads());
+    let mut g = c.benchmark_group("scenarios");
+    g.sample_size(10)
+        .sampling_mode(SamplingMode::Flat)
+        .warm_up_time(Duration::from_millis(1))
+        .measurement_time(Duration::from_secs(1));
+    for &n in &sizes {
+        let params = scenarios(n);
+        g.throughput(Throughput::Elements(n as u64));
+        for b in &backends {
+            match b.as_str() {
+                "cpu-f64" | "cpu-f32" => {
+                    let prec = if b == "cpu-f64" {
+                        Precision::F64
+                    } else {
+                        Precision::F32
+                    };
+                    g.bench_with_input(BenchmarkId::new(b.as_str(), n), &params, |bch, ps| {
+                        bch.iter_custom(|iters| {
+                            let t = Instant::now();
+                            for _ in 0..iters {
+                                std::hint::black_box(run_batch(ps, prec));
+                            }
+                            t.elapsed()
+                        })
+                    });
+                }
+                "gpu" => {
+                    if let Some(e) = engine.as_mut() {
+                        let name = e.describe();
+                        g.bench_with_input(BenchmarkId::new(name, n), &params, |bch, ps| {
+                            bch.iter_custom(|iters| {
+                                let t = Instant::now();
+                                for _ in 0..iters {
+                                    std::hint::black_box(
+                                        e.run(ps, 0, &mut |_| {}).expect("gpu run").outputs,
+                                    );
+                                }
+                                t.elapsed()
+                            })
+                        });
+                    }
+                }
+                other => panic!("unknown bench backend {other}"),
+            }
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -1,0 +1,184 @@
+//! Choosing where scenarios run: the CPU reference path (rayon) or the GPU engine (wgpu), with
+//! `auto` taking a working adapter when there is one and falling back to the CPU otherwise.
+
+use crate::cpu::history::History;
+use crate::cpu::{self, Precision};
+use crate::gpu::{GpuContext, GpuEngine, GpuError, RunOptions};
+use crate::model::history::HISTORY_CHANNELS;
+use crate::model::{Outputs, Params};
+use rayon::prelude::*;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BackendChoice {
+    Auto,
+    Cpu,
+    Gpu,
+}
+
+impl std::str::FromStr for BackendChoice {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "auto" => Ok(Self::Auto),
+            "cpu" => Ok(Self::Cpu),
+            "gpu" => Ok(Self::Gpu),
+            _ => Err(format!("unknown backend `{s}` (auto, cpu or gpu)")),
+        }
+    }
+}
+
+/// What the user asked for.
+#[derive(Debug, Clone)]
+pub struct BackendSpec {
+    pub choice: BackendChoice,
+    pub adapter: Option<String>,
+    /// Float type of the CPU path (the GPU path is f32).
+    pub precision: Precision,
+    pub gpu: RunOptions,
+}
+
+impl Default for BackendSpec {
+    fn default() -> Self {
+        Self {
+            choice: BackendChoice::Cpu,
+            adapter: None,
+            precision: Precision::F64,
+            gpu: RunOptions::default(),
+        }
+    }
+}
+
+/// Outputs in input order, and the histories asked for.
+pub struct RunResult {
+    pub outputs: Vec<Outputs>,
+    pub histories: Vec<History>,
+}
+
+pub enum Runner {
+    Cpu(Precision),
+    Gpu(Box<GpuEngine>, RunOptions),
+}
+
+impl Runner {
+    /// Open the backend; with `auto`, a GPU failure becomes a one-line notice and the CPU path.
+    pub fn open(spec: &BackendSpec) -> Result<(Self, Option<String>), GpuError> {
+        let gpu = || -> Result<Self, GpuError> {
+            let ctx = GpuContext::open(spec.adapter.as_deref())?;
+            Ok(Runner::Gpu(
+                Box::new(GpuEngine::new(ctx)?),
+                spec.gpu.clone(),
+            ))
+        };
+        match spec.choice {
+            BackendChoice::Cpu => Ok((Runner::Cpu(spec.precision), None)),
+            BackendChoice::Gpu => Ok((gpu()?, None)),
+            BackendChoice::Auto => match gpu() {
+                Ok(r) => Ok((r, None)),
+                Err(e) => Ok((
+                    Runner::Cpu(spec.precision),
+                    Some(format!(
+                        "notice: GPU path unavailable ({e}); using the CPU path"
+                    )),
+                )),
+            },
+        }
+    }
+
+    /// `cpu`/`gpu` and the adapter or precision, for manifests and reports.
+    pub fn describe(&self) -> String {
+        match self {
+            Runner::Cpu(p) => format!(
+                "cpu {} (rayon, {} threads)",
+                precision_name(*p),
+                rayon::current_num_threads()
+            ),
+            Runner::Gpu(e, _) => format!(
+                "gpu f32: {} ({}, {})",
+                e.ctx.summary.name, e.ctx.summary.backend, e.ctx.summary.device_type
+            ),
+        }
+    }
+
+    pub fn is_gpu(&self) -> bool {
+        matches!(self, Runner::Gpu(..))
+    }
+
+    /// Integrate every scenario; histories of the first `record`. `progress(done)` between batches.
+    pub fn run(
+        &mut self,
+        params: &[Params],
+        record: usize,
+        progress: &mut dyn FnMut(usize),
+    ) -> Result<RunResult, GpuError> {
+        match self {
+            Runner::Cpu(precision) => {
+                let precision = *precision;
+                let record = record.min(params.len());
+                let recorded: Vec<(Outputs, History)> = params[..record]
+                    .par_iter()
+                    .map(|p| cpu::run_with_history(p, precision))
+                    .collect();
+                let mut outputs: Vec<Outputs> = recorded.iter().map(|r| r.0).collect();
+                let mut done = record;
+                for chunk in params[record..].chunks(4096) {
+                    outputs.extend(cpu::run_batch(chunk, precision));
+                    done += chunk.len();
+                    progress(done);
+                }
+                Ok(RunResult {
+                    outputs,
+                    histories: recorded.into_iter().map(|r| r.1).collect(),
+                })
+            }
+            Runner::Gpu(engine, opts) => {
+                let opts = RunOptions {
+                    record,
+                    ..opts.clone()
+                };
+                // Scenarios that take the same branches run side by side (SIMD lanes, warps):
+                // group by control-flow class, then restore the input order. Recorded runs keep
+                // their order, since the recorded scenarios must come first.
+                let order: Vec<usize> = if record == 0 {
+                    let mut o: Vec<usize> = (0..params.len()).collect();
+                    o.sort_by_key(|&i| control_class(&params[i]));
+                    o
+                } else {
+                    (0..params.len()).collect()
+                };
+                let sorted: Vec<Params> = order.iter().map(|&i| params[i]).collect();
+                let run = engine.run(&sorted, &opts, progress)?;
+                let mut outputs = vec![bytemuck::Zeroable::zeroed(); params.len()];
+                for (k, &i) in order.iter().enumerate() {
+                    outputs[i] = run.outputs[k];
+                }
+                let histories = run
+                    .histories
+                    .into_iter()
+                    .zip(&outputs)
+                    .map(|(rows, o)| {
+                        History::from_si_rows(
+                            rows.into_iter().map(widen),
+                            o.precrash_travel_m as f64,
+                        )
+                    })
+                    .collect();
+                Ok(RunResult { outputs, histories })
+            }
+        }
+    }
+}
+
+fn widen(r: [f32; HISTORY_CHANNELS]) -> [f64; HISTORY_CHANNELS] {
+    r.map(|v| v as f64)
+}
+
+fn control_class(p: &Params) -> (u32, u32, u32, u32, u32) {
+    (p.abs_on, p.upc_on, p.eb_on, p.abs_model, p.restraint_mode)
+}
+
+pub fn precision_name(p: Precision) -> &'static str {
+    match p {
+        Precision::F32 => "f32",
+        Precision::F64 => "f64",
+    }
+}

@@ -1,0 +1,185 @@
+//! CPU-vs-GPU consistency: per metric the largest and the 99.9th-percentile relative difference
+//! (with an absolute floor near zero), boolean agreement, and exact step counts.
+
+use crate::metrics::{Column, Kind, Value};
+use crate::model::Outputs;
+
+/// The tolerance on continuous metrics, applied to the 99.9th percentile (the largest
+/// difference is reported too: a peak whose time jumps between two near-equal local maxima is a
+/// legitimate one-in-thousands outlier).
+pub const REL_TOL: f64 = 0.005;
+/// Booleans must agree in at least this fraction of scenarios.
+pub const FLAG_AGREEMENT: f64 = 0.999;
+
+/// Metrics that measure a float type's own error (the energy residual, the speed solve's
+/// remainder): each path checks them against its tolerance and the resulting `status` is
+/// compared, but their values differ by design (f64 round-off 1e-12, f32 1e-5).
+pub const PRECISION_DIAGNOSTICS: &[&str] = &["energy_residual_frac", "v0_error_mps"];
+
+/// The absolute floor of a metric: differences of values below it are taken relative to it.
+pub fn floor_for(name: &str, unit: &str) -> f64 {
+    match (name, unit) {
+        ("hic15", _) => 5.0,
+        (_, "km/h") => 0.5,
+        (_, "deg") => 0.1,
+        (_, "m") => 0.005,
+        (_, "kN") => 1.0,
+        (_, "g") => 0.5,
+        (_, "s") => 0.002,
+        (_, "deg/s^2") => 20.0,
+        (_, "rad/s^2") => 20.0,
+        (_, "rad/s") => 0.1,
+        (_, "m/s") => 0.05,
+        // 500 J: 0.35 % of the impact energy at 55 km/h; the final kinetic energy (the car
+        // rocking to rest) is that small and sensitive.
+        (_, "J") => 500.0,
+        (_, "N") => 20.0,
+        // Risks below 1 % are compared against 1 %: at most 0.005 percentage points apart.
+        (_, "probability") => 1e-2,
+        _ => 0.01,
+    }
+}
+
+#[derive(Debug, Clone)]
+pub struct MetricDiff {
+    pub name: String,
+    pub floor: f64,
+    pub max_rel: f64,
+    pub p999_rel: f64,
+    pub worst_scenario: usize,
+    pub ok: bool,
+}
+
+#[derive(Debug, Clone)]
+pub struct FlagDiff {
+    pub name: String,
+    pub agreement: f64,
+    pub ok: bool,
+}
+
+#[derive(Debug, Clone)]
+pub struct Report {
+    pub n: usize,
+    pub metrics: Vec<MetricDiff>,
+    pub flags: Vec<FlagDiff>,
+    /// Scenarios whose RK4 step counts differ (a shader loop cut short shows here).
+    pub step_mismatches: usize,
+    pub status_mismatches: usize,
+}
+
+impl Report {
+    /// Every tolerance holds. Step counts and statuses are judged like booleans (99.9 %): a
+    /// rails-off or bottoming event one step apart between f32 and f64 changes the count by a
+    /// few steps legitimately; a shader loop cut short loses thousands. Tests against the same
+    /// float type require them all equal.
+    pub fn ok(&self) -> bool {
+        let frac = |k: usize| {
+            if self.n == 0 {
+                0.0
+            } else {
+                k as f64 / self.n as f64
+            }
+        };
+        frac(self.step_mismatches) <= 1.0 - FLAG_AGREEMENT
+            && frac(self.status_mismatches) <= 1.0 - FLAG_AGREEMENT
+            && self.metrics.iter().all(|m| m.ok)
+            && self.flags.iter().all(|f| f.ok)
+    }
+
+    pub fn table(&self) -> String {
+        let mut s = format!(
+            "{:<30} {:>10} {:>12} {:>12}  {}\n",
+            "metric", "floor", "max rel", "p99.9 rel", ""
+        );
+        for m in &self.metrics {
+            s.push_str(&format!(
+                "{:<30} {:>10.3e} {:>12.3e} {:>12.3e}  {}\n",
+                m.name,
+                m.floor,
+                m.max_rel,
+                m.p999_rel,
+                if m.ok { "ok" } else { "FAIL" }
+            ));
+        }
+        for f in &self.flags {
+            s.push_str(&format!(
+                "{:<30} agreement {:>8.4}              {}\n",
+                f.name,
+                f.agreement,
+                if f.ok { "ok" } else { "FAIL" }
+            ));
+        }
+        s.push_str(&format!(
+            "{} scenarios; step counts differ in {}; status differs in {}\n",
+            self.n, self.step_mismatches, self.status_mismatches
+        ));
+        s
+    }
+}
+
+fn rel(a: Value, b: Value, floor: f64) -> f64 {
+    match (a.num(), b.num()) {
+        (Some(x), Some(y)) if x.is_finite() && y.is_finite() => {
+            (x - y).abs() / x.abs().max(y.abs()).max(floor)
+        }
+        (None, None) => 0.0,
+        _ => f64::INFINITY,
+    }
+}
+
+/// Compare `other` against `reference`, scenario by scenario.
+pub fn compare(columns: &[Column], reference: &[Outputs], other: &[Outputs]) -> Report {
+    assert_eq!(reference.len(), other.len());
+    let n = reference.len();
+    let mut metrics = Vec::new();
+    let mut flags = Vec::new();
+    for col in columns
+        .iter()
+        .filter(|c| !PRECISION_DIAGNOSTICS.contains(&c.name.as_str()))
+    {
+        match col.kind {
+            Kind::Continuous => {
+                let floor = floor_for(&col.name, col.unit);
+                let mut d: Vec<(f64, usize)> = (0..n)
+                    .map(|i| (rel(col.get(&reference[i]), col.get(&other[i]), floor), i))
+                    .collect();
+                d.sort_by(|a, b| a.0.total_cmp(&b.0));
+                let (max_rel, worst_scenario) = d.last().copied().unwrap_or((0.0, 0));
+                let k = ((n as f64 * 0.999).ceil() as usize).clamp(1, n.max(1)) - 1;
+                let p999_rel = d.get(k).map(|x| x.0).unwrap_or(0.0);
+                metrics.push(MetricDiff {
+                    name: col.name.clone(),
+                    floor,
+                    max_rel,
+                    p999_rel,
+                    worst_scenario,
+                    ok: p999_rel <= REL_TOL,
+                });
+            }
+            Kind::Flag => {
+                let agree = (0..n)
+                    .filter(|&i| col.get(&reference[i]) == col.get(&other[i]))
+                    .count();
+                let agreement = if n == 0 { 1.0 } else { agree as f64 / n as f64 };
+                flags.push(FlagDiff {
+                    name: col.name.clone(),
+                    agreement,
+                    ok: agreement >= FLAG_AGREEMENT,
+                });
+            }
+        }
+    }
+    let step_mismatches = (0..n)
+        .filter(|&i| reference[i].steps != other[i].steps)
+        .count();
+    let status_mismatches = (0..n)
+        .filter(|&i| reference[i].status != other[i].status)
+        .count();
+    Report {
+        n,
+        metrics,
+        flags,
+        step_mismatches,
+        status_mismatches,
+    }
+}

@@ -1,0 +1,20 @@
+//! Sampling plans: which scenarios a batch integrates.
+
+pub mod inputs;
+pub mod rng;
+
+pub use inputs::ScenarioInputs;
+
+/// MODEL.md section 7's default ranges, uniform, all six cases: the scenarios `verify` draws.
+pub fn verify_inputs(seed: u64, n: usize, cases: &[u32]) -> Vec<ScenarioInputs> {
+    let u = |i: usize, s: u64| rng::uniform01(seed, i as u64, s);
+    (0..n)
+        .map(|i| ScenarioInputs {
+            case: cases[i % cases.len()],
+            impact_speed_kmh: 40.0 + 24.0 * u(i, 1),
+            mass_kg: 1000.0 + 500.0 * u(i, 2),
+            cg_height_m: 0.45 + 0.15 * u(i, 3),
+            belt_total_stiffness_npm: 70_000.0 + 60_000.0 * u(i, 4),
+        })
+        .collect()
+}

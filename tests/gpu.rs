@@ -1,0 +1,201 @@
+//! The GPU path against the CPU reference, on whatever adapter wgpu finds (lavapipe in CI).
+//! Without an adapter every test prints SKIP and why; with CRASHSWEEP_REQUIRE_GPU=1 it fails.
+
+use crashsweep::backend::Runner;
+use crashsweep::consistency::{compare, floor_for};
+use crashsweep::cpu::Precision;
+use crashsweep::gpu::{GpuContext, GpuEngine, GpuError, RunOptions};
+use crashsweep::model::Params;
+use crashsweep::sweep::verify_inputs;
+use std::sync::Mutex;
+
+mod common;
+use common::*;
+
+/// One engine per test binary: pipeline creation (shader compile) is the slow part on lavapipe.
+static ENGINE: Mutex<Option<Result<GpuEngine, String>>> = Mutex::new(None);
+
+fn with_engine(test: &str, f: impl FnOnce(&mut GpuEngine)) {
+    let mut guard = ENGINE.lock().unwrap_or_else(|e| e.into_inner());
+    let slot = guard.get_or_insert_with(|| {
+        GpuContext::open(std::env::var("CRASHSWEEP_ADAPTER").ok().as_deref())
+            .and_then(GpuEngine::new)
+            .map_err(|e| e.to_string())
+    });
+    match slot {
+        Ok(engine) => {
+            eprintln!("{test}: adapter {}", engine.adapter_name());
+            f(engine)
+        }
+        Err(why) => {
+            if std::env::var("CRASHSWEEP_REQUIRE_GPU").as_deref() == Ok("1") {
+                panic!("{test}: CRASHSWEEP_REQUIRE_GPU=1 but no GPU path: {why}");
+            }
+            println!("SKIP {test}: no GPU adapter ({why})");
+        }
+    }
+}
+
+fn random_params(n: usize, seed: u64) -> Vec<Params> {
+    let cfg = paper_config(&[]);
+    verify_inputs(seed, n, &[1, 2, 3, 4, 5, 6])
+        .iter()
+        .map(|s| s.resolve(&cfg).unwrap())
+        .collect()
+}
+
+#[test]
+fn gpu_agrees_with_cpu_f32_and_f64_on_random_scenarios_of_all_six_cases() {
+    with_engine("random scenarios", |engine| {
+        let params = random_params(516, 11);
+        let gpu = engine
+            .run(&params, &RunOptions::default(), &mut |_| {})
+            .expect("gpu run");
+        let columns = paper_config(&[]).columns();
+        for precision in [Precision::F64, Precision::F32] {
+            let cpu = crashsweep::cpu::run_batch(&params, precision);
+            let report = compare(&columns, &cpu, &gpu.outputs);
+            println!("GPU vs CPU {precision:?}:\n{}", report.table());
+            assert_eq!(
+                report.step_mismatches, 0,
+                "every scenario took the CPU's step count (no loop cut short)"
+            );
+            assert!(
+                report.ok(),
+                "GPU vs CPU {precision:?} outside tolerance:\n{}",
+                report.table()
+            );
+        }
+        assert!(
+            gpu.outputs.iter().all(|o| o.status == 0),
+            "all scenarios healthy"
+        );
+    });
+}
+
+#[test]
+fn paper_cases_on_gpu_give_the_cpu_summary_and_histories() {
+    with_engine("paper cases", |engine| {
+        let cfg = paper_config(&[]);
+        let params: Vec<Params> = (1..=6).map(|c| cfg.resolve(c).unwrap()).collect();
+        let opts = RunOptions {
+            record: 6,
+            ..Default::default()
+        };
+        let mut runner = Runner::Gpu(Box::new(std::mem::replace(engine, dummy_never())), opts);
+        let gpu = runner.run(&params, 6, &mut |_| {}).expect("gpu run");
+        // Put the engine back for the other tests.
+        if let Runner::Gpu(e, _) = runner {
+            *engine = *e;
+        }
+        let mut cpu = Runner::Cpu(Precision::F64);
+        let reference = cpu.run(&params, 6, &mut |_| {}).unwrap();
+        let report = compare(&cfg.columns(), &reference.outputs, &gpu.outputs);
+        assert!(report.ok(), "paper summary:\n{}", report.table());
+        for (case, (h_gpu, h_cpu)) in gpu.histories.iter().zip(&reference.histories).enumerate() {
+            assert_eq!(
+                h_gpu.rows.len(),
+                h_cpu.rows.len(),
+                "case {}: history length",
+                case + 1
+            );
+            for (ci, (name, _)) in crashsweep::cpu::history::HISTORY_COLUMNS.iter().enumerate() {
+                // Each channel against its own scale (the largest |value| of the CPU's channel),
+                // sample by sample, at the 99.9th percentile as `verify` does: accelerations jump
+                // where a contact engages, and a contact engaging one step apart in f32 and f64
+                // differs there by a fraction of the jump, for a sample or two.
+                let scale = h_cpu
+                    .rows
+                    .iter()
+                    .map(|r| r[ci].abs())
+                    .fold(0.0, f64::max)
+                    .max(floor_for(name, ""));
+                let mut d: Vec<f64> = h_gpu
+                    .rows
+                    .iter()
+                    .zip(&h_cpu.rows)
+                    .map(|(a, b)| (a[ci] - b[ci]).abs() / scale)
+                    .collect();
+                d.sort_by(f64::total_cmp);
+                let p999 = d[(d.len() as f64 * 0.999) as usize - 1];
+                assert!(
+                    p999 < 0.005,
+                    "case {}: history {name} differs by {p999} of its scale {scale}",
+                    case + 1
+                );
+                assert_eq!(
+                    h_gpu.rows.iter().map(|r| r[0]).collect::<Vec<_>>().len(),
+                    h_cpu.rows.len()
+                );
+            }
+            let (tg, tc) = (h_gpu.column("t_s").unwrap(), h_cpu.column("t_s").unwrap());
+            assert!(
+                tg.iter().zip(&tc).all(|(a, b)| (a - b).abs() < 1e-6),
+                "same sample times"
+            );
+        }
+    });
+}
+
+/// A placeholder while a test borrows the shared engine into a `Runner`; never run.
+fn dummy_never() -> GpuEngine {
+    GpuEngine::new(GpuContext::open(None).expect("adapter already opened once")).expect("engine")
+}
+
+#[test]
+fn batch_size_and_dispatch_length_do_not_change_any_result() {
+    with_engine("batch independence", |engine| {
+        let params = random_params(96, 5);
+        let a = engine
+            .run(&params, &RunOptions::default(), &mut |_| {})
+            .unwrap();
+        let b = engine
+            .run(
+                &params,
+                &RunOptions {
+                    steps_per_dispatch: 337,
+                    batch_size: Some(40),
+                    ..Default::default()
+                },
+                &mut |_| {},
+            )
+            .unwrap();
+        assert!(
+            b.dispatches > a.dispatches,
+            "the second run really was cut differently"
+        );
+        assert_eq!(
+            a.outputs, b.outputs,
+            "bit-identical outputs for any batch size and dispatch length"
+        );
+        // A batch larger than the device allows is cut to fit.
+        let c = engine
+            .run(
+                &params,
+                &RunOptions {
+                    batch_size: Some(usize::MAX),
+                    ..Default::default()
+                },
+                &mut |_| {},
+            )
+            .unwrap();
+        assert_eq!(a.outputs, c.outputs);
+    });
+}
+
+#[test]
+fn a_broken_shader_is_a_clear_error_not_a_panic() {
+    with_engine("broken shader", |engine| {
+        let _ = engine;
+        let ctx = GpuContext::open(std::env::var("CRASHSWEEP_ADAPTER").ok().as_deref()).unwrap();
+        let src = crashsweep::gpu::shader::kernel_source().replace(
+            "let v0 = p.impact_speed_mps",
+            "let v0: u32 = p.impact_speed_mps",
+        );
+        match GpuEngine::from_source(ctx, &src) {
+            Err(GpuError::Shader(msg)) => assert!(msg.contains("shaders/integrate.wgsl"), "{msg}"),
+            Err(e) => panic!("wrong error kind: {e}"),
+            Ok(_) => panic!("a broken shader was accepted"),
+        }
+    });
+}
