@@ -31,7 +31,10 @@ fn with_engine(test: &str, f: impl FnOnce(&mut GpuEngine)) {
             if std::env::var("CRASHSWEEP_REQUIRE_GPU").as_deref() == Ok("1") {
                 panic!("{test}: CRASHSWEEP_REQUIRE_GPU=1 but no GPU path: {why}");
             }
-            println!("SKIP {test}: no GPU adapter ({why})");
+            // Straight to stderr: libtest captures print!/eprint! of passing tests, and a skip
+            // must be seen.
+            use std::io::Write;
+            let _ = writeln!(std::io::stderr(), "SKIP {test}: no GPU adapter ({why})");
         }
     }
 }
