@@ -11,4 +11,5 @@ pub mod gpu;
 pub mod io;
 pub mod metrics;
 pub mod model;
+pub mod stats;
 pub mod sweep;

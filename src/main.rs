@@ -94,6 +94,35 @@ enum Command {
     },
     /// List the GPU adapters wgpu sees, with the limits that matter here.
     Devices,
+    /// Run a Monte Carlo sweep (or one shard of it) into statistics and CSV files.
+    Sweep {
+        /// The sweep config (TOML), e.g. configs/sweep_default.toml.
+        config: PathBuf,
+        #[arg(long)]
+        out: PathBuf,
+        /// Shard I of N (default: from SLURM_ARRAY_TASK_ID or JOB_COMPLETION_INDEX, else all).
+        #[arg(long)]
+        shard: Option<String>,
+        #[arg(long)]
+        force: bool,
+        /// Backend (overrides the sweep file's): auto, cpu or gpu.
+        #[arg(long)]
+        backend: Option<BackendChoice>,
+        #[arg(long)]
+        adapter: Option<String>,
+        #[arg(long, default_value = "f64")]
+        precision: Precision,
+        #[arg(long, default_value_t = 1000)]
+        steps_per_dispatch: u32,
+    },
+    /// Combine shard directories into the files of a single run.
+    Merge {
+        out: PathBuf,
+        #[arg(required = true)]
+        shards: Vec<PathBuf>,
+        #[arg(long)]
+        force: bool,
+    },
     /// Integrate N random scenarios on the CPU (--precision, f64 by default) and on the GPU and compare every metric.
     Verify {
         #[arg(long, default_value_t = 1000)]
@@ -271,6 +300,42 @@ fn main_inner() -> Result<bool, AppError> {
             Ok(true)
         }
         Command::Devices => devices().map(|_| true),
+        Command::Sweep {
+            config,
+            out,
+            shard,
+            force,
+            backend,
+            adapter,
+            precision,
+            steps_per_dispatch,
+        } => {
+            let sweep = crashsweep::sweep::config::load_sweep(&config)?;
+            let shard = crashsweep::io::sweep_job::shard_from(shard.as_deref())?;
+            refuse_existing(&out, force)?;
+            let file_backend: BackendChoice = sweep
+                .file
+                .sweep
+                .backend
+                .parse()
+                .map_err(AppError::Refused)?;
+            let batch = sweep.file.sweep.batch_size;
+            let args = BackendArgs {
+                backend: backend.unwrap_or(file_backend),
+                adapter,
+                precision,
+                steps_per_dispatch,
+                batch_size: (batch > 0).then_some(batch as usize),
+            };
+            let mut runner = open_runner(&args)?;
+            crashsweep::io::sweep_job::sweep_job(&sweep, &mut runner, shard, &out, force)?;
+            Ok(true)
+        }
+        Command::Merge { out, shards, force } => {
+            refuse_existing(&out, force)?;
+            crashsweep::io::sweep_job::merge_job(&out, &shards, force)?;
+            Ok(true)
+        }
         Command::Verify {
             n,
             seed,

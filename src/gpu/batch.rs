@@ -349,7 +349,7 @@ impl GpuEngine {
         Ok(data)
     }
 
-    /// Integrate every scenario; `progress(done)` is called between batches.
+    /// Integrate every scenario; `progress(done)` is called after every dispatch.
     pub fn run(
         &mut self,
         params: &[Params],
@@ -392,11 +392,13 @@ impl GpuEngine {
             } else {
                 0
             };
-            let part = self.run_batch(chunk, opts, record, rows)?;
+            let before = out.outputs.len();
+            let part = self.run_batch(chunk, opts, record, rows, &mut |done| {
+                progress(before + done)
+            })?;
             out.outputs.extend(part.outputs);
             out.histories.extend(part.histories);
             out.dispatches += part.dispatches;
-            progress(out.outputs.len());
         }
         Ok(out)
     }
@@ -407,6 +409,7 @@ impl GpuEngine {
         opts: &RunOptions,
         record: usize,
         rows: u32,
+        progress: &mut dyn FnMut(usize),
     ) -> Result<GpuRun, GpuError> {
         let b = self.buffers.as_ref().expect("buffers allocated");
         let n = params.len();
@@ -462,6 +465,7 @@ impl GpuEngine {
                     .try_into()
                     .expect("4 bytes"),
             );
+            progress(n - left as usize);
             if left == 0 {
                 break;
             }

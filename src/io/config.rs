@@ -377,7 +377,7 @@ pub fn parse_config(source: &str, text: &str, sets: &[String]) -> Result<LoadedC
     })
 }
 
-fn toml_error(source: &str, text: &str, e: &toml::de::Error) -> InputError {
+pub fn toml_error(source: &str, text: &str, e: &toml::de::Error) -> InputError {
     // serde names a missing field in the message ("missing field `mass_kg`") and the span points
     // at its table; for an unknown field or a bad value the span points at the offending line.
     let msg = e.message().trim().to_string();

@@ -6,3 +6,5 @@ pub mod error;
 pub mod output_dir;
 pub mod paper_table;
 pub mod results;
+pub mod sweep_files;
+pub mod sweep_job;

@@ -58,6 +58,12 @@ impl OutputDir {
         write_atomic(&path, contents.as_bytes())
     }
 
+    /// A path inside the staging directory, for files streamed rather than written whole (the
+    /// staging directory is itself the temporary name).
+    pub fn staging_path(&self, rel: &str) -> PathBuf {
+        self.staging.join(rel)
+    }
+
     /// Move the finished directory into place.
     pub fn commit(mut self) -> Result<PathBuf, AppError> {
         let old = self.target.with_file_name(format!(

@@ -1,7 +1,11 @@
 //! Sampling plans: which scenarios a batch integrates.
 
+pub mod config;
+pub mod dist;
 pub mod inputs;
+pub mod plan;
 pub mod rng;
+pub mod run;
 
 pub use inputs::ScenarioInputs;
 

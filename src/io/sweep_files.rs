@@ -1,0 +1,306 @@
+//! The files of a sweep: summary.csv (long format), risk.csv, histograms.csv, scenarios.csv,
+//! manifest.json, and a shard's partial.json (the mergeable aggregate).
+
+use super::csv::{fmt_num, fmt_text, fmt_value, CsvDoc};
+use super::error::AppError;
+use crate::io::config::LoadedConfig;
+use crate::metrics::Column;
+use crate::model::Outputs;
+use crate::stats::aggregate::{GroupAgg, MetricAgg};
+use crate::stats::interval::clopper_pearson;
+use crate::stats::SweepAgg;
+use crate::sweep::run::Draw;
+use serde::{Deserialize, Serialize};
+use std::io::Write;
+
+pub const QUANTILES: [(&str, f64); 7] = [
+    ("p01", 0.01),
+    ("p05", 0.05),
+    ("p25", 0.25),
+    ("p50", 0.50),
+    ("p75", 0.75),
+    ("p95", 0.95),
+    ("p99", 0.99),
+];
+
+fn opt(v: Option<f64>) -> String {
+    v.map(fmt_num).unwrap_or_default()
+}
+
+fn unit_of<'a>(columns: &'a [Column], name: &str) -> &'a str {
+    columns
+        .iter()
+        .find(|c| c.name == name)
+        .map(|c| c.unit)
+        .unwrap_or("")
+}
+
+pub fn summary_csv(agg: &SweepAgg, columns: &[Column]) -> String {
+    let mut header = vec!["group", "metric", "unit", "n", "mean", "sd", "min"];
+    header.extend(QUANTILES.iter().map(|q| q.0));
+    header.push("max");
+    let mut doc = CsvDoc::new(&header);
+    for (group, g) in &agg.groups {
+        for (name, m) in agg.continuous.iter().zip(&g.metrics) {
+            let mut row = vec![
+                fmt_text(group),
+                fmt_text(name),
+                fmt_text(unit_of(columns, name)),
+                m.n.to_string(),
+            ];
+            row.push(opt(m.mean()));
+            row.push(opt(m.sd()));
+            row.push(opt((m.n > 0).then_some(m.min)));
+            // Sketch values lie within 0.5 % of a value of the right rank; never outside the range.
+            row.extend(
+                QUANTILES
+                    .iter()
+                    .map(|(_, q)| opt(m.sketch.quantile(*q).map(|v| v.clamp(m.min, m.max)))),
+            );
+            row.push(opt((m.n > 0).then_some(m.max)));
+            doc.row(row);
+        }
+    }
+    doc.text
+}
+
+fn metric<'a>(agg: &SweepAgg, g: &'a GroupAgg, name: &str) -> Option<&'a MetricAgg> {
+    agg.continuous
+        .iter()
+        .position(|c| c == name)
+        .map(|i| &g.metrics[i])
+}
+
+/// One row per limit (exceedance, Clopper–Pearson 95 %) and per risk curve (expected risk with
+/// its standard error); `risk` names the curve of the row.
+pub fn risk_csv(agg: &SweepAgg, cfg: &LoadedConfig) -> String {
+    let header = [
+        "group",
+        "criterion",
+        "limit",
+        "unit",
+        "n",
+        "k",
+        "p_exceed",
+        "ci_low",
+        "ci_high",
+        "ci_method",
+        "mean_risk",
+        "risk_se",
+        "risk",
+    ];
+    let mut doc = CsvDoc::new(&header);
+    let crit_unit = |c: &str| match c {
+        "head_ang_acc_radps2" => "rad/s^2",
+        "chest_clip3ms_g" => "g",
+        _ => "-",
+    };
+    for (group, g) in &agg.groups {
+        for l in &cfg.config.limits {
+            let crit = crate::model::risk::CRITERION_NAMES[l.criterion.index() as usize];
+            let f = agg
+                .flags
+                .iter()
+                .position(|n| *n == l.name)
+                .map(|i| &g.flags[i]);
+            let (n, k) = f.map(|f| (f.n, f.k)).unwrap_or((0, 0));
+            let (lo, hi) = clopper_pearson(k, n, 0.95);
+            doc.row([
+                fmt_text(group),
+                crit.to_string(),
+                fmt_num(l.value),
+                crit_unit(crit).to_string(),
+                n.to_string(),
+                k.to_string(),
+                if n > 0 {
+                    fmt_num(k as f64 / n as f64)
+                } else {
+                    String::new()
+                },
+                fmt_num(lo),
+                fmt_num(hi),
+                "clopper-pearson-95".to_string(),
+                String::new(),
+                String::new(),
+                fmt_text(&l.name),
+            ]);
+        }
+        for r in &cfg.config.risks {
+            let (crit, name) = risk_parts(r);
+            let m = metric(agg, g, name);
+            doc.row([
+                fmt_text(group),
+                crit.to_string(),
+                String::new(),
+                "probability".to_string(),
+                m.map(|m| m.n.to_string()).unwrap_or_default(),
+                String::new(),
+                String::new(),
+                String::new(),
+                String::new(),
+                String::new(),
+                opt(m.and_then(|m| m.mean())),
+                opt(m.and_then(|m| m.se())),
+                fmt_text(name),
+            ]);
+        }
+    }
+    doc.text
+}
+
+fn risk_parts(r: &crate::io::config::RiskCurve) -> (&'static str, &str) {
+    use crate::io::config::RiskCurve::*;
+    let crit = match r {
+        Lognormal { criterion, .. }
+        | Logistic { criterion, .. }
+        | Weibull { criterion, .. }
+        | Threshold { criterion, .. } => *criterion,
+    };
+    (
+        crate::model::risk::CRITERION_NAMES[crit.index() as usize],
+        r.name(),
+    )
+}
+
+/// Equal-width bins between each metric's min and max; each sketch bucket's count goes to the
+/// bin holding its representative value (within the sketch's 0.5 % of every value in it).
+pub fn histograms_csv(agg: &SweepAgg, bins: u32) -> String {
+    let mut doc = CsvDoc::new(&["group", "metric", "bin_lo", "bin_hi", "count"]);
+    for (group, g) in &agg.groups {
+        for (name, m) in agg.continuous.iter().zip(&g.metrics) {
+            if m.n == 0 {
+                continue;
+            }
+            let (lo, hi) = (m.min, m.max);
+            let nb = if hi > lo { bins as usize } else { 1 };
+            let width = if hi > lo { (hi - lo) / nb as f64 } else { 1.0 };
+            let mut counts = vec![0u64; nb];
+            for (blo, bhi, c) in m.sketch.buckets() {
+                let centre = (0.5 * (blo + bhi)).clamp(lo, hi);
+                let b = (((centre - lo) / width) as usize).min(nb - 1);
+                counts[b] += c;
+            }
+            for (b, c) in counts.iter().enumerate() {
+                let a = lo + width * b as f64;
+                let z = if b + 1 == nb { hi.max(a) } else { a + width };
+                doc.row([
+                    fmt_text(group),
+                    fmt_text(name),
+                    fmt_num(a),
+                    fmt_num(z),
+                    c.to_string(),
+                ]);
+            }
+        }
+    }
+    doc.text
+}
+
+/// scenarios.csv, streamed row by row into a file of the staging directory.
+pub struct ScenarioCsv<W: Write> {
+    out: W,
+    columns: Vec<Column>,
+    /// Which drawn values to write (all but the case).
+    keep: Vec<bool>,
+}
+
+impl<W: Write> ScenarioCsv<W> {
+    pub fn new(mut out: W, input_names: &[String], columns: &[Column]) -> std::io::Result<Self> {
+        // Drawn inputs as input_<name> (the case has its own column).
+        let mut header = vec!["scenario".to_string(), "case".to_string()];
+        header.extend(
+            input_names
+                .iter()
+                .filter(|n| *n != "case")
+                .map(|n| fmt_text(&format!("input_{n}"))),
+        );
+        header.extend(columns.iter().map(|c| fmt_text(&c.name)));
+        header.push("status".into());
+        writeln!(out, "{}", header.join(","))?;
+        Ok(Self {
+            out,
+            columns: columns.to_vec(),
+            keep: input_names.iter().map(|n| n != "case").collect(),
+        })
+    }
+
+    pub fn row(&mut self, d: &Draw, o: &Outputs) -> std::io::Result<()> {
+        let mut cells = vec![d.index.to_string(), d.case.to_string()];
+        cells.extend(
+            d.values
+                .iter()
+                .zip(&self.keep)
+                .filter(|(_, k)| **k)
+                .map(|(v, _)| fmt_num(*v)),
+        );
+        cells.extend(self.columns.iter().map(|c| fmt_value(c.get(o))));
+        cells.push(crate::io::results::status_text(o));
+        writeln!(self.out, "{}", cells.join(","))
+    }
+
+    pub fn finish(mut self) -> std::io::Result<W> {
+        self.out.flush()?;
+        Ok(self.out)
+    }
+}
+
+/// Failures per group, for the manifest.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct GroupCounts {
+    pub scenarios: u64,
+    pub failed: u64,
+    pub failed_nan: u64,
+    pub failed_v0_not_converged: u64,
+    pub failed_energy_residual: u64,
+}
+
+pub fn group_counts(agg: &SweepAgg) -> std::collections::BTreeMap<String, GroupCounts> {
+    agg.groups
+        .iter()
+        .map(|(k, g)| {
+            (
+                k.clone(),
+                GroupCounts {
+                    scenarios: g.scenarios,
+                    failed: g.failed,
+                    failed_nan: g.failed_nan,
+                    failed_v0_not_converged: g.failed_v0,
+                    failed_energy_residual: g.failed_energy,
+                },
+            )
+        })
+        .collect()
+}
+
+/// A shard's mergeable result, with the configs the merged files need.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Partial {
+    pub identity: String,
+    pub version: String,
+    pub shard_index: u64,
+    pub shard_count: u64,
+    pub n: u64,
+    pub sweep: crate::sweep::config::SweepFile,
+    pub base: crate::io::config::Config,
+    pub aggregate: SweepAgg,
+}
+
+pub fn to_json<T: Serialize>(v: &T) -> Result<String, AppError> {
+    serde_json::to_string_pretty(v).map_err(|e| AppError::Runtime(format!("json: {e}")))
+}
+
+pub fn read_partial(dir: &std::path::Path) -> Result<Partial, AppError> {
+    let path = dir.join("partial.json");
+    let text = std::fs::read_to_string(&path).map_err(|e| {
+        AppError::Refused(format!(
+            "{}: cannot read a shard's partial.json: {e}",
+            path.display()
+        ))
+    })?;
+    serde_json::from_str(&text).map_err(|e| {
+        AppError::Refused(format!(
+            "{}: not a crashsweep partial aggregate: {e}",
+            path.display()
+        ))
+    })
+}

@@ -1,0 +1,215 @@
+//! Streaming, mergeable aggregates of a sweep: per group (each VDCS case, and all scenarios) and
+//! per metric: count, exact sums (mean, sd), min, max, a quantile sketch; per flag: the count.
+//! Memory is bounded by groups × metrics × sketch buckets, whatever N is.
+
+use super::exact_sum::ExactSum;
+use super::sketch::Sketch;
+use crate::metrics::{Column, Kind};
+use crate::model::outputs::*;
+use crate::model::Outputs;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// Name of the group holding every scenario.
+pub const ALL: &str = "all";
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MetricAgg {
+    pub n: u64,
+    pub sum: ExactSum,
+    pub sum_sq: ExactSum,
+    /// ±∞ while empty, written as null in JSON (which has no infinities).
+    #[serde(
+        serialize_with = "finite_or_null",
+        deserialize_with = "null_as_pos_inf"
+    )]
+    pub min: f64,
+    #[serde(
+        serialize_with = "finite_or_null",
+        deserialize_with = "null_as_neg_inf"
+    )]
+    pub max: f64,
+    pub sketch: Sketch,
+}
+
+fn finite_or_null<S: serde::Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+    if v.is_finite() {
+        s.serialize_some(v)
+    } else {
+        s.serialize_none()
+    }
+}
+
+fn null_as_pos_inf<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::INFINITY))
+}
+
+fn null_as_neg_inf<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NEG_INFINITY))
+}
+
+impl Default for MetricAgg {
+    fn default() -> Self {
+        Self {
+            n: 0,
+            sum: ExactSum::default(),
+            sum_sq: ExactSum::default(),
+            min: f64::INFINITY,
+            max: f64::NEG_INFINITY,
+            sketch: Sketch::default(),
+        }
+    }
+}
+
+impl MetricAgg {
+    pub fn add(&mut self, x: f64) {
+        self.n += 1;
+        self.sum.add(x);
+        self.sum_sq.add(x * x);
+        self.min = self.min.min(x);
+        self.max = self.max.max(x);
+        self.sketch.add(x);
+    }
+
+    pub fn merge(&mut self, o: &MetricAgg) {
+        self.n += o.n;
+        self.sum.merge(&o.sum);
+        self.sum_sq.merge(&o.sum_sq);
+        self.min = self.min.min(o.min);
+        self.max = self.max.max(o.max);
+        self.sketch.merge(&o.sketch);
+    }
+
+    pub fn mean(&self) -> Option<f64> {
+        (self.n > 0).then(|| self.sum.value() / self.n as f64)
+    }
+
+    /// Sample standard deviation (n − 1).
+    pub fn sd(&self) -> Option<f64> {
+        (self.n > 1).then(|| {
+            let (s, s2, n) = (self.sum.value(), self.sum_sq.value(), self.n as f64);
+            ((s2 - s * s / n) / (n - 1.0)).max(0.0).sqrt()
+        })
+    }
+
+    /// Standard error of the mean.
+    pub fn se(&self) -> Option<f64> {
+        self.sd().map(|sd| sd / (self.n as f64).sqrt())
+    }
+}
+
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct FlagAgg {
+    pub n: u64,
+    pub k: u64,
+}
+
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct GroupAgg {
+    pub scenarios: u64,
+    pub failed: u64,
+    pub failed_nan: u64,
+    pub failed_v0: u64,
+    pub failed_energy: u64,
+    /// One per continuous column, in column order.
+    pub metrics: Vec<MetricAgg>,
+    /// One per flag column, in column order.
+    pub flags: Vec<FlagAgg>,
+}
+
+impl GroupAgg {
+    fn add(&mut self, columns: &[Column], o: &Outputs) {
+        self.scenarios += 1;
+        if o.failed() {
+            // Counted and reported, never aggregated.
+            self.failed += 1;
+            self.failed_nan += (o.status & STATUS_NAN != 0) as u64;
+            self.failed_v0 += (o.status & STATUS_V0_NOT_CONVERGED != 0) as u64;
+            self.failed_energy += (o.status & STATUS_ENERGY_RESIDUAL != 0) as u64;
+            return;
+        }
+        let (mut m, mut f) = (0, 0);
+        for c in columns {
+            let v = c.get(o);
+            match c.kind {
+                Kind::Continuous => {
+                    if let Some(x) = v.num().filter(|x| x.is_finite()) {
+                        self.metrics[m].add(x);
+                    }
+                    m += 1;
+                }
+                Kind::Flag => {
+                    self.flags[f].n += 1;
+                    self.flags[f].k += v.num().map(|x| (x != 0.0) as u64).unwrap_or(0);
+                    f += 1;
+                }
+            }
+        }
+    }
+
+    fn merge(&mut self, o: &GroupAgg) {
+        self.scenarios += o.scenarios;
+        self.failed += o.failed;
+        self.failed_nan += o.failed_nan;
+        self.failed_v0 += o.failed_v0;
+        self.failed_energy += o.failed_energy;
+        for (a, b) in self.metrics.iter_mut().zip(&o.metrics) {
+            a.merge(b);
+        }
+        for (a, b) in self.flags.iter_mut().zip(&o.flags) {
+            a.n += b.n;
+            a.k += b.k;
+        }
+    }
+}
+
+/// The whole sweep's aggregate: what a shard writes and `merge` combines.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepAgg {
+    pub continuous: Vec<String>,
+    pub flags: Vec<String>,
+    pub groups: BTreeMap<String, GroupAgg>,
+}
+
+pub fn group_name(case: u32) -> String {
+    format!("case{case}")
+}
+
+impl SweepAgg {
+    pub fn new(columns: &[Column]) -> Self {
+        let pick = |k: Kind| {
+            columns
+                .iter()
+                .filter(|c| c.kind == k)
+                .map(|c| c.name.clone())
+                .collect::<Vec<_>>()
+        };
+        Self {
+            continuous: pick(Kind::Continuous),
+            flags: pick(Kind::Flag),
+            groups: BTreeMap::new(),
+        }
+    }
+
+    fn group(&mut self, name: String) -> &mut GroupAgg {
+        let (m, f) = (self.continuous.len(), self.flags.len());
+        self.groups.entry(name).or_insert_with(|| GroupAgg {
+            metrics: vec![MetricAgg::default(); m],
+            flags: vec![FlagAgg::default(); f],
+            ..Default::default()
+        })
+    }
+
+    /// Add one scenario of VDCS case `case`.
+    pub fn add(&mut self, columns: &[Column], o: &Outputs, case: u32) {
+        self.group(group_name(case)).add(columns, o);
+        self.group(ALL.to_string()).add(columns, o);
+    }
+
+    /// Fold in another aggregate of the same columns (checked by the caller).
+    pub fn merge(&mut self, other: &SweepAgg) {
+        for (name, g) in &other.groups {
+            self.group(name.clone()).merge(g);
+        }
+    }
+}

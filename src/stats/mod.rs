@@ -1,0 +1,9 @@
+//! Statistics of sweeps: exact mergeable sums, a quantile sketch with a stated error, the
+//! per-group aggregates, and binomial intervals.
+
+pub mod aggregate;
+pub mod exact_sum;
+pub mod interval;
+pub mod sketch;
+
+pub use aggregate::{SweepAgg, ALL};

@@ -1,0 +1,173 @@
+//! Sweep configs (TOML): a base model config, the varied inputs with their distributions, the
+//! sampling plan, N, the master seed, backend, batch size and outputs.
+
+use super::dist::Dist;
+use super::plan::{Plan, SOBOL_DIMS};
+use crate::io::config::{load_config, LoadedConfig};
+use crate::io::error::InputError;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// Inputs with their own propagation rules (MODEL.md section 7); every other input names a
+/// scalar of the base model config by its dotted key.
+pub const FIRST_CLASS: [&str; 5] = [
+    "case",
+    "impact_speed_kmh",
+    "mass_kg",
+    "cg_height_m",
+    "belt_total_stiffness_npm",
+];
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepSection {
+    /// The model config, relative to the sweep file.
+    pub base: String,
+    pub n: u64,
+    pub seed: u64,
+    pub plan: Plan,
+    /// auto | cpu | gpu (the command line's --backend overrides it).
+    pub backend: String,
+    /// Scenarios per GPU batch; 0 sizes batches from the device's limits.
+    pub batch_size: u64,
+    /// Write scenarios.csv (one row per scenario; off for huge N).
+    pub scenarios_csv: bool,
+    /// Bins per histogram.
+    pub histogram_bins: u32,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepFile {
+    pub sweep: SweepSection,
+    pub inputs: BTreeMap<String, Dist>,
+}
+
+/// A sweep config with its base model config, checked.
+#[derive(Debug, Clone)]
+pub struct LoadedSweep {
+    pub source: String,
+    pub file: SweepFile,
+    pub base: LoadedConfig,
+    /// The base config as a TOML table, for setting arbitrary inputs by key.
+    pub base_table: toml::Table,
+    /// The text both configs were read from, for the identity hash.
+    pub text: String,
+}
+
+pub fn load_sweep(path: &Path) -> Result<LoadedSweep, InputError> {
+    let source = path.display().to_string();
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| InputError::new(&source, "", format!("cannot read sweep config: {e}")))?;
+    let file: SweepFile =
+        toml::from_str(&text).map_err(|e| crate::io::config::toml_error(&source, &text, &e))?;
+    let s = &file.sweep;
+    if s.n == 0 {
+        return Err(InputError::new(&source, "sweep.n", "must be at least 1"));
+    }
+    if s.histogram_bins == 0 {
+        return Err(InputError::new(
+            &source,
+            "sweep.histogram_bins",
+            "must be at least 1",
+        ));
+    }
+    if !["auto", "cpu", "gpu"].contains(&s.backend.as_str()) {
+        return Err(InputError::new(
+            &source,
+            "sweep.backend",
+            format!("unknown backend `{}` (auto, cpu or gpu)", s.backend),
+        ));
+    }
+    let base_path = path.parent().unwrap_or(Path::new(".")).join(&s.base);
+    let base = load_config(&base_path, &[]).map_err(|mut e| {
+        e.message = format!("{} (base of {source})", e.message);
+        e
+    })?;
+    let base_text = std::fs::read_to_string(&base_path).unwrap_or_default();
+    let base_table: toml::Table =
+        toml::from_str(&base_text).map_err(|e| InputError::new(&base.source, "", e.to_string()))?;
+    for (name, dist) in &file.inputs {
+        let key = format!("inputs.{name}");
+        dist.validate()
+            .map_err(|(field, msg)| InputError::new(&source, format!("{key}.{field}"), msg))?;
+        if name == "case" {
+            let ids: Vec<u32> = base.config.cases.iter().map(|c| c.id).collect();
+            let bad = |v: f64| v.fract() != 0.0 || !ids.contains(&(v as u32));
+            let values: Vec<f64> = match dist {
+                Dist::Fixed { value } => vec![*value],
+                Dist::Discrete { values, .. } => values.clone(),
+                _ => {
+                    return Err(InputError::new(
+                        &source,
+                        format!("{key}.dist"),
+                        "the case is drawn from `fixed` or `discrete` values",
+                    ))
+                }
+            };
+            if let Some(v) = values.iter().find(|v| bad(**v)) {
+                return Err(InputError::new(
+                    &source,
+                    key,
+                    format!("case {v} is not one of the base config's cases {ids:?}"),
+                ));
+            }
+        } else if !FIRST_CLASS.contains(&name.as_str()) && !is_scalar_key(&base_table, name) {
+            return Err(InputError::new(
+                &source,
+                key,
+                format!(
+                    "unknown parameter: not a first-class input ({}) nor a numeric key of {}",
+                    FIRST_CLASS.join(", "),
+                    base.source
+                ),
+            ));
+        }
+    }
+    if s.plan == Plan::Sobol && file.inputs.len() > SOBOL_DIMS {
+        return Err(InputError::new(
+            &source,
+            "sweep.plan",
+            format!(
+                "sobol supports at most {SOBOL_DIMS} inputs (got {})",
+                file.inputs.len()
+            ),
+        ));
+    }
+    Ok(LoadedSweep {
+        source,
+        file,
+        base,
+        base_table,
+        text: format!("{text}\n---\n{base_text}"),
+    })
+}
+
+fn is_scalar_key(t: &toml::Table, key: &str) -> bool {
+    let mut node = t;
+    let parts: Vec<&str> = key.split('.').collect();
+    for (i, p) in parts.iter().enumerate() {
+        match node.get(*p) {
+            Some(toml::Value::Table(sub)) if i + 1 < parts.len() => node = sub,
+            Some(toml::Value::Float(_)) | Some(toml::Value::Integer(_)) if i + 1 == parts.len() => {
+                return true
+            }
+            _ => return false,
+        }
+    }
+    false
+}
+
+impl LoadedSweep {
+    /// A stable identity of the sweep (both configs' text and the crate version): shards of
+    /// different configs or versions must not merge.
+    pub fn identity(&self) -> String {
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        for b in self.text.bytes().chain(env!("CARGO_PKG_VERSION").bytes()) {
+            h ^= b as u64;
+            h = h.wrapping_mul(0x0100_0000_01b3);
+        }
+        format!("{h:016x}")
+    }
+}

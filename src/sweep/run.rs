@@ -1,0 +1,180 @@
+//! Running a sweep: draw scenario i's inputs from (seed, i) alone, resolve them into
+//! parameters, integrate in chunks on the chosen backend, and fold the outputs into the
+//! streaming aggregate. Memory holds one chunk at a time, whatever N is.
+
+use super::config::{LoadedSweep, FIRST_CLASS};
+use super::dist::Dist;
+use crate::backend::Runner;
+use crate::io::config::{validate, Config, LoadedConfig};
+use crate::io::error::InputError;
+use crate::model::{Outputs, Params};
+use rayon::prelude::*;
+
+/// Scenarios integrated per chunk (the GPU engine cuts chunks into device-sized batches).
+pub const CHUNK: u64 = 16_384;
+
+/// Shard `index` of `count`: a contiguous range of scenario indices.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    pub index: u64,
+    pub count: u64,
+}
+
+impl Shard {
+    pub const WHOLE: Shard = Shard { index: 0, count: 1 };
+
+    pub fn range(&self, n: u64) -> std::ops::Range<u64> {
+        let lo = (n as u128 * self.index as u128 / self.count as u128) as u64;
+        let hi = (n as u128 * (self.index + 1) as u128 / self.count as u128) as u64;
+        lo..hi
+    }
+
+    /// `I/N` with 0 ≤ I < N.
+    pub fn parse(s: &str) -> Result<Shard, String> {
+        let (i, n) = s
+            .split_once('/')
+            .ok_or_else(|| format!("--shard `{s}`: expected I/N"))?;
+        let (index, count): (u64, u64) = (
+            i.trim()
+                .parse()
+                .map_err(|_| format!("--shard `{s}`: I is not a number"))?,
+            n.trim()
+                .parse()
+                .map_err(|_| format!("--shard `{s}`: N is not a number"))?,
+        );
+        if count == 0 || index >= count {
+            return Err(format!("--shard `{s}`: need 0 <= I < N"));
+        }
+        Ok(Shard { index, count })
+    }
+}
+
+/// One scenario's drawn inputs, in the sweep file's input order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Draw {
+    pub index: u64,
+    pub case: u32,
+    pub values: Vec<f64>,
+}
+
+/// Scenario i's inputs: dimension d of the plan feeds the d-th input (sorted by name).
+pub fn draw(sweep: &LoadedSweep, i: u64) -> Draw {
+    let s = &sweep.file.sweep;
+    let values: Vec<f64> = sweep
+        .file
+        .inputs
+        .values()
+        .enumerate()
+        .map(|(d, dist)| dist.quantile(s.plan.unit(s.seed, s.n, i, d)))
+        .collect();
+    let case = match sweep.file.inputs.keys().position(|k| k == "case") {
+        Some(d) => values[d] as u32,
+        None => {
+            let ids: Vec<u32> = sweep.base.config.cases.iter().map(|c| c.id).collect();
+            ids[(i % ids.len() as u64) as usize]
+        }
+    };
+    Draw {
+        index: i,
+        case,
+        values,
+    }
+}
+
+fn set_key(t: &mut toml::Table, key: &str, v: f64) {
+    let parts: Vec<&str> = key.split('.').collect();
+    let mut node = t;
+    for p in &parts[..parts.len() - 1] {
+        node = node
+            .get_mut(*p)
+            .and_then(|x| x.as_table_mut())
+            .expect("key checked at load");
+    }
+    node.insert(parts[parts.len() - 1].to_string(), toml::Value::Float(v));
+}
+
+/// Apply a first-class input with its propagation rule.
+fn apply_first_class(c: &mut Config, name: &str, v: f64) {
+    match name {
+        "impact_speed_kmh" => c.scenario.impact_speed_kmh = v,
+        "mass_kg" => {
+            // Same radius of gyration: I_yy scales with m; static loads follow at resolution.
+            c.vehicle.iyy_kgm2 *= v / c.vehicle.mass_kg;
+            c.vehicle.mass_kg = v;
+        }
+        // e1, e2 and the occupant points follow the CG at resolution.
+        "cg_height_m" => c.vehicle.cg_height_m = v,
+        // The 2 : 3 split and the damping from zeta follow at resolution.
+        "belt_total_stiffness_npm" => c.restraints.belt_total_stiffness_npm = v,
+        _ => {}
+    }
+}
+
+/// The flat parameters of one drawn scenario.
+pub fn resolve(sweep: &LoadedSweep, d: &Draw) -> Result<Params, InputError> {
+    let names: Vec<&String> = sweep.file.inputs.keys().collect();
+    let generic = names.iter().any(|n| !FIRST_CLASS.contains(&n.as_str()));
+    let mut config: Config = if generic {
+        let mut t = sweep.base_table.clone();
+        for (n, v) in names.iter().zip(&d.values) {
+            if !FIRST_CLASS.contains(&n.as_str()) {
+                set_key(&mut t, n, *v);
+            }
+        }
+        t.try_into()
+            .map_err(|e: toml::de::Error| InputError::new(&sweep.source, "inputs", e.to_string()))?
+    } else {
+        sweep.base.config.clone()
+    };
+    for (n, v) in names.iter().zip(&d.values) {
+        apply_first_class(&mut config, n, *v);
+    }
+    let source = format!("{} (scenario {})", sweep.source, d.index);
+    validate(&source, &config)?;
+    LoadedConfig { source, config }.resolve(d.case)
+}
+
+/// Integrate a shard of the sweep, handing each scenario's draw and outputs to `consume` in
+/// index order (the caller aggregates them, and writes scenarios.csv if asked).
+pub fn run_sweep(
+    sweep: &LoadedSweep,
+    runner: &mut Runner,
+    shard: Shard,
+    consume: &mut dyn FnMut(&Draw, &Outputs) -> Result<(), String>,
+    progress: &mut dyn FnMut(u64),
+) -> Result<(), String> {
+    let range = shard.range(sweep.file.sweep.n);
+    let mut start = range.start;
+    while start < range.end {
+        let end = (start + CHUNK).min(range.end);
+        let draws: Vec<Draw> = (start..end)
+            .into_par_iter()
+            .map(|i| draw(sweep, i))
+            .collect();
+        let params = draws
+            .par_iter()
+            .map(|d| resolve(sweep, d))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| e.to_string())?;
+        let done_before = start - range.start;
+        let result = runner
+            .run(&params, 0, &mut |k| progress(done_before + k as u64))
+            .map_err(|e| e.to_string())?;
+        for (d, o) in draws.iter().zip(&result.outputs) {
+            consume(d, o)?;
+        }
+        progress(end - range.start);
+        start = end;
+    }
+    Ok(())
+}
+
+/// The inputs' distributions by name (for the manifest and scenarios.csv header).
+pub fn input_names(sweep: &LoadedSweep) -> Vec<(String, Dist)> {
+    sweep
+        .file
+        .inputs
+        .iter()
+        .map(|(k, v)| (k.clone(), v.clone()))
+        .collect()
+}
