@@ -25,6 +25,11 @@ struct Control {
 var<private> p: Params;
 var<private> scenario: u32;
 
+// Invocations per workgroup, set by the host per adapter: 64 on GPUs (two warps / one
+// wavefront), 16 on lavapipe, whose threads each run a workgroup as 8-wide SIMD (measured 20 %
+// faster than 64 there).
+override WORKGROUP_SIZE: u32 = 64u;
+
 // Whether this pipeline records histories at all: a pipeline constant, so the batches that record
 // nothing run a kernel without the history writes (their mere presence slows lavapipe ~1.6x).
 override RECORD_HISTORY: bool = false;
@@ -44,7 +49,7 @@ fn record(sample: u32, t: f32, y: State, aux: Aux) {
     history_channels((scenario * ctl.record_rows + row) * HISTORY_CHANNELS, t, y, aux);
 }
 
-@compute @workgroup_size(64)
+@compute @workgroup_size(WORKGROUP_SIZE)
 fn init(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i = gid.x;
     if (i >= ctl.count) {
@@ -57,7 +62,7 @@ fn init(@builtin(global_invocation_id) gid: vec3<u32>) {
     sims[i] = sim;
 }
 
-@compute @workgroup_size(64)
+@compute @workgroup_size(WORKGROUP_SIZE)
 fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i = gid.x;
     if (i >= ctl.count) {

@@ -499,3 +499,45 @@ fn bad_sweep_configs_are_rejected_naming_the_key() {
         assert!(!out.exists(), "{name}: nothing written");
     }
 }
+
+#[test]
+fn shard_index_comes_from_the_job_array_when_not_given() {
+    let dir = scratch("env-shard");
+    let path = short_sweep(&dir, 12, "random", "");
+    let out = dir.join("slurm");
+    let o = bin()
+        .args([
+            "sweep",
+            path.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--precision",
+            "f32",
+        ])
+        .env("SLURM_ARRAY_TASK_ID", "2")
+        .env("SLURM_ARRAY_TASK_COUNT", "3")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let manifest = std::fs::read_to_string(out.join("manifest.json")).unwrap();
+    assert!(
+        manifest.contains("\"index\": 2") && manifest.contains("\"count\": 3"),
+        "{manifest}"
+    );
+    assert!(out.join("partial.json").exists());
+    let out = dir.join("k8s");
+    let o = bin()
+        .args([
+            "sweep",
+            path.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--precision",
+            "f32",
+        ])
+        .env("JOB_COMPLETION_INDEX", "1")
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "the shard count must be given");
+    assert!(String::from_utf8_lossy(&o.stderr).contains("CRASHSWEEP_SHARDS"));
+}

@@ -9,7 +9,6 @@ use crate::model::{Outputs, Params};
 use std::time::Duration;
 use wgpu::util::DeviceExt;
 
-const WORKGROUP: u32 = 64;
 /// How long one submission may take before we call the device hung.
 const SUBMIT_TIMEOUT: Duration = Duration::from_secs(120);
 
@@ -81,7 +80,17 @@ pub struct GpuEngine {
     layout: wgpu::BindGroupLayout,
     sim_bytes: u64,
     rings_bytes: u64,
+    workgroup: u32,
     buffers: Option<Buffers>,
+}
+
+/// Invocations per workgroup for an adapter (see kernel.wgsl's WORKGROUP_SIZE).
+fn workgroup_for(device_type: &str) -> u32 {
+    if device_type == "Cpu" {
+        16
+    } else {
+        64
+    }
 }
 
 fn scoped<T>(
@@ -109,6 +118,7 @@ impl GpuEngine {
                 .ok_or_else(|| GpuError::Shader(format!("no {name} struct")))
         };
         let (sim_bytes, rings_bytes) = (span("Sim")?, span("Rings")?);
+        let workgroup = workgroup_for(&ctx.summary.device_type);
         let ((shader, layout, init, advance, advance_recording), err) =
             scoped(&ctx, wgpu::ErrorFilter::Validation, || {
                 let shader = ctx
@@ -158,7 +168,10 @@ impl GpuEngine {
                         immediate_size: 0,
                     });
                 let pipeline = |entry: &str, record: bool| {
-                    let constants = [("RECORD_HISTORY", if record { 1.0 } else { 0.0 })];
+                    let constants = [
+                        ("RECORD_HISTORY", if record { 1.0 } else { 0.0 }),
+                        ("WORKGROUP_SIZE", workgroup as f64),
+                    ];
                     ctx.device
                         .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                             label: Some(entry),
@@ -190,6 +203,7 @@ impl GpuEngine {
             layout,
             sim_bytes,
             rings_bytes,
+            workgroup,
             buffers: None,
         })
     }
@@ -208,7 +222,7 @@ impl GpuEngine {
             .max(std::mem::size_of::<Params>() as u64)
             .max(std::mem::size_of::<Outputs>() as u64);
         let by_memory = (per_binding / widest) as usize;
-        let by_grid = l.max_compute_workgroups_per_dimension as usize * WORKGROUP as usize;
+        let by_grid = l.max_compute_workgroups_per_dimension as usize * self.workgroup as usize;
         by_memory.min(by_grid).max(1)
     }
 
@@ -375,7 +389,9 @@ impl GpuEngine {
         loop {
             match self.ensure_buffers(batch, record_floats) {
                 Ok(()) => break,
-                Err(GpuError::Allocation(_)) if batch > opts.record.max(WORKGROUP as usize) => {
+                Err(GpuError::Allocation(_))
+                    if batch > opts.record.max(self.workgroup as usize) =>
+                {
                     batch /= 2
                 }
                 Err(e) => return Err(e),
@@ -424,7 +440,7 @@ impl GpuEngine {
             pad: [0; 3],
         };
         q.write_buffer(&b.control, 0, bytemuck::bytes_of(&control));
-        let groups = (n as u32).div_ceil(WORKGROUP);
+        let groups = (n as u32).div_ceil(self.workgroup);
         let dispatch = |enc: &mut wgpu::CommandEncoder, pipeline: &wgpu::ComputePipeline| {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: None,
