@@ -28,9 +28,10 @@ struct Cli {
 /// Where scenarios run.
 #[derive(Args, Clone)]
 struct BackendArgs {
-    /// auto (a working GPU adapter, else the CPU), cpu (the reference path) or gpu.
-    #[arg(long, default_value = "cpu")]
-    backend: BackendChoice,
+    /// auto (a working GPU adapter, else the CPU), cpu (the reference path) or gpu. Default:
+    /// cpu for paper and run, gpu for verify, the sweep file's for sweep.
+    #[arg(long)]
+    backend: Option<BackendChoice>,
     /// Use the first adapter whose name contains this (case-insensitive); see `devices`.
     #[arg(long)]
     adapter: Option<String>,
@@ -46,9 +47,14 @@ struct BackendArgs {
 }
 
 impl BackendArgs {
+    fn or_default(mut self, choice: BackendChoice) -> Self {
+        self.backend.get_or_insert(choice);
+        self
+    }
+
     fn spec(&self) -> BackendSpec {
         BackendSpec {
-            choice: self.backend,
+            choice: self.backend.unwrap_or(BackendChoice::Cpu),
             adapter: self.adapter.clone(),
             precision: self.precision,
             gpu: RunOptions {
@@ -105,15 +111,8 @@ enum Command {
         shard: Option<String>,
         #[arg(long)]
         force: bool,
-        /// Backend (overrides the sweep file's): auto, cpu or gpu.
-        #[arg(long)]
-        backend: Option<BackendChoice>,
-        #[arg(long)]
-        adapter: Option<String>,
-        #[arg(long, default_value = "f64")]
-        precision: Precision,
-        #[arg(long, default_value_t = 1000)]
-        steps_per_dispatch: u32,
+        #[command(flatten)]
+        backend: BackendArgs,
     },
     /// Combine shard directories into the files of a single run.
     Merge {
@@ -223,11 +222,7 @@ fn verify(n: usize, seed: u64, cfg: &LoadedConfig, args: &BackendArgs) -> Result
         .iter()
         .map(|s| s.resolve(cfg))
         .collect::<Result<Vec<_>, _>>()?;
-    let mut gpu_args = args.clone();
-    if gpu_args.backend == BackendChoice::Cpu {
-        gpu_args.backend = BackendChoice::Gpu;
-    }
-    let mut gpu = open_runner(&gpu_args)?;
+    let mut gpu = open_runner(&args.clone().or_default(BackendChoice::Gpu))?;
     if !gpu.is_gpu() {
         return Err(AppError::Runtime(
             "verify needs a GPU adapter (none works here)".into(),
@@ -306,9 +301,6 @@ fn main_inner() -> Result<bool, AppError> {
             shard,
             force,
             backend,
-            adapter,
-            precision,
-            steps_per_dispatch,
         } => {
             let sweep = crashsweep::sweep::config::load_sweep(&config)?;
             let shard = crashsweep::io::sweep_job::shard_from(shard.as_deref())?;
@@ -319,14 +311,11 @@ fn main_inner() -> Result<bool, AppError> {
                 .backend
                 .parse()
                 .map_err(AppError::Refused)?;
+            let mut args = backend.or_default(file_backend);
             let batch = sweep.file.sweep.batch_size;
-            let args = BackendArgs {
-                backend: backend.unwrap_or(file_backend),
-                adapter,
-                precision,
-                steps_per_dispatch,
-                batch_size: (batch > 0).then_some(batch as usize),
-            };
+            if args.batch_size.is_none() && batch > 0 {
+                args.batch_size = Some(batch as usize);
+            }
             let mut runner = open_runner(&args)?;
             crashsweep::io::sweep_job::sweep_job(&sweep, &mut runner, shard, &out, force)?;
             Ok(true)
