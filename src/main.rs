@@ -38,8 +38,8 @@ struct BackendArgs {
     /// CPU float type: f64 (reference) or f32 (for `verify`, the CPU path it compares against).
     #[arg(long, default_value = "f64")]
     precision: Precision,
-    /// RK4 steps per GPU dispatch.
-    #[arg(long, default_value_t = 1000)]
+    /// RK4 steps per GPU dispatch (lavapipe cuts shader loops past 65,535 iterations: keep it low).
+    #[arg(long, default_value_t = crashsweep::gpu::batch::DEFAULT_STEPS_PER_DISPATCH)]
     steps_per_dispatch: u32,
     /// Scenarios per GPU batch (default: as many as the device's limits allow).
     #[arg(long)]

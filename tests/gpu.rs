@@ -13,18 +13,25 @@ mod common;
 use common::*;
 
 /// One engine per test binary: pipeline creation (shader compile) is the slow part on lavapipe.
-static ENGINE: Mutex<Option<Result<GpuEngine, String>>> = Mutex::new(None);
+static ENGINE: Mutex<Option<Result<Option<GpuEngine>, String>>> = Mutex::new(None);
 
-fn with_engine(test: &str, f: impl FnOnce(&mut GpuEngine)) {
+fn with_engine(test: &str, f: impl FnOnce(&mut Option<GpuEngine>)) {
     let mut guard = ENGINE.lock().unwrap_or_else(|e| e.into_inner());
     let slot = guard.get_or_insert_with(|| {
         GpuContext::open(std::env::var("CRASHSWEEP_ADAPTER").ok().as_deref())
             .and_then(GpuEngine::new)
+            .map(Some)
             .map_err(|e| e.to_string())
     });
     match slot {
         Ok(engine) => {
-            eprintln!("{test}: adapter {}", engine.adapter_name());
+            eprintln!(
+                "{test}: adapter {}",
+                engine
+                    .as_ref()
+                    .map(|e| e.adapter_name())
+                    .unwrap_or("(lent out)")
+            );
             f(engine)
         }
         Err(why) => {
@@ -49,7 +56,8 @@ fn random_params(n: usize, seed: u64) -> Vec<Params> {
 
 #[test]
 fn gpu_agrees_with_cpu_f32_and_f64_on_random_scenarios_of_all_six_cases() {
-    with_engine("random scenarios", |engine| {
+    with_engine("random scenarios", |slot| {
+        let engine = slot.as_mut().expect("engine");
         let params = random_params(516, 11);
         let gpu = engine
             .run(&params, &RunOptions::default(), &mut |_| {})
@@ -78,19 +86,16 @@ fn gpu_agrees_with_cpu_f32_and_f64_on_random_scenarios_of_all_six_cases() {
 
 #[test]
 fn paper_cases_on_gpu_give_the_cpu_summary_and_histories() {
-    with_engine("paper cases", |engine| {
+    with_engine("paper cases", |slot| {
         let cfg = paper_config(&[]);
         let params: Vec<Params> = (1..=6).map(|c| cfg.resolve(c).unwrap()).collect();
         let opts = RunOptions {
             record: 6,
             ..Default::default()
         };
-        let mut runner = Runner::Gpu(Box::new(std::mem::replace(engine, dummy_never())), opts);
-        let gpu = runner.run(&params, 6, &mut |_| {}).expect("gpu run");
-        // Put the engine back for the other tests.
-        if let Runner::Gpu(e, _) = runner {
-            *engine = *e;
-        }
+        let gpu = as_runner(slot, opts, |r| {
+            r.run(&params, 6, &mut |_| {}).expect("gpu run")
+        });
         let mut cpu = Runner::Cpu(Precision::F64);
         let reference = cpu.run(&params, 6, &mut |_| {}).unwrap();
         let report = compare(&cfg.columns(), &reference.outputs, &gpu.outputs);
@@ -140,14 +145,25 @@ fn paper_cases_on_gpu_give_the_cpu_summary_and_histories() {
     });
 }
 
-/// A placeholder while a test borrows the shared engine into a `Runner`; never run.
-fn dummy_never() -> GpuEngine {
-    GpuEngine::new(GpuContext::open(None).expect("adapter already opened once")).expect("engine")
+/// Lend the shared engine to a `Runner` for `f`, and take it back (a test that panics inside
+/// leaves the slot empty; the others then fail loudly instead of reusing a broken engine).
+fn as_runner<R>(
+    slot: &mut Option<GpuEngine>,
+    opts: RunOptions,
+    f: impl FnOnce(&mut Runner) -> R,
+) -> R {
+    let mut runner = Runner::Gpu(Box::new(slot.take().expect("engine lent out")), opts);
+    let out = f(&mut runner);
+    if let Runner::Gpu(e, _) = runner {
+        *slot = Some(*e);
+    }
+    out
 }
 
 #[test]
 fn batch_size_and_dispatch_length_do_not_change_any_result() {
-    with_engine("batch independence", |engine| {
+    with_engine("batch independence", |slot| {
+        let engine = slot.as_mut().expect("engine");
         let params = random_params(96, 5);
         let a = engine
             .run(&params, &RunOptions::default(), &mut |_| {})
@@ -188,8 +204,7 @@ fn batch_size_and_dispatch_length_do_not_change_any_result() {
 
 #[test]
 fn a_broken_shader_is_a_clear_error_not_a_panic() {
-    with_engine("broken shader", |engine| {
-        let _ = engine;
+    with_engine("broken shader", |_| {
         let ctx = GpuContext::open(std::env::var("CRASHSWEEP_ADAPTER").ok().as_deref()).unwrap();
         let src = crashsweep::gpu::shader::kernel_source().replace(
             "let v0 = p.impact_speed_mps",
@@ -199,6 +214,74 @@ fn a_broken_shader_is_a_clear_error_not_a_panic() {
             Err(GpuError::Shader(msg)) => assert!(msg.contains("shaders/integrate.wgsl"), "{msg}"),
             Err(e) => panic!("wrong error kind: {e}"),
             Ok(_) => panic!("a broken shader was accepted"),
+        }
+    });
+}
+
+/// The sweep layer on the GPU: statistics independent of the batch size, and equal to the CPU
+/// path's within the consistency tolerance.
+#[test]
+fn sweep_statistics_on_gpu_match_the_cpu_and_ignore_batch_size() {
+    use crashsweep::stats::SweepAgg;
+    use crashsweep::sweep::config::load_sweep;
+    use crashsweep::sweep::run::{run_sweep, Shard};
+    with_engine("sweep on gpu", |slot| {
+        let dir = std::env::temp_dir().join(format!("crashsweep-gpu-sweep-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = short_sweep(&dir, 120, "sobol", "");
+        let sweep = load_sweep(&path).unwrap();
+        let cols = sweep.base.columns();
+        let run = |runner: &mut Runner| {
+            let mut agg = SweepAgg::new(&cols);
+            run_sweep(
+                &sweep,
+                runner,
+                Shard::WHOLE,
+                &mut |d, o| {
+                    agg.add(&cols, o, d.case);
+                    Ok(())
+                },
+                &mut |_| {},
+            )
+            .unwrap();
+            agg
+        };
+        let a = as_runner(slot, RunOptions::default(), run);
+        let small = RunOptions {
+            batch_size: Some(17),
+            steps_per_dispatch: 611,
+            ..Default::default()
+        };
+        let b = as_runner(slot, small, run);
+        assert!(
+            a == b,
+            "same statistics for any batch size and dispatch length"
+        );
+        let c = run(&mut Runner::Cpu(Precision::F64));
+        let (ga, ca) = (&a.groups["all"], &c.groups["all"]);
+        assert_eq!(ga.failed, ca.failed);
+        for (i, name) in a.continuous.iter().enumerate() {
+            if crashsweep::consistency::PRECISION_DIAGNOSTICS.contains(&name.as_str()) {
+                continue;
+            }
+            let unit = cols
+                .iter()
+                .find(|c| &c.name == name)
+                .map(|c| c.unit)
+                .unwrap_or("");
+            let floor = floor_for(name, unit);
+            let (x, y) = (
+                ga.metrics[i].mean().unwrap_or(0.0),
+                ca.metrics[i].mean().unwrap_or(0.0),
+            );
+            assert!(
+                (x - y).abs() / x.abs().max(y.abs()).max(floor) < 0.005,
+                "mean {name}: gpu {x} cpu {y}"
+            );
+        }
+        for (i, name) in a.flags.iter().enumerate() {
+            assert_eq!(ga.flags[i].k, ca.flags[i].k, "{name} exceedance count");
         }
     });
 }

@@ -11,6 +11,9 @@ use crashsweep::sweep::plan::Plan;
 use crashsweep::sweep::run::{draw, run_sweep, Shard};
 use statrs::distribution::{Continuous, ContinuousCDF, LogNormal, Normal, Triangular};
 use std::path::{Path, PathBuf};
+
+mod common;
+use common::short_sweep;
 use std::process::Command;
 
 fn scratch(name: &str) -> PathBuf {
@@ -18,53 +21,6 @@ fn scratch(name: &str) -> PathBuf {
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
-}
-
-/// A sweep over a short run (0.2 s pre-crash, to 0.3 s) so tests integrate hundreds of scenarios.
-fn short_sweep(dir: &Path, n: u64, plan: &str, extra: &str) -> PathBuf {
-    let paper =
-        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/paper.toml"))
-            .unwrap();
-    let base = paper
-        .replace("t0_s = -1.5 ", "t0_s = -0.2 ")
-        .replace("t_end_s = 1.5 ", "t_end_s = 0.3 ");
-    assert_ne!(base, paper);
-    std::fs::write(dir.join("base.toml"), base).unwrap();
-    let text = format!(
-        r#"[sweep]
-base = "base.toml"
-n = {n}
-seed = 99
-plan = "{plan}"
-backend = "cpu"
-batch_size = 0
-scenarios_csv = true
-histogram_bins = 12
-
-[inputs.case]
-dist = "discrete"
-values = [1, 2, 3, 4, 5, 6]
-
-[inputs.impact_speed_kmh]
-dist = "uniform"
-lo = 40.0
-hi = 64.0
-
-[inputs.mass_kg]
-dist = "normal"
-mean = 1250.0
-sd = 80.0
-
-[inputs."rails.force_scale"]
-dist = "triangular"
-lo = 0.85
-mode = 1.0
-hi = 1.15
-{extra}"#
-    );
-    let path = dir.join("sweep.toml");
-    std::fs::write(&path, text).unwrap();
-    path
 }
 
 fn aggregate(path: &Path, shard: Shard, threads: usize) -> SweepAgg {

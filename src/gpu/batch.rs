@@ -12,11 +12,16 @@ use wgpu::util::DeviceExt;
 /// How long one submission may take before we call the device hung.
 const SUBMIT_TIMEOUT: Duration = Duration::from_secs(120);
 
+/// See `RunOptions::steps_per_dispatch`.
+pub const DEFAULT_STEPS_PER_DISPATCH: u32 = 250;
+
 /// How a batch run is cut up and what it records.
 #[derive(Debug, Clone)]
 pub struct RunOptions {
-    /// RK4 steps per dispatch. lavapipe silently ends a shader loop after 65,535 iterations of
-    /// all its loops together; about 20 loop iterations per step stay well inside it at 1,000.
+    /// RK4 steps per dispatch. lavapipe silently ends shader loops after 65,535 iterations,
+    /// counted together: measured here, 1,000 steps per dispatch cut the UPC's fuzzy grid loop
+    /// (outputs off by 1e-3, step counts unchanged), 500 and 611 were exact; 250 keeps a margin.
+    /// Short dispatches also keep desktop drivers' watchdogs away.
     pub steps_per_dispatch: u32,
     /// Scenarios per batch; `None` sizes batches from the device's limits.
     pub batch_size: Option<usize>,
@@ -29,7 +34,7 @@ pub struct RunOptions {
 impl Default for RunOptions {
     fn default() -> Self {
         Self {
-            steps_per_dispatch: 1000,
+            steps_per_dispatch: DEFAULT_STEPS_PER_DISPATCH,
             batch_size: None,
             record: 0,
             record_every: 1,
