@@ -205,6 +205,14 @@ pub fn merge_job(
             )));
         }
     }
+    if let Some((d, p)) = parts.iter().find(|(_, p)| p.shard_index >= p.shard_count) {
+        return Err(AppError::Refused(format!(
+            "{}: shard index {} is not below its count {}",
+            d.display(),
+            p.shard_index,
+            p.shard_count
+        )));
+    }
     let mut seen: Vec<Vec<&std::path::PathBuf>> = vec![Vec::new(); first.shard_count as usize];
     for (d, p) in &parts {
         seen[p.shard_index as usize].push(d);
