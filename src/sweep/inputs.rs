@@ -2,7 +2,7 @@
 //! mass scales I_yy (same radius of gyration) and the static loads; CG height moves e1, e2 and
 //! the occupant points; belt stiffness keeps the 2 : 3 split and recomputes damping.
 
-use crate::io::config::LoadedConfig;
+use crate::io::config::{Config, LoadedConfig};
 use crate::io::error::InputError;
 use crate::model::Params;
 
@@ -33,13 +33,32 @@ impl ScenarioInputs {
     /// value (e1, e2, static loads, occupant points, damping) follows as documented.
     pub fn resolve(&self, cfg: &LoadedConfig) -> Result<Params, InputError> {
         let mut c = cfg.clone();
-        let nominal_mass = c.config.vehicle.mass_kg;
-        c.config.scenario.impact_speed_kmh = self.impact_speed_kmh;
-        c.config.vehicle.iyy_kgm2 *= self.mass_kg / nominal_mass;
-        c.config.vehicle.mass_kg = self.mass_kg;
-        c.config.vehicle.cg_height_m = self.cg_height_m;
-        c.config.restraints.belt_total_stiffness_npm = self.belt_total_stiffness_npm;
+        for (name, v) in [
+            ("impact_speed_kmh", self.impact_speed_kmh),
+            ("mass_kg", self.mass_kg),
+            ("cg_height_m", self.cg_height_m),
+            ("belt_total_stiffness_npm", self.belt_total_stiffness_npm),
+        ] {
+            apply_first_class(&mut c.config, name, v);
+        }
         crate::io::config::validate(&c.source, &c.config)?;
         c.resolve(self.case)
+    }
+}
+
+/// Apply a first-class input with its propagation rule.
+pub fn apply_first_class(c: &mut Config, name: &str, v: f64) {
+    match name {
+        "impact_speed_kmh" => c.scenario.impact_speed_kmh = v,
+        "mass_kg" => {
+            // Same radius of gyration: I_yy scales with m; static loads follow at resolution.
+            c.vehicle.iyy_kgm2 *= v / c.vehicle.mass_kg;
+            c.vehicle.mass_kg = v;
+        }
+        // e1, e2 and the occupant points follow the CG at resolution.
+        "cg_height_m" => c.vehicle.cg_height_m = v,
+        // The 2 : 3 split and the damping from zeta follow at resolution.
+        "belt_total_stiffness_npm" => c.restraints.belt_total_stiffness_npm = v,
+        _ => {}
     }
 }

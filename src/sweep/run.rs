@@ -4,6 +4,7 @@
 
 use super::config::{LoadedSweep, FIRST_CLASS};
 use super::dist::Dist;
+use super::inputs::apply_first_class;
 use crate::backend::Runner;
 use crate::io::config::{validate, Config, LoadedConfig};
 use crate::io::error::InputError;
@@ -91,23 +92,6 @@ fn set_key(t: &mut toml::Table, key: &str, v: f64) {
             .expect("key checked at load");
     }
     node.insert(parts[parts.len() - 1].to_string(), toml::Value::Float(v));
-}
-
-/// Apply a first-class input with its propagation rule.
-fn apply_first_class(c: &mut Config, name: &str, v: f64) {
-    match name {
-        "impact_speed_kmh" => c.scenario.impact_speed_kmh = v,
-        "mass_kg" => {
-            // Same radius of gyration: I_yy scales with m; static loads follow at resolution.
-            c.vehicle.iyy_kgm2 *= v / c.vehicle.mass_kg;
-            c.vehicle.mass_kg = v;
-        }
-        // e1, e2 and the occupant points follow the CG at resolution.
-        "cg_height_m" => c.vehicle.cg_height_m = v,
-        // The 2 : 3 split and the damping from zeta follow at resolution.
-        "belt_total_stiffness_npm" => c.restraints.belt_total_stiffness_npm = v,
-        _ => {}
-    }
 }
 
 /// The flat parameters of one drawn scenario.
