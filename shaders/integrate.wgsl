@@ -157,7 +157,7 @@ fn is_final_iteration(sim: ptr<function, Sim>) -> bool {
 }
 
 fn observe(sim: ptr<function, Sim>, t: f32, aux: Aux) {
-    if (!is_final_iteration(sim)) {
+    if (SOLVE_PASS || !is_final_iteration(sim)) {
         return;
     }
     let y = (*sim).y;
@@ -243,7 +243,7 @@ fn observe_occupant(sim: ptr<function, Sim>, aux: Aux) {
 
 fn after_step(sim: ptr<function, Sim>, t_before: f32, vx_before: f32) {
     let t = time_at((*sim).tick);
-    if ((*sim).d.crash != 0u) {
+    if (!SOLVE_PASS && (*sim).d.crash != 0u) {
         if ((*sim).d.stopped == 0u && (*sim).y.vx <= 0.0) {
             (*sim).d.stopped = 1u;
             (*sim).d.stop_tick = (*sim).tick;
@@ -349,6 +349,9 @@ fn finish(sim: ptr<function, Sim>) {
 fn sim_advance(sim: ptr<function, Sim>, max_steps: u32) -> bool {
     var taken = 0u;
     while (taken < max_steps && (*sim).phase != PHASE_DONE && (*sim).tick < p.total_ticks) {
+        if (SOLVE_PASS && (*sim).d.occupant_on != 0u) {
+            break;
+        }
         if ((*sim).phase == PHASE_PRECRASH && (*sim).tick == p.precrash_ticks) {
             precrash_end(sim);
             continue;
@@ -369,7 +372,7 @@ fn sim_advance(sim: ptr<function, Sim>, max_steps: u32) -> bool {
         taken += 1u;
         after_step(sim, t, vx_before);
     }
-    if ((*sim).phase != PHASE_DONE && (*sim).tick >= p.total_ticks) {
+    if (!SOLVE_PASS && (*sim).phase != PHASE_DONE && (*sim).tick >= p.total_ticks) {
         finish(sim);
     }
     return (*sim).phase == PHASE_DONE;

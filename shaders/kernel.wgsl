@@ -34,6 +34,14 @@ override WORKGROUP_SIZE: u32 = 64u;
 // nothing run a kernel without the history writes (their mere presence slows lavapipe ~1.6x).
 override RECORD_HISTORY: bool = false;
 
+// Whether this pipeline is the speed-solve pass: it runs only the non-final pre-crash
+// iterations of the initial-speed solve, which integrate the vehicle alone, before contact,
+// observing nothing (integrate.rs skips the same work by branching). lavapipe runs both sides of
+// every branch under a lane mask, so the general kernel would pay for the occupant, the contact
+// and the observation in every one of those steps; this specialisation compiles them out. The
+// host runs it first, then the general kernel (src/gpu/batch.rs).
+override SOLVE_PASS: bool = false;
+
 // Recorder: history rows of the first ctl.record_count scenarios, every record_every-th sample.
 fn record(sample: u32, t: f32, y: State, aux: Aux) {
     if (!RECORD_HISTORY) {
@@ -69,14 +77,19 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     var sim = sims[i];
-    if (sim.phase == PHASE_DONE) {
+    if (sim.phase == PHASE_DONE || (SOLVE_PASS && sim.d.occupant_on != 0u)) {
         return;
     }
     scenario = i;
     p = params_in[i];
     let done = sim_advance(&sim, ctl.max_steps);
     sims[i] = sim;
-    if (done) {
+    if (SOLVE_PASS) {
+        // Unfinished here means still in the solve's non-final iterations.
+        if (sim.d.occupant_on == 0u) {
+            atomicAdd(&unfinished, 1u);
+        }
+    } else if (done) {
         outputs[i] = sim.out;
     } else {
         atomicAdd(&unfinished, 1u);

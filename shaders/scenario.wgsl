@@ -2,7 +2,7 @@
 
 fn scenario_rhs(d: Discrete, y: State) -> Deriv {
     var r = vehicle_rhs(d, y);
-    if (d.occupant_on == 0u) {
+    if (SOLVE_PASS || d.occupant_on == 0u) {
         return r;
     }
     let drive = Drive(r.dy.vx, y.th, y.om, r.dy.om);

@@ -3,6 +3,7 @@
 
 use crate::cpu::history::History;
 use crate::cpu::{self, Precision};
+use crate::gpu::order::lane_order;
 use crate::gpu::{GpuContext, GpuEngine, GpuError, RunOptions};
 use crate::model::history::HISTORY_CHANNELS;
 use crate::model::{Outputs, Params};
@@ -135,13 +136,11 @@ impl Runner {
                     record,
                     ..opts.clone()
                 };
-                // Scenarios that take the same branches run side by side (SIMD lanes, warps):
-                // group by control-flow class, then restore the input order. Recorded runs keep
-                // their order, since the recorded scenarios must come first.
+                // Lay the scenarios out for the lanes and threads (see gpu::order), then restore
+                // the input order. Recorded runs keep their order, since the recorded scenarios
+                // must come first.
                 let order: Vec<usize> = if record == 0 {
-                    let mut o: Vec<usize> = (0..params.len()).collect();
-                    o.sort_by_key(|&i| control_class(&params[i]));
-                    o
+                    lane_order(params, engine.workgroup_size())
                 } else {
                     (0..params.len()).collect()
                 };
@@ -170,10 +169,6 @@ impl Runner {
 
 fn widen(r: [f32; HISTORY_CHANNELS]) -> [f64; HISTORY_CHANNELS] {
     r.map(|v| v as f64)
-}
-
-fn control_class(p: &Params) -> (u32, u32, u32, u32, u32) {
-    (p.abs_on, p.upc_on, p.eb_on, p.abs_model, p.restraint_mode)
 }
 
 pub fn precision_name(p: Precision) -> &'static str {

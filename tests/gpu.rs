@@ -202,6 +202,36 @@ fn batch_size_and_dispatch_length_do_not_change_any_result() {
     });
 }
 
+/// The speed-solve pass (a kernel specialised for the solve's non-final iterations) changes no
+/// bit of any result, and it really ran.
+#[test]
+fn the_speed_solve_pass_changes_no_result() {
+    with_engine("solve pass", |slot| {
+        let engine = slot.as_mut().expect("engine");
+        let params = random_params(96, 11);
+        assert!(params.iter().any(|p| p.abs_on != 0) && params.iter().any(|p| p.abs_on == 0));
+        let with = engine
+            .run(&params, &RunOptions::default(), &mut |_| {})
+            .unwrap();
+        let without = engine
+            .run(
+                &params,
+                &RunOptions {
+                    solve_pass: false,
+                    ..Default::default()
+                },
+                &mut |_| {},
+            )
+            .unwrap();
+        assert_eq!(
+            with.outputs, without.outputs,
+            "bit-identical with and without the pass"
+        );
+        assert!(with.solve_dispatches > 0, "the pass ran");
+        assert_eq!(without.solve_dispatches, 0);
+    });
+}
+
 #[test]
 fn a_broken_shader_is_a_clear_error_not_a_panic() {
     with_engine("broken shader", |_| {

@@ -5,6 +5,7 @@
 use super::context::{GpuContext, GpuError};
 use super::shader::{kernel_source, struct_layout, validate_wgsl};
 use crate::model::history::HISTORY_CHANNELS;
+use crate::model::integrate::solve_iterations;
 use crate::model::{Outputs, Params};
 use std::time::Duration;
 use wgpu::util::DeviceExt;
@@ -29,6 +30,9 @@ pub struct RunOptions {
     pub record: usize,
     /// Keep every n-th output sample of those histories (1 = all, at the config's output rate).
     pub record_every: u32,
+    /// Run the initial-speed solve's non-final iterations on the kernel specialised for them
+    /// (kernel.wgsl: SOLVE_PASS). Its results are bit-identical; `false` exists to prove that.
+    pub solve_pass: bool,
 }
 
 impl Default for RunOptions {
@@ -38,6 +42,7 @@ impl Default for RunOptions {
             batch_size: None,
             record: 0,
             record_every: 1,
+            solve_pass: true,
         }
     }
 }
@@ -47,6 +52,8 @@ pub struct GpuRun {
     pub outputs: Vec<Outputs>,
     pub histories: Vec<Vec<[f32; HISTORY_CHANNELS]>>,
     pub dispatches: usize,
+    /// Of those, dispatches of the speed-solve pass.
+    pub solve_dispatches: usize,
 }
 
 #[repr(C)]
@@ -77,11 +84,18 @@ struct Buffers {
     bind_group: wgpu::BindGroup,
 }
 
-pub struct GpuEngine {
-    pub ctx: GpuContext,
+/// The kernels, specialised by pipeline constants (kernel.wgsl).
+struct Pipelines {
     init: wgpu::ComputePipeline,
+    /// `advance` as the speed-solve pass (SOLVE_PASS).
+    solve: wgpu::ComputePipeline,
     advance: wgpu::ComputePipeline,
     advance_recording: wgpu::ComputePipeline,
+}
+
+pub struct GpuEngine {
+    pub ctx: GpuContext,
+    pipelines: Pipelines,
     layout: wgpu::BindGroupLayout,
     sim_bytes: u64,
     rings_bytes: u64,
@@ -124,7 +138,7 @@ impl GpuEngine {
         };
         let (sim_bytes, rings_bytes) = (span("Sim")?, span("Rings")?);
         let workgroup = workgroup_for(&ctx.summary.device_type);
-        let ((shader, layout, init, advance, advance_recording), err) =
+        let ((shader, layout, pipelines), err) =
             scoped(&ctx, wgpu::ErrorFilter::Validation, || {
                 let shader = ctx
                     .device
@@ -172,9 +186,11 @@ impl GpuEngine {
                         bind_group_layouts: &[Some(&layout)],
                         immediate_size: 0,
                     });
-                let pipeline = |entry: &str, record: bool| {
+                let flag = |on: bool| if on { 1.0 } else { 0.0 };
+                let pipeline = |entry: &str, record: bool, solve: bool| {
                     let constants = [
-                        ("RECORD_HISTORY", if record { 1.0 } else { 0.0 }),
+                        ("RECORD_HISTORY", flag(record)),
+                        ("SOLVE_PASS", flag(solve)),
                         ("WORKGROUP_SIZE", workgroup as f64),
                     ];
                     ctx.device
@@ -190,10 +206,13 @@ impl GpuEngine {
                             cache: None,
                         })
                 };
-                let init = pipeline("init", false);
-                let advance = pipeline("advance", false);
-                let advance_recording = pipeline("advance", true);
-                (shader, layout, init, advance, advance_recording)
+                let pipelines = Pipelines {
+                    init: pipeline("init", false, false),
+                    solve: pipeline("advance", false, true),
+                    advance: pipeline("advance", false, false),
+                    advance_recording: pipeline("advance", true, false),
+                };
+                (shader, layout, pipelines)
             });
         drop(shader);
         if let Some(e) = err {
@@ -202,15 +221,18 @@ impl GpuEngine {
         ctx.check_health()?;
         Ok(Self {
             ctx,
-            init,
-            advance,
-            advance_recording,
+            pipelines,
             layout,
             sim_bytes,
             rings_bytes,
             workgroup,
             buffers: None,
         })
+    }
+
+    /// Invocations per workgroup of this adapter's pipelines.
+    pub fn workgroup_size(&self) -> usize {
+        self.workgroup as usize
     }
 
     pub fn adapter_name(&self) -> &str {
@@ -406,6 +428,7 @@ impl GpuEngine {
             outputs: Vec::with_capacity(params.len()),
             histories: Vec::new(),
             dispatches: 0,
+            solve_dispatches: 0,
         };
         for (bi, chunk) in params.chunks(batch).enumerate() {
             let record = if bi == 0 {
@@ -420,6 +443,7 @@ impl GpuEngine {
             out.outputs.extend(part.outputs);
             out.histories.extend(part.histories);
             out.dispatches += part.dispatches;
+            out.solve_dispatches += part.solve_dispatches;
         }
         Ok(out)
     }
@@ -456,41 +480,52 @@ impl GpuEngine {
             pass.dispatch_workgroups(groups, 1, 1);
         };
         let mut enc = self.ctx.device.create_command_encoder(&Default::default());
-        dispatch(&mut enc, &self.init);
+        dispatch(&mut enc, &self.pipelines.init);
         self.submit_and_wait(enc)?;
-        // Enough dispatches for the longest possible schedule, then it is a bug, not a wait.
+        // Enough dispatches, in each pass, for the longest possible schedule; then it is a bug,
+        // not a wait.
         let bound = params.iter().map(max_steps).max().unwrap_or(0);
         let max_dispatches = (bound / control.max_steps as u64 + 2) as usize;
-        let mut dispatches = 0;
-        loop {
-            if dispatches > max_dispatches {
-                return Err(GpuError::Unfinished(format!(
-                    "scenarios still running after {dispatches} dispatches"
-                )));
+        // Until `left` is 0: the speed-solve pass counts the scenarios still in the solve's
+        // non-final iterations, the general kernel those not done.
+        let run_until_none_left = |pipeline: &wgpu::ComputePipeline,
+                                   dispatches: &mut usize,
+                                   report: &mut dyn FnMut(u32)|
+         -> Result<(), GpuError> {
+            for _ in 0..=max_dispatches {
+                let mut enc = self.ctx.device.create_command_encoder(&Default::default());
+                enc.clear_buffer(&b.unfinished, 0, None);
+                dispatch(&mut enc, pipeline);
+                enc.copy_buffer_to_buffer(&b.unfinished, 0, &b.counter_readback, 0, 4);
+                self.submit_and_wait(enc)?;
+                *dispatches += 1;
+                let left = u32::from_le_bytes(
+                    self.read(&b.counter_readback, 4)?[..4]
+                        .try_into()
+                        .expect("4 bytes"),
+                );
+                report(left);
+                if left == 0 {
+                    return Ok(());
+                }
             }
-            let mut enc = self.ctx.device.create_command_encoder(&Default::default());
-            enc.clear_buffer(&b.unfinished, 0, None);
-            dispatch(
-                &mut enc,
-                if record > 0 {
-                    &self.advance_recording
-                } else {
-                    &self.advance
-                },
-            );
-            enc.copy_buffer_to_buffer(&b.unfinished, 0, &b.counter_readback, 0, 4);
-            self.submit_and_wait(enc)?;
-            dispatches += 1;
-            let left = u32::from_le_bytes(
-                self.read(&b.counter_readback, 4)?[..4]
-                    .try_into()
-                    .expect("4 bytes"),
-            );
-            progress(n - left as usize);
-            if left == 0 {
-                break;
-            }
+            Err(GpuError::Unfinished(format!(
+                "scenarios still running after {dispatches} dispatches"
+            )))
+        };
+        let mut solve_dispatches = 0;
+        if opts.solve_pass && params.iter().any(|p| solve_iterations(p) > 1) {
+            run_until_none_left(&self.pipelines.solve, &mut solve_dispatches, &mut |_| {})?;
         }
+        let mut dispatches = solve_dispatches;
+        let advance = if record > 0 {
+            &self.pipelines.advance_recording
+        } else {
+            &self.pipelines.advance
+        };
+        run_until_none_left(advance, &mut dispatches, &mut |left| {
+            progress(n - left as usize)
+        })?;
         let out_bytes = (n * std::mem::size_of::<Outputs>()) as u64;
         let hist_floats = record * rows as usize * HISTORY_CHANNELS;
         let mut enc = self.ctx.device.create_command_encoder(&Default::default());
@@ -529,6 +564,7 @@ impl GpuEngine {
             outputs,
             histories,
             dispatches,
+            solve_dispatches,
         })
     }
 }

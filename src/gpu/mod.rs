@@ -1,5 +1,6 @@
 pub mod batch;
 pub mod context;
+pub mod order;
 pub mod shader;
 
 pub use batch::{GpuEngine, GpuRun, RunOptions};
