@@ -78,7 +78,7 @@ fn precrash_start(sim: ptr<function, Sim>) {
 fn precrash_end(sim: ptr<function, Sim>) {
     let err = (*sim).y.vx - p.impact_speed_mps;
     (*sim).iteration += 1u;
-    if ((*sim).iteration < solve_iterations()) {
+    if (pass_solve() && (*sim).iteration < solve_iterations()) {
         let denom = err - (*sim).err_prev_mps;
         let secant = (*sim).v0_mps - err * ((*sim).v0_mps - (*sim).v0_prev_mps) / denom;
         let use_secant = (*sim).iteration > 1u && denom != 0.0;
@@ -87,6 +87,9 @@ fn precrash_end(sim: ptr<function, Sim>) {
         (*sim).err_prev_mps = err;
         (*sim).v0_mps = next;
         precrash_start(sim);
+        return;
+    }
+    if (!pass_final_iteration()) {
         return;
     }
     (*sim).out.v0_error_mps = abs(err);
@@ -157,7 +160,7 @@ fn is_final_iteration(sim: ptr<function, Sim>) -> bool {
 }
 
 fn observe(sim: ptr<function, Sim>, t: f32, aux: Aux) {
-    if (SOLVE_PASS || !is_final_iteration(sim)) {
+    if (!pass_final_iteration() || !is_final_iteration(sim)) {
         return;
     }
     let y = (*sim).y;
@@ -170,7 +173,7 @@ fn observe(sim: ptr<function, Sim>, t: f32, aux: Aux) {
     if (aux.normal_rear_n <= 0.0) {
         (*sim).out.rear_wheel_lifted = 1u;
     }
-    if ((*sim).d.crash != 0u) {
+    if (pass_contact() && (*sim).d.crash != 0u) {
         let decel = aux.decel_mps2;
         if (decel > (*sim).out.peak_decel_mps2) {
             (*sim).out.peak_decel_mps2 = decel;
@@ -212,7 +215,7 @@ fn observe(sim: ptr<function, Sim>, t: f32, aux: Aux) {
 }
 
 fn in_occupant_window(sim: ptr<function, Sim>) -> bool {
-    return (*sim).d.crash != 0u && (*sim).tick <= p.occupant_window_end_tick;
+    return pass_contact() && (*sim).d.crash != 0u && (*sim).tick <= p.occupant_window_end_tick;
 }
 
 fn observe_occupant(sim: ptr<function, Sim>, aux: Aux) {
@@ -243,7 +246,7 @@ fn observe_occupant(sim: ptr<function, Sim>, aux: Aux) {
 
 fn after_step(sim: ptr<function, Sim>, t_before: f32, vx_before: f32) {
     let t = time_at((*sim).tick);
-    if (!SOLVE_PASS && (*sim).d.crash != 0u) {
+    if (pass_contact() && (*sim).d.crash != 0u) {
         if ((*sim).d.stopped == 0u && (*sim).y.vx <= 0.0) {
             (*sim).d.stopped = 1u;
             (*sim).d.stop_tick = (*sim).tick;
@@ -349,10 +352,10 @@ fn finish(sim: ptr<function, Sim>) {
 fn sim_advance(sim: ptr<function, Sim>, max_steps: u32) -> bool {
     var taken = 0u;
     while (taken < max_steps && (*sim).phase != PHASE_DONE && (*sim).tick < p.total_ticks) {
-        if (SOLVE_PASS && (*sim).d.occupant_on != 0u) {
+        if (!pass_wants(sim)) {
             break;
         }
-        if ((*sim).phase == PHASE_PRECRASH && (*sim).tick == p.precrash_ticks) {
+        if (pass_precrash() && (*sim).phase == PHASE_PRECRASH && (*sim).tick == p.precrash_ticks) {
             precrash_end(sim);
             continue;
         }
@@ -372,7 +375,7 @@ fn sim_advance(sim: ptr<function, Sim>, max_steps: u32) -> bool {
         taken += 1u;
         after_step(sim, t, vx_before);
     }
-    if (!SOLVE_PASS && (*sim).phase != PHASE_DONE && (*sim).tick >= p.total_ticks) {
+    if (pass_contact() && (*sim).phase != PHASE_DONE && (*sim).tick >= p.total_ticks) {
         finish(sim);
     }
     return (*sim).phase == PHASE_DONE;

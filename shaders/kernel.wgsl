@@ -34,13 +34,50 @@ override WORKGROUP_SIZE: u32 = 64u;
 // nothing run a kernel without the history writes (their mere presence slows lavapipe ~1.6x).
 override RECORD_HISTORY: bool = false;
 
-// Whether this pipeline is the speed-solve pass: it runs only the non-final pre-crash
-// iterations of the initial-speed solve, which integrate the vehicle alone, before contact,
-// observing nothing (integrate.rs skips the same work by branching). lavapipe runs both sides of
-// every branch under a lane mask, so the general kernel would pay for the occupant, the contact
-// and the observation in every one of those steps; this specialisation compiles them out. The
-// host runs it first, then the general kernel (src/gpu/batch.rs).
-override SOLVE_PASS: bool = false;
+// Which part of the schedule this pipeline runs: a pipeline constant. lavapipe runs both sides of
+// every branch under a lane mask (Mesa's gallivm never jumps over an if), so one kernel for the
+// whole schedule pays, in every step, for all the work any phase needs. The host runs the three
+// specialised passes in turn (src/gpu/batch.rs); each compiles out what its part cannot reach,
+// which integrate.rs skips by branching. PASS_ALL is the whole schedule in one kernel.
+const PASS_ALL: u32 = 0u;
+// The initial-speed solve's non-final pre-crash iterations: the vehicle alone, nothing observed.
+const PASS_SOLVE: u32 = 1u;
+// The final iteration's pre-crash phase: occupant and observation, no contact.
+const PASS_PRECRASH: u32 = 2u;
+// From contact to the end.
+const PASS_CONTACT: u32 = 3u;
+override PASS: u32 = 0u;
+
+// The solve's non-final iterations can occur in this pass.
+fn pass_solve() -> bool {
+    return PASS == PASS_ALL || PASS == PASS_SOLVE;
+}
+
+// The final iteration's work (occupant, observation) can occur in this pass.
+fn pass_final_iteration() -> bool {
+    return PASS != PASS_SOLVE;
+}
+
+// Contact can occur in this pass.
+fn pass_contact() -> bool {
+    return PASS == PASS_ALL || PASS == PASS_CONTACT;
+}
+
+// The pre-crash phase can occur in this pass.
+fn pass_precrash() -> bool {
+    return PASS != PASS_CONTACT;
+}
+
+// The scenario has steps left in this pass.
+fn pass_wants(sim: ptr<function, Sim>) -> bool {
+    let precrash = (*sim).phase == PHASE_PRECRASH;
+    if (PASS == PASS_SOLVE) {
+        return precrash && (*sim).d.occupant_on == 0u;
+    } else if (PASS == PASS_PRECRASH) {
+        return precrash;
+    }
+    return (*sim).phase != PHASE_DONE;
+}
 
 // Recorder: history rows of the first ctl.record_count scenarios, every record_every-th sample.
 fn record(sample: u32, t: f32, y: State, aux: Aux) {
@@ -77,21 +114,17 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     var sim = sims[i];
-    if (sim.phase == PHASE_DONE || (SOLVE_PASS && sim.d.occupant_on != 0u)) {
+    if (!pass_wants(&sim)) {
         return;
     }
     scenario = i;
     p = params_in[i];
     let done = sim_advance(&sim, ctl.max_steps);
     sims[i] = sim;
-    if (SOLVE_PASS) {
-        // Unfinished here means still in the solve's non-final iterations.
-        if (sim.d.occupant_on == 0u) {
-            atomicAdd(&unfinished, 1u);
-        }
-    } else if (done) {
+    if (done) {
         outputs[i] = sim.out;
-    } else {
+    }
+    if (pass_wants(&sim)) {
         atomicAdd(&unfinished, 1u);
     }
 }

@@ -2,13 +2,13 @@
 
 fn scenario_rhs(d: Discrete, y: State) -> Deriv {
     var r = vehicle_rhs(d, y);
-    if (SOLVE_PASS || d.occupant_on == 0u) {
+    if (!pass_final_iteration() || d.occupant_on == 0u) {
         return r;
     }
     let drive = Drive(r.dy.vx, y.th, y.om, r.dy.om);
     let q = vec3<f32>(y.xi, y.th2, y.th3);
     let qd = vec3<f32>(y.vxi, y.om2, y.om3);
-    let occ = occupant_rhs(drive, q, qd, d.crash != 0u);
+    let occ = occupant_rhs(drive, q, qd, pass_contact() && d.crash != 0u);
     r.dy.xi = qd.x;
     r.dy.th2 = qd.y;
     r.dy.th3 = qd.z;

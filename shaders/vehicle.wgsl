@@ -41,7 +41,7 @@ fn axle_tyre(regime: u32, locked: bool, vx: f32, v_contact: f32, omega: f32, tor
 }
 
 fn cross_member_free(d: Discrete) -> bool {
-    return !SOLVE_PASS && p.eb_on != 0u && d.crash != 0u && d.bottomed == 0u;
+    return p.eb_on != 0u && d.crash != 0u && d.bottomed == 0u;
 }
 
 fn kinetic_energy(d: Discrete, y: State) -> f32 {
@@ -62,7 +62,7 @@ fn vehicle_rhs(d: Discrete, y: State) -> Deriv {
     var aux: Aux;
 
     // Front-end rails: only after contact, and until they are switched off.
-    let crash = !SOLVE_PASS && d.crash != 0u;
+    let crash = pass_contact() && d.crash != 0u;
     let contact = crash && d.rails_on != 0u;
     let du = upper_rail_deflection(x, pitch, upper_rail_gap());
     let dl = lower_rail_deflection(x, y.xcl, pitch);

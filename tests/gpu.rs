@@ -202,11 +202,11 @@ fn batch_size_and_dispatch_length_do_not_change_any_result() {
     });
 }
 
-/// The speed-solve pass (a kernel specialised for the solve's non-final iterations) changes no
-/// bit of any result, and it really ran.
+/// The specialised passes (kernels compiled for one part of the schedule each) change no bit of
+/// any result against the one kernel for the whole schedule, and they really ran.
 #[test]
-fn the_speed_solve_pass_changes_no_result() {
-    with_engine("solve pass", |slot| {
+fn the_specialised_passes_change_no_result() {
+    with_engine("passes", |slot| {
         let engine = slot.as_mut().expect("engine");
         let params = random_params(96, 11);
         assert!(params.iter().any(|p| p.abs_on != 0) && params.iter().any(|p| p.abs_on == 0));
@@ -217,7 +217,7 @@ fn the_speed_solve_pass_changes_no_result() {
             .run(
                 &params,
                 &RunOptions {
-                    solve_pass: false,
+                    passes: false,
                     ..Default::default()
                 },
                 &mut |_| {},

@@ -30,9 +30,10 @@ pub struct RunOptions {
     pub record: usize,
     /// Keep every n-th output sample of those histories (1 = all, at the config's output rate).
     pub record_every: u32,
-    /// Run the initial-speed solve's non-final iterations on the kernel specialised for them
-    /// (kernel.wgsl: SOLVE_PASS). Its results are bit-identical; `false` exists to prove that.
-    pub solve_pass: bool,
+    /// Run the schedule as kernel.wgsl's three specialised passes (speed solve, pre-crash,
+    /// contact) rather than one kernel for all of it (PASS_ALL). The results are bit-identical;
+    /// `false` exists to prove that.
+    pub passes: bool,
 }
 
 impl Default for RunOptions {
@@ -42,7 +43,7 @@ impl Default for RunOptions {
             batch_size: None,
             record: 0,
             record_every: 1,
-            solve_pass: true,
+            passes: true,
         }
     }
 }
@@ -52,7 +53,7 @@ pub struct GpuRun {
     pub outputs: Vec<Outputs>,
     pub histories: Vec<Vec<[f32; HISTORY_CHANNELS]>>,
     pub dispatches: usize,
-    /// Of those, dispatches of the speed-solve pass.
+    /// Of those, dispatches of the speed-solve pass (none without `RunOptions::passes`).
     pub solve_dispatches: usize,
 }
 
@@ -84,13 +85,19 @@ struct Buffers {
     bind_group: wgpu::BindGroup,
 }
 
-/// The kernels, specialised by pipeline constants (kernel.wgsl).
+/// kernel.wgsl's PASS values.
+const PASS_ALL: u32 = 0;
+const PASS_SOLVE: u32 = 1;
+const PASS_PRECRASH: u32 = 2;
+const PASS_CONTACT: u32 = 3;
+
+/// The kernels, specialised by pipeline constants (kernel.wgsl); `[plain, recording]` pairs.
 struct Pipelines {
     init: wgpu::ComputePipeline,
-    /// `advance` as the speed-solve pass (SOLVE_PASS).
+    all: [wgpu::ComputePipeline; 2],
     solve: wgpu::ComputePipeline,
-    advance: wgpu::ComputePipeline,
-    advance_recording: wgpu::ComputePipeline,
+    precrash: [wgpu::ComputePipeline; 2],
+    contact: [wgpu::ComputePipeline; 2],
 }
 
 pub struct GpuEngine {
@@ -187,10 +194,10 @@ impl GpuEngine {
                         immediate_size: 0,
                     });
                 let flag = |on: bool| if on { 1.0 } else { 0.0 };
-                let pipeline = |entry: &str, record: bool, solve: bool| {
+                let pipeline = |entry: &str, record: bool, pass: u32| {
                     let constants = [
                         ("RECORD_HISTORY", flag(record)),
-                        ("SOLVE_PASS", flag(solve)),
+                        ("PASS", pass as f64),
                         ("WORKGROUP_SIZE", workgroup as f64),
                     ];
                     ctx.device
@@ -206,11 +213,18 @@ impl GpuEngine {
                             cache: None,
                         })
                 };
+                let pair = |pass| {
+                    [
+                        pipeline("advance", false, pass),
+                        pipeline("advance", true, pass),
+                    ]
+                };
                 let pipelines = Pipelines {
-                    init: pipeline("init", false, false),
-                    solve: pipeline("advance", false, true),
-                    advance: pipeline("advance", false, false),
-                    advance_recording: pipeline("advance", true, false),
+                    init: pipeline("init", false, PASS_ALL),
+                    all: pair(PASS_ALL),
+                    solve: pipeline("advance", false, PASS_SOLVE),
+                    precrash: pair(PASS_PRECRASH),
+                    contact: pair(PASS_CONTACT),
                 };
                 (shader, layout, pipelines)
             });
@@ -513,19 +527,24 @@ impl GpuEngine {
                 "scenarios still running after {dispatches} dispatches"
             )))
         };
+        let pl = &self.pipelines;
+        let rec = (record > 0) as usize;
         let mut solve_dispatches = 0;
-        if opts.solve_pass && params.iter().any(|p| solve_iterations(p) > 1) {
-            run_until_none_left(&self.pipelines.solve, &mut solve_dispatches, &mut |_| {})?;
-        }
-        let mut dispatches = solve_dispatches;
-        let advance = if record > 0 {
-            &self.pipelines.advance_recording
+        let mut dispatches = 0;
+        if opts.passes {
+            if params.iter().any(|p| solve_iterations(p) > 1) {
+                run_until_none_left(&pl.solve, &mut solve_dispatches, &mut |_| {})?;
+            }
+            dispatches = solve_dispatches;
+            run_until_none_left(&pl.precrash[rec], &mut dispatches, &mut |_| {})?;
+            run_until_none_left(&pl.contact[rec], &mut dispatches, &mut |left| {
+                progress(n - left as usize)
+            })?;
         } else {
-            &self.pipelines.advance
-        };
-        run_until_none_left(advance, &mut dispatches, &mut |left| {
-            progress(n - left as usize)
-        })?;
+            run_until_none_left(&pl.all[rec], &mut dispatches, &mut |left| {
+                progress(n - left as usize)
+            })?;
+        }
         let out_bytes = (n * std::mem::size_of::<Outputs>()) as u64;
         let hist_floats = record * rows as usize * HISTORY_CHANNELS;
         let mut enc = self.ctx.device.create_command_encoder(&Default::default());
