@@ -305,7 +305,7 @@ fn after_step(sim: ptr<function, Sim>, t_before: f32, vx_before: f32) {
         }
     }
     if ((*sim).phase == PHASE_CRASH && (*sim).d.rails_on == 0u && (*sim).tick - (*sim).d.rails_off_tick >= p.fine_hold_ticks
-        && (*sim).tick % p.post_step_ticks == 0u) {
+        && (*sim).tick >= p.occupant_window_end_tick && (*sim).tick % p.post_step_ticks == 0u) {
         (*sim).phase = PHASE_POST;
     }
 }

@@ -386,9 +386,13 @@ fn after_step<T: Real>(sim: &mut Sim<T>, p: &Params, t_before: T, vx_before: T) 
             y[TBR] = T::zero();
         }
     }
+    // The occupant window is integrated at the fine step too: the head's rebound whip off the
+    // seat back (its BrIC peak, ~0.2 s) comes after the rails switch off, and at the coarse
+    // step it moved BrIC by 0.2 % in f64 and amplified f32 rounding to 0.4 %.
     if sim.phase == PHASE_CRASH
         && !d.rails_on
         && sim.tick - d.rails_off_tick >= p.fine_hold_ticks
+        && sim.tick >= p.occupant_window_end_tick
         && sim.tick.is_multiple_of(p.post_step_ticks)
     {
         sim.phase = PHASE_POST;
