@@ -5,6 +5,8 @@
 //! One sample is one batch of N, so N = 100,000 on a small CPU takes a while: pick the grid
 //! with CRASHSWEEP_BENCH_SIZES=1000,10000 and CRASHSWEEP_BENCH_BACKENDS=cpu-f64,cpu-f32,gpu.
 
+mod common;
+use common::env_list;
 use crashsweep::backend::{BackendChoice, BackendSpec, Runner};
 use crashsweep::cpu::{run_batch, Precision};
 use crashsweep::io::config::load_config;
@@ -15,15 +17,6 @@ use criterion::{
 };
 use std::path::Path;
 use std::time::{Duration, Instant};
-
-fn env_list(key: &str, default: &str) -> Vec<String> {
-    std::env::var(key)
-        .unwrap_or_else(|_| default.into())
-        .split(',')
-        .map(|s| s.trim().to_string())
-        .filter(|s| !s.is_empty())
-        .collect()
-}
 
 fn scenarios(n: usize) -> Vec<Params> {
     let cfg = load_config(

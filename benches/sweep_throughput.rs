@@ -4,6 +4,8 @@
 //!
 //! CRASHSWEEP_BENCH_SIZES and CRASHSWEEP_BENCH_BACKENDS (cpu, gpu) pick the grid.
 
+mod common;
+use common::env_list;
 use crashsweep::backend::{BackendChoice, BackendSpec, Runner};
 use crashsweep::stats::SweepAgg;
 use crashsweep::sweep::config::load_sweep;
@@ -28,15 +30,6 @@ fn peak_rss_mib() -> f64 {
         })
         .unwrap_or(0.0)
         / 1024.0
-}
-
-fn env_list(key: &str, default: &str) -> Vec<String> {
-    std::env::var(key)
-        .unwrap_or_else(|_| default.into())
-        .split(',')
-        .map(|s| s.trim().to_string())
-        .filter(|s| !s.is_empty())
-        .collect()
 }
 
 fn bench(c: &mut Criterion) {

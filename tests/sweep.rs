@@ -93,6 +93,13 @@ fn bin() -> Command {
     c
 }
 
+/// `crashsweep sweep CONFIG --out OUT` and any further arguments.
+fn sweep_cmd(config: &Path, out: &Path, extra: &[&str]) -> Command {
+    let mut c = bin();
+    c.arg("sweep").arg(config).arg("--out").arg(out).args(extra);
+    c
+}
+
 #[test]
 fn merge_of_shards_gives_the_single_run_files_and_refuses_bad_sets() {
     let dir = scratch("merge");
@@ -437,15 +444,7 @@ fn bad_sweep_configs_are_rejected_naming_the_key() {
         assert!(text.contains(from), "{name}: fixture");
         std::fs::write(&path, text.replacen(from, to, 1)).unwrap();
         let out = dir.join("out");
-        let o = bin()
-            .args([
-                "sweep",
-                path.to_str().unwrap(),
-                "--out",
-                out.to_str().unwrap(),
-            ])
-            .output()
-            .unwrap();
+        let o = sweep_cmd(&path, &out, &[]).output().unwrap();
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{name}: {err}");
         assert!(err.contains("sweep.toml"), "{name}: names the file: {err}");
@@ -461,15 +460,7 @@ fn shard_index_comes_from_the_job_array_when_not_given() {
     let dir = scratch("env-shard");
     let path = short_sweep(&dir, 12, "random", "");
     let out = dir.join("slurm");
-    let o = bin()
-        .args([
-            "sweep",
-            path.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--precision",
-            "f32",
-        ])
+    let o = sweep_cmd(&path, &out, &["--precision", "f32"])
         .env("SLURM_ARRAY_TASK_ID", "2")
         .env("SLURM_ARRAY_TASK_COUNT", "3")
         .output()
@@ -482,15 +473,7 @@ fn shard_index_comes_from_the_job_array_when_not_given() {
     );
     assert!(out.join("partial.json").exists());
     let out = dir.join("k8s");
-    let o = bin()
-        .args([
-            "sweep",
-            path.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--precision",
-            "f32",
-        ])
+    let o = sweep_cmd(&path, &out, &["--precision", "f32"])
         .env("JOB_COMPLETION_INDEX", "1")
         .output()
         .unwrap();
