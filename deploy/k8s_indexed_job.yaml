@@ -1,7 +1,18 @@
 # A crashsweep sweep as a Kubernetes Indexed Job: one shard per completion index (the shard
-# index comes from JOB_COMPLETION_INDEX, the count from CRASHSWEEP_SHARDS, which must equal
-# `completions`). Shards land in a shared volume; merge them afterwards:
+# index comes from JOB_COMPLETION_INDEX, which runs 0 .. completions-1, the count from
+# CRASHSWEEP_SHARDS, which must equal `completions`). Shards land in a volume all pods share
+# (ReadWriteMany when pods run on several nodes); merge them afterwards:
 #   crashsweep merge /results/merged /results/shard-*
+#
+# The image: crashsweep on its PATH and the repository's configs/ under /app, e.g. built from
+# the repository with `cargo install --path . --root /usr/local` and `COPY configs /app/configs`
+# (CRASHSWEEP, the Slurm script's override, is not used here).
+#
+# Output directories: two pods can never write the same shard directory: crashsweep takes an
+# exclusive lock on --out, and a second writer exits with code 2 (this can happen when a
+# replacement pod starts while the old one is still terminating). A pod that failed leaves no
+# shard directory (results are moved into place only when complete), so a retry just reruns it;
+# rerunning into an existing shard directory needs --force added to the command.
 apiVersion: batch/v1
 kind: Job
 metadata:
