@@ -9,7 +9,10 @@ use crate::model::history::HISTORY_CHANNELS;
 use crate::model::{Outputs, Params};
 use rayon::prelude::*;
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum,
+)]
+#[serde(rename_all = "lowercase")]
 pub enum BackendChoice {
     Auto,
     Cpu,
@@ -48,6 +51,9 @@ impl Default for BackendSpec {
         }
     }
 }
+
+/// How often a CPU run reports its progress.
+pub const PROGRESS_PERIOD: std::time::Duration = std::time::Duration::from_millis(200);
 
 /// Outputs in input order, and the histories asked for.
 pub struct RunResult {
@@ -100,16 +106,41 @@ impl Runner {
         }
     }
 
+    /// `cpu` or `gpu`.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Runner::Cpu(_) => "cpu",
+            Runner::Gpu(..) => "gpu",
+        }
+    }
+
+    pub fn adapter(&self) -> Option<String> {
+        match self {
+            Runner::Cpu(_) => None,
+            Runner::Gpu(e, _) => Some(e.ctx.summary.name.clone()),
+        }
+    }
+
+    /// The float type scenarios are integrated in.
+    pub fn precision(&self) -> Precision {
+        match self {
+            Runner::Cpu(p) => *p,
+            Runner::Gpu(..) => Precision::F32,
+        }
+    }
+
     pub fn is_gpu(&self) -> bool {
         matches!(self, Runner::Gpu(..))
     }
 
-    /// Integrate every scenario; histories of the first `record`. `progress(done)` between batches.
+    /// Integrate every scenario; histories of the first `record`. `progress(done)` at least
+    /// every `PROGRESS_PERIOD` while it runs, `done` in scenarios (fractional on the GPU, whose
+    /// scenarios advance together).
     pub fn run(
         &mut self,
         params: &[Params],
         record: usize,
-        progress: &mut dyn FnMut(usize),
+        progress: &mut dyn FnMut(f64),
     ) -> Result<RunResult, GpuError> {
         match self {
             Runner::Cpu(precision) => {
@@ -120,12 +151,12 @@ impl Runner {
                     .map(|p| cpu::run_with_history(p, precision))
                     .collect();
                 let mut outputs: Vec<Outputs> = recorded.iter().map(|r| r.0).collect();
-                let mut done = record;
-                for chunk in params[record..].chunks(4096) {
-                    outputs.extend(cpu::run_batch(chunk, precision));
-                    done += chunk.len();
-                    progress(done);
-                }
+                outputs.extend(cpu::run_batch_observed(
+                    &params[record..],
+                    precision,
+                    PROGRESS_PERIOD,
+                    &mut |done| progress((record + done) as f64),
+                ));
                 Ok(RunResult {
                     outputs,
                     histories: recorded.into_iter().map(|r| r.1).collect(),
@@ -158,6 +189,7 @@ impl Runner {
                         History::from_si_rows(
                             rows.into_iter().map(widen),
                             o.precrash_travel_m as f64,
+                            Precision::F32,
                         )
                     })
                     .collect();

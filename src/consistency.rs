@@ -47,6 +47,9 @@ pub struct MetricDiff {
     pub max_rel: f64,
     pub p999_rel: f64,
     pub worst_scenario: usize,
+    /// The worst scenario's values on the reference and the compared path.
+    pub worst_reference: Option<f64>,
+    pub worst_other: Option<f64>,
     pub ok: bool,
 }
 
@@ -84,6 +87,50 @@ impl Report {
             && frac(self.status_mismatches) <= 1.0 - FLAG_AGREEMENT
             && self.metrics.iter().all(|m| m.ok)
             && self.flags.iter().all(|f| f.ok)
+    }
+
+    /// One line per broken tolerance: what it is, what was measured, and the scenario that
+    /// broke it worst (`describe(i)` gives scenario i's inputs).
+    pub fn failures(&self, describe: &dyn Fn(usize) -> String) -> Vec<String> {
+        let mut out = Vec::new();
+        let cell = |v: Option<f64>| v.map(|x| format!("{x}")).unwrap_or_else(|| "none".into());
+        for m in self.metrics.iter().filter(|m| !m.ok) {
+            out.push(format!(
+                "{}: 99.9th-percentile relative difference {:.3e} exceeds the tolerance {:.1e} \
+                 (differences below {} count relative to it); worst: scenario {} ({}): \
+                 reference {}, compared {}",
+                m.name,
+                m.p999_rel,
+                REL_TOL,
+                m.floor,
+                m.worst_scenario,
+                describe(m.worst_scenario),
+                cell(m.worst_reference),
+                cell(m.worst_other)
+            ));
+        }
+        for f in self.flags.iter().filter(|f| !f.ok) {
+            out.push(format!(
+                "{}: agrees in {:.3} % of scenarios, the tolerance is {:.1} %",
+                f.name,
+                100.0 * f.agreement,
+                100.0 * FLAG_AGREEMENT
+            ));
+        }
+        let allowed = ((1.0 - FLAG_AGREEMENT) * self.n as f64).floor() as usize;
+        for (what, k) in [
+            ("step counts", self.step_mismatches),
+            ("statuses", self.status_mismatches),
+        ] {
+            if k > allowed {
+                out.push(format!(
+                    "{what} differ in {k} of {} scenarios; at most {allowed} ({:.1} %) may",
+                    self.n,
+                    100.0 * (1.0 - FLAG_AGREEMENT)
+                ));
+            }
+        }
+        out
     }
 
     pub fn table(&self) -> String {
@@ -153,6 +200,8 @@ pub fn compare(columns: &[Column], reference: &[Outputs], other: &[Outputs]) -> 
                     max_rel,
                     p999_rel,
                     worst_scenario,
+                    worst_reference: col.get(&reference[worst_scenario]).num(),
+                    worst_other: col.get(&other[worst_scenario]).num(),
                     ok: p999_rel <= REL_TOL,
                 });
             }

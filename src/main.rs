@@ -9,16 +9,33 @@ use crashsweep::io::config::{load_config, LoadedConfig};
 use crashsweep::io::error::AppError;
 use crashsweep::io::output_dir::OutputDir;
 use crashsweep::io::paper_table::paper_table;
+use crashsweep::io::progress::ProgressMode;
 use crashsweep::io::results::{write_case_results, CaseResult};
+use crashsweep::io::sweep_job::{JobOutcome, ProgressOptions};
 use crashsweep::sweep::verify_inputs;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
+
+/// Most scenarios `verify` integrates (each path holds all of them in memory).
+const MAX_VERIFY_N: usize = 1_000_000;
+/// Most RK4 steps per GPU dispatch: lavapipe ends shader loops after 65,535 iterations.
+const MAX_STEPS_PER_DISPATCH: u32 = 10_000;
 
 #[derive(Parser)]
 #[command(
     name = "crashsweep",
     version,
-    about = "Full-frontal vehicle-to-barrier crash scenarios and sweeps"
+    about = "Full-frontal vehicle-to-barrier crash scenarios and sweeps",
+    long_about = "Full-frontal vehicle-to-barrier crash scenarios (vehicle dynamics and crash \
+                  model with VDCS and an extendable bumper, 3-body occupant, injury criteria) \
+                  and Monte Carlo sweeps of them into injury-risk statistics, on the GPU or the \
+                  CPU.\n\nStart with `crashsweep paper` (the paper's six cases) or `crashsweep \
+                  sweep configs/sweep_default.toml --out out/sweep`.\n\nExit codes: 0 done; 1 \
+                  the run failed (a backend error, or every scenario failed: files still \
+                  written and flagged); 2 bad input or a refusal (nothing written); 130/143 \
+                  interrupted (nothing left behind).",
+    after_help = "Every command takes --help. Model config keys and their valid ranges: \
+                  docs/CONFIG_KEYS.md; the model: docs/MODEL.md."
 )]
 struct Cli {
     #[command(subcommand)]
@@ -28,22 +45,25 @@ struct Cli {
 /// Where scenarios run.
 #[derive(Args, Clone)]
 struct BackendArgs {
-    /// auto (a working GPU adapter, else the CPU), cpu (the reference path) or gpu. Default:
-    /// cpu for paper and run, gpu for verify, the sweep file's for sweep.
+    /// auto (a working GPU adapter, else the CPU with a notice), cpu (the reference path) or
+    /// gpu. Default: cpu for paper and run, gpu for verify, the sweep file's for sweep.
     #[arg(long)]
     backend: Option<BackendChoice>,
     /// Use the first adapter whose name contains this (case-insensitive); see `devices`.
-    #[arg(long)]
+    #[arg(long, value_name = "NAME")]
     adapter: Option<String>,
-    /// CPU float type: f64 (reference) or f32 (for `verify`, the CPU path it compares against).
-    #[arg(long, default_value = "f64")]
-    precision: Precision,
-    /// RK4 steps per GPU dispatch (lavapipe cuts shader loops past 65,535 iterations: keep it low).
-    #[arg(long, default_value_t = crashsweep::gpu::batch::DEFAULT_STEPS_PER_DISPATCH)]
+    /// CPU float type: f64 (the reference, default) or f32. The GPU path is always f32, so
+    /// `--backend gpu --precision f64` is refused; for verify it is the CPU reference's type.
+    #[arg(long)]
+    precision: Option<Precision>,
+    /// RK4 steps per GPU dispatch, 1 to 10,000 (lavapipe ends shader loops past 65,535
+    /// iterations, counted together: keep it low there).
+    #[arg(long, value_name = "STEPS", default_value_t = crashsweep::gpu::batch::DEFAULT_STEPS_PER_DISPATCH,
+          value_parser = clap::value_parser!(u32).range(1..=MAX_STEPS_PER_DISPATCH as i64))]
     steps_per_dispatch: u32,
     /// Scenarios per GPU batch (default: as many as the device's limits allow).
-    #[arg(long)]
-    batch_size: Option<usize>,
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=(1 << 22)))]
+    batch_size: Option<u64>,
 }
 
 impl BackendArgs {
@@ -52,49 +72,99 @@ impl BackendArgs {
         self
     }
 
-    fn spec(&self) -> BackendSpec {
-        BackendSpec {
-            choice: self.backend.unwrap_or(BackendChoice::Cpu),
+    /// The spec, refusing what the chosen backend cannot do rather than changing it.
+    fn spec(&self) -> Result<BackendSpec, AppError> {
+        let choice = self.backend.unwrap_or(BackendChoice::Cpu);
+        if choice == BackendChoice::Gpu && self.precision == Some(Precision::F64) {
+            return Err(AppError::Refused(
+                "--precision f64 with --backend gpu: the GPU path integrates in f32; use \
+                 --backend cpu for f64"
+                    .into(),
+            ));
+        }
+        Ok(BackendSpec {
+            choice,
             adapter: self.adapter.clone(),
-            precision: self.precision,
+            precision: self.precision.unwrap_or(Precision::F64),
             gpu: RunOptions {
                 steps_per_dispatch: self.steps_per_dispatch,
-                batch_size: self.batch_size,
+                batch_size: self.batch_size.map(|b| b as usize),
                 ..Default::default()
             },
+        })
+    }
+}
+
+/// Where and how results are written.
+#[derive(Args, Clone)]
+struct OutArgs {
+    /// Replace an existing output directory (only one crashsweep wrote; never while another
+    /// run holds it).
+    #[arg(long)]
+    force: bool,
+}
+
+/// How long runs show progress.
+#[derive(Args, Clone)]
+struct ProgressArgs {
+    /// auto: a bar on a terminal, else a log line every --progress-interval; bar; log; off.
+    #[arg(long, value_enum, default_value_t = ProgressMode::Auto)]
+    progress: ProgressMode,
+    /// Seconds between progress log lines.
+    #[arg(long, value_name = "SECONDS", default_value_t = 10.0)]
+    progress_interval: f64,
+}
+
+impl ProgressArgs {
+    fn options(&self) -> Result<ProgressOptions, AppError> {
+        if !(self.progress_interval.is_finite() && self.progress_interval > 0.0) {
+            return Err(AppError::Refused(format!(
+                "--progress-interval: must be a positive number of seconds (got {})",
+                self.progress_interval
+            )));
         }
+        Ok(ProgressOptions {
+            mode: self.progress,
+            interval: std::time::Duration::from_secs_f64(self.progress_interval.min(86_400.0)),
+        })
     }
 }
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run the paper's six cases and compare with the paper's figures.
+    /// Run the paper's six cases and print them beside the paper's figures; writes
+    /// summary.csv and histories/caseN.csv.
     Paper {
+        /// The model config (TOML).
         #[arg(long, default_value = "configs/paper.toml")]
         config: PathBuf,
+        /// Output directory (written whole, or not at all).
         #[arg(long, default_value = "out/paper")]
         out: PathBuf,
-        /// Replace an existing output directory.
-        #[arg(long)]
-        force: bool,
-        /// Override a config value, e.g. --set vehicle.mass_kg=1300 (repeatable).
+        #[command(flatten)]
+        out_args: OutArgs,
+        /// Override a config value, e.g. --set vehicle.mass_kg=1300 (repeatable; TOML values).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
         #[command(flatten)]
         backend: BackendArgs,
     },
-    /// Run one scenario of a config.
+    /// Run one case of a config (with overrides); writes summary.csv and its history.
     Run {
+        /// The model config (TOML).
         #[arg(long)]
         config: PathBuf,
+        /// The case id ([[cases]] id in the config, 1 to 6 in configs/paper.toml).
         #[arg(long)]
         case: u32,
+        /// Override a config value, e.g. --set options.abs_model=ideal (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
+        /// Output directory (written whole, or not at all).
         #[arg(long)]
         out: PathBuf,
-        #[arg(long)]
-        force: bool,
+        #[command(flatten)]
+        out_args: OutArgs,
         #[command(flatten)]
         backend: BackendArgs,
     },
@@ -104,32 +174,47 @@ enum Command {
     Sweep {
         /// The sweep config (TOML), e.g. configs/sweep_default.toml.
         config: PathBuf,
+        /// Output directory (written whole, or not at all; locked while the run lasts).
         #[arg(long)]
         out: PathBuf,
-        /// Shard I of N (default: from SLURM_ARRAY_TASK_ID or JOB_COMPLETION_INDEX, else all).
-        #[arg(long)]
+        /// Shard I of N, 0 <= I < N (default: from SLURM_ARRAY_TASK_ID − SLURM_ARRAY_TASK_MIN
+        /// of SLURM_ARRAY_TASK_COUNT, or JOB_COMPLETION_INDEX of CRASHSWEEP_SHARDS; else all).
+        #[arg(long, value_name = "I/N")]
         shard: Option<String>,
-        #[arg(long)]
-        force: bool,
+        #[command(flatten)]
+        out_args: OutArgs,
+        #[command(flatten)]
+        progress: ProgressArgs,
         #[command(flatten)]
         backend: BackendArgs,
     },
-    /// Combine shard directories into the files of a single run.
+    /// Combine shard directories into the files of a single run (statistics, scenarios.csv,
+    /// a manifest of every shard's backend and timing).
     Merge {
+        /// Output directory of the merged files.
         out: PathBuf,
+        /// Every shard's directory (any order).
         #[arg(required = true)]
         shards: Vec<PathBuf>,
+        #[command(flatten)]
+        out_args: OutArgs,
+        /// Merge shards that ran on different backends or precisions (recorded as mixed).
         #[arg(long)]
-        force: bool,
+        allow_mixed: bool,
     },
-    /// Integrate N random scenarios on the CPU (--precision, f64 by default) and on the GPU and compare every metric.
+    /// Integrate N random scenarios on the GPU and on the CPU (f64 by default) and compare
+    /// every metric; exits 1 when a tolerance breaks.
     Verify {
+        /// Scenarios, 1 to 1,000,000 (all six cases over MODEL.md section 7's ranges).
         #[arg(long, default_value_t = 1000)]
         n: usize,
+        /// Seed of the random scenarios.
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        /// The model config (TOML).
         #[arg(long, default_value = "configs/paper.toml")]
         config: PathBuf,
+        /// Override a config value (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
         #[command(flatten)]
@@ -139,9 +224,12 @@ enum Command {
 
 fn open_runner(args: &BackendArgs) -> Result<Runner, AppError> {
     let (runner, notice) =
-        Runner::open(&args.spec()).map_err(|e| AppError::Runtime(e.to_string()))?;
+        Runner::open(&args.spec()?).map_err(|e| AppError::Runtime(e.to_string()))?;
     if let Some(n) = notice {
         eprintln!("{n}");
+    }
+    if runner.is_gpu() && args.precision == Some(Precision::F64) {
+        eprintln!("notice: --precision f64 applies to the CPU path; the GPU path runs in f32");
     }
     eprintln!("backend: {}", runner.describe());
     Ok(runner)
@@ -150,13 +238,12 @@ fn open_runner(args: &BackendArgs) -> Result<Runner, AppError> {
 fn run_cases(
     cfg: &LoadedConfig,
     ids: &[u32],
-    args: &BackendArgs,
+    runner: &mut Runner,
 ) -> Result<Vec<CaseResult>, AppError> {
     let params = ids
         .iter()
         .map(|&id| cfg.resolve(id))
         .collect::<Result<Vec<_>, _>>()?;
-    let mut runner = open_runner(args)?;
     let result = runner
         .run(&params, params.len(), &mut |_| {})
         .map_err(|e| AppError::Runtime(e.to_string()))?;
@@ -175,11 +262,9 @@ fn run_cases(
 
 fn write_and_report(
     cfg: &LoadedConfig,
-    out: &Path,
-    force: bool,
+    dir: OutputDir,
     results: &[CaseResult],
-) -> Result<(), AppError> {
-    let dir = OutputDir::prepare(out, force)?;
+) -> Result<JobOutcome, AppError> {
     write_case_results(&dir, &cfg.columns(), results)?;
     let path = dir.commit()?;
     let failed = results.iter().filter(|r| r.outputs.failed()).count();
@@ -189,7 +274,26 @@ fn write_and_report(
         results.len(),
         failed
     );
-    Ok(())
+    Ok(JobOutcome {
+        path,
+        scenarios: results.len() as u64,
+        failed: failed as u64,
+    })
+}
+
+/// Exit 1 when every scenario failed: the files are there, flagged, but nothing worked.
+fn outcome(o: JobOutcome) -> Result<bool, AppError> {
+    if o.all_failed() {
+        eprintln!(
+            "error: every scenario failed ({} of {}); the files in {} are written and flagged \
+             (see status and the manifest's failure counts)",
+            o.failed,
+            o.scenarios,
+            o.path.display()
+        );
+        return Ok(false);
+    }
+    Ok(true)
 }
 
 fn devices() -> Result<(), AppError> {
@@ -218,14 +322,29 @@ fn devices() -> Result<(), AppError> {
 
 fn verify(n: usize, seed: u64, cfg: &LoadedConfig, args: &BackendArgs) -> Result<bool, AppError> {
     let cases: Vec<u32> = cfg.config.cases.iter().map(|c| c.id).collect();
-    let params = verify_inputs(seed, n, &cases)
+    let inputs = verify_inputs(seed, n, &cases);
+    let params = inputs
         .iter()
         .map(|s| s.resolve(cfg))
         .collect::<Result<Vec<_>, _>>()?;
-    let mut gpu = open_runner(&args.clone().or_default(BackendChoice::Gpu))?;
+    let gpu_args = args.clone().or_default(BackendChoice::Gpu);
+    if gpu_args.backend == Some(BackendChoice::Cpu) {
+        return Err(AppError::Refused(
+            "verify compares the GPU path against the CPU reference: --backend must be gpu \
+             (the default) or auto, not cpu; --precision picks the CPU reference's float type"
+                .into(),
+        ));
+    }
+    let gpu_spec = BackendArgs {
+        precision: None,
+        ..gpu_args
+    };
+    let mut gpu = open_runner(&gpu_spec)?;
     if !gpu.is_gpu() {
         return Err(AppError::Runtime(
-            "verify needs a GPU adapter (none works here)".into(),
+            "verify needs a GPU adapter and --backend auto found none that works (see \
+             `crashsweep devices`)"
+                .into(),
         ));
     }
     let t = std::time::Instant::now();
@@ -233,7 +352,7 @@ fn verify(n: usize, seed: u64, cfg: &LoadedConfig, args: &BackendArgs) -> Result
         .run(&params, 0, &mut |_| {})
         .map_err(|e| AppError::Runtime(e.to_string()))?;
     let gpu_s = t.elapsed().as_secs_f64();
-    let mut cpu = Runner::Cpu(args.precision);
+    let mut cpu = Runner::Cpu(args.precision.unwrap_or(Precision::F64));
     let t = std::time::Instant::now();
     let c = cpu
         .run(&params, 0, &mut |_| {})
@@ -250,14 +369,21 @@ fn verify(n: usize, seed: u64, cfg: &LoadedConfig, args: &BackendArgs) -> Result
         gpu_s,
         n as f64 / gpu_s
     );
-    println!(
-        "{}",
-        if report.ok() {
-            "verify: PASS"
-        } else {
-            "verify: FAIL (a tolerance is broken)"
+    if report.ok() {
+        println!("verify: PASS");
+    } else {
+        let describe = |i: usize| {
+            let s = &inputs[i];
+            format!(
+                "case {}, {:.2} km/h, {:.1} kg, CG {:.3} m, belts {:.0} N/m; seed {seed}",
+                s.case, s.impact_speed_kmh, s.mass_kg, s.cg_height_m, s.belt_total_stiffness_npm
+            )
+        };
+        println!("verify: FAIL");
+        for line in report.failures(&describe) {
+            println!("  {line}");
         }
-    );
+    }
     Ok(report.ok())
 }
 
@@ -267,63 +393,73 @@ fn main_inner() -> Result<bool, AppError> {
         Command::Paper {
             config,
             out,
-            force,
+            out_args,
             sets,
             backend,
         } => {
             let cfg = load_config(&config, &sets)?;
-            refuse_existing(&out, force)?;
+            backend.spec()?;
+            let dir = OutputDir::prepare(&out, out_args.force)?;
+            let mut runner = open_runner(&backend)?;
             let ids: Vec<u32> = cfg.config.cases.iter().map(|c| c.id).collect();
-            let results = run_cases(&cfg, &ids, &backend)?;
+            let results = run_cases(&cfg, &ids, &mut runner)?;
             print!("{}", paper_table(&results));
-            write_and_report(&cfg, &out, force, &results)?;
-            Ok(true)
+            outcome(write_and_report(&cfg, dir, &results)?)
         }
         Command::Run {
             config,
             case,
             sets,
             out,
-            force,
+            out_args,
             backend,
         } => {
             let cfg = load_config(&config, &sets)?;
             cfg.case(case)?;
-            refuse_existing(&out, force)?;
-            let results = run_cases(&cfg, &[case], &backend)?;
-            write_and_report(&cfg, &out, force, &results)?;
-            Ok(true)
+            backend.spec()?;
+            let dir = OutputDir::prepare(&out, out_args.force)?;
+            let mut runner = open_runner(&backend)?;
+            let results = run_cases(&cfg, &[case], &mut runner)?;
+            outcome(write_and_report(&cfg, dir, &results)?)
         }
         Command::Devices => devices().map(|_| true),
         Command::Sweep {
             config,
             out,
             shard,
-            force,
+            out_args,
+            progress,
             backend,
         } => {
             let sweep = crashsweep::sweep::config::load_sweep(&config)?;
+            crashsweep::sweep::run::preflight(&sweep)?;
             let shard = crashsweep::io::sweep_job::shard_from(shard.as_deref())?;
-            refuse_existing(&out, force)?;
-            let file_backend: BackendChoice = sweep
-                .file
-                .sweep
-                .backend
-                .parse()
-                .map_err(AppError::Refused)?;
-            let mut args = backend.or_default(file_backend);
+            let progress = progress.options()?;
+            let mut args = backend.or_default(sweep.file.sweep.backend);
             let batch = sweep.file.sweep.batch_size;
             if args.batch_size.is_none() && batch > 0 {
-                args.batch_size = Some(batch as usize);
+                args.batch_size = Some(batch);
             }
+            args.spec()?;
+            let dir = OutputDir::prepare(&out, out_args.force)?;
             let mut runner = open_runner(&args)?;
-            crashsweep::io::sweep_job::sweep_job(&sweep, &mut runner, shard, &out, force)?;
-            Ok(true)
+            outcome(crashsweep::io::sweep_job::sweep_job(
+                &sweep,
+                &mut runner,
+                shard,
+                dir,
+                progress,
+            )?)
         }
-        Command::Merge { out, shards, force } => {
-            refuse_existing(&out, force)?;
-            crashsweep::io::sweep_job::merge_job(&out, &shards, force)?;
-            Ok(true)
+        Command::Merge {
+            out,
+            shards,
+            out_args,
+            allow_mixed,
+        } => {
+            let parts = crashsweep::io::sweep_job::check_merge(&shards, allow_mixed)?;
+            let dir = OutputDir::prepare(&out, out_args.force)?;
+            outcome(crashsweep::io::sweep_job::merge_job(parts, dir)?)
         }
         Command::Verify {
             n,
@@ -332,8 +468,10 @@ fn main_inner() -> Result<bool, AppError> {
             sets,
             backend,
         } => {
-            if n == 0 {
-                return Err(AppError::Refused("--n: must be at least 1".into()));
+            if !(1..=MAX_VERIFY_N).contains(&n) {
+                return Err(AppError::Refused(format!(
+                    "--n: must be between 1 and {MAX_VERIFY_N} (got {n})"
+                )));
             }
             let cfg = load_config(&config, &sets)?;
             verify(n, seed, &cfg, &backend)
@@ -341,19 +479,35 @@ fn main_inner() -> Result<bool, AppError> {
     }
 }
 
-/// Fail before integrating anything when the results could not be written anyway.
-fn refuse_existing(out: &Path, force: bool) -> Result<(), AppError> {
-    if out.exists() && !force {
-        return Err(AppError::Refused(format!(
-            "{}: output directory exists; pass --force to replace it",
-            out.display()
-        )));
+/// Mesa's Vulkan drivers print "XDG_RUNTIME_DIR is invalid or not set" on every start when it
+/// is missing (CI, containers, cron), which reads like a failure: give them a private one.
+fn private_runtime_dir() {
+    if std::env::var_os("XDG_RUNTIME_DIR").is_some_and(|d| std::path::Path::new(&d).is_dir()) {
+        return;
     }
-    Ok(())
+    let dir = std::env::temp_dir().join(format!("crashsweep-runtime-{}", std::process::id()));
+    let made = std::fs::create_dir_all(&dir).is_ok() && {
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o700)).is_ok()
+        }
+        #[cfg(not(unix))]
+        true
+    };
+    if made {
+        // Before any other thread exists: nothing reads the environment concurrently.
+        std::env::set_var("XDG_RUNTIME_DIR", &dir);
+        crashsweep::io::signals::register(dir);
+    }
 }
 
 fn main() -> ExitCode {
-    match main_inner() {
+    private_runtime_dir();
+    crashsweep::io::signals::install();
+    let result = main_inner();
+    crashsweep::io::signals::cleanup_now();
+    match result {
         Ok(true) => ExitCode::SUCCESS,
         Ok(false) => ExitCode::from(1),
         Err(e) => {

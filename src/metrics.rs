@@ -237,9 +237,10 @@ pub struct Column {
 }
 
 impl Column {
+    /// The value as written and aggregated: an f32 (see `as_f32`).
     pub fn get(&self, o: &Outputs) -> Value {
         match self.source {
-            Source::Fixed(m) => (m.get)(o),
+            Source::Fixed(m) => as_f32((m.get)(o)),
             Source::Risk(i) => Value::Num(o.risk[i] as f64),
             Source::Limit(i) => Value::Flag(o.exceeds[i] != 0),
         }
@@ -282,7 +283,17 @@ pub fn metric(name: &str) -> Option<&'static Metric> {
 
 /// Read one metric of an output by name (panics on an unknown name: a programming error).
 pub fn value(o: &Outputs, name: &str) -> Value {
-    (metric(name)
+    as_f32((metric(name)
         .unwrap_or_else(|| panic!("no metric `{name}`"))
-        .get)(o)
+        .get)(o))
+}
+
+/// Every per-scenario output is an f32 on every path; a unit conversion (km/h, deg, g) is
+/// rounded back to f32, so the value scenarios.csv holds (shortest f32 decimal) is exactly the
+/// one the statistics aggregate, and nothing claims digits the outputs do not carry.
+fn as_f32(v: Value) -> Value {
+    match v {
+        Value::Num(x) => Value::Num(x as f32 as f64),
+        other => other,
+    }
 }

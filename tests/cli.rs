@@ -98,7 +98,7 @@ fn negative_mass_is_rejected_naming_the_key() {
         "negative",
         &text,
         &[],
-        &["bad.toml", "vehicle.mass_kg", "> 0"],
+        &["bad.toml", "vehicle.mass_kg", "outside the valid range"],
     );
 }
 
@@ -152,7 +152,7 @@ fn malformed_set_is_rejected() {
         "set4",
         &paper_text(),
         &["--set", "vehicle.mass_kg=-5"],
-        &["vehicle.mass_kg", "> 0"],
+        &["vehicle.mass_kg", "outside the valid range"],
     );
 }
 
@@ -323,13 +323,21 @@ fn bad_occupant_input_is_rejected() {
         "occ_mass",
         &t.replace("torso_mass_kg = 46.06", "torso_mass_kg = -46.06"),
         &[],
-        &["bad.toml", "occupant.torso_mass_kg", "> 0"],
+        &[
+            "bad.toml",
+            "occupant.torso_mass_kg",
+            "outside the valid range",
+        ],
     );
     expect_bad_config(
         "occ_len",
         &t.replace("head_length_m = 0.24", "head_length_m = -0.24"),
         &[],
-        &["bad.toml", "occupant.head_length_m", "> 0"],
+        &[
+            "bad.toml",
+            "occupant.head_length_m",
+            "outside the valid range",
+        ],
     );
     expect_bad_config(
         "risk_kind",

@@ -276,6 +276,7 @@ fn sampled_inputs_have_the_configured_distributions() {
             Dist::Normal {
                 mean: 1250.0,
                 sd: 80.0,
+                out_of_range: None,
             },
             {
                 let d = Normal::new(1250.0, 80.0).unwrap();
@@ -288,6 +289,7 @@ fn sampled_inputs_have_the_configured_distributions() {
             Dist::Lognormal {
                 mu: 0.0,
                 sigma: 0.2,
+                out_of_range: None,
             },
             {
                 let d = LogNormal::new(0.0, 0.2).unwrap();

@@ -56,6 +56,8 @@ pub const HISTORY_COLUMNS: [(&str, f64); HISTORY_CHANNELS] = [
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct History {
     pub rows: Vec<[f64; HISTORY_CHANNELS]>,
+    /// The float type the rows were integrated in: what they are written with.
+    pub precision: crate::cpu::Precision,
 }
 
 impl History {
@@ -68,6 +70,7 @@ impl History {
     pub fn from_si_rows(
         rows: impl IntoIterator<Item = [f64; HISTORY_CHANNELS]>,
         precrash_travel_m: f64,
+        precision: crate::cpu::Precision,
     ) -> Self {
         let rows = rows
             .into_iter()
@@ -82,7 +85,7 @@ impl History {
                 r
             })
             .collect();
-        Self { rows }
+        Self { rows, precision }
     }
 }
 

@@ -8,9 +8,10 @@ use history::{History, SiRecorder};
 use rayon::prelude::*;
 
 /// Float type of the CPU integration.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Precision {
     F32,
+    #[default]
     F64,
 }
 
@@ -42,7 +43,7 @@ pub fn run_with_history(p: &Params, precision: Precision) -> (Outputs, History) 
     };
     (
         out,
-        History::from_si_rows(rec.rows, out.precrash_travel_m as f64),
+        History::from_si_rows(rec.rows, out.precrash_travel_m as f64, precision),
     )
 }
 
@@ -52,4 +53,36 @@ pub fn run_batch(params: &[Params], precision: Precision) -> Vec<Outputs> {
         .par_iter()
         .map(|p| run_scenario(p, precision))
         .collect()
+}
+
+/// `run_batch`, calling `progress(done)` from this thread every `period` (and at the end) while
+/// the rayon workers integrate: scenarios take milliseconds to seconds each, so a batch of
+/// thousands would otherwise show nothing for minutes.
+pub fn run_batch_observed(
+    params: &[Params],
+    precision: Precision,
+    period: std::time::Duration,
+    progress: &mut dyn FnMut(usize),
+) -> Vec<Outputs> {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let done = AtomicUsize::new(0);
+    let outputs = std::thread::scope(|s| {
+        let worker = s.spawn(|| {
+            params
+                .par_iter()
+                .map(|p| {
+                    let o = run_scenario(p, precision);
+                    done.fetch_add(1, Ordering::Relaxed);
+                    o
+                })
+                .collect::<Vec<_>>()
+        });
+        while !worker.is_finished() {
+            std::thread::park_timeout(period);
+            progress(done.load(Ordering::Relaxed));
+        }
+        worker.join().expect("CPU worker panicked")
+    });
+    progress(params.len());
+    outputs
 }

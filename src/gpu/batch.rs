@@ -404,12 +404,13 @@ impl GpuEngine {
         Ok(data)
     }
 
-    /// Integrate every scenario; `progress(done)` is called after every dispatch.
+    /// Integrate every scenario; `progress(done)` is called after every dispatch with the work
+    /// done so far in scenarios (fractional: scenarios of a batch advance together).
     pub fn run(
         &mut self,
         params: &[Params],
         opts: &RunOptions,
-        progress: &mut dyn FnMut(usize),
+        progress: &mut dyn FnMut(f64),
     ) -> Result<GpuRun, GpuError> {
         let mut batch = opts
             .batch_size
@@ -450,7 +451,7 @@ impl GpuEngine {
             } else {
                 0
             };
-            let before = out.outputs.len();
+            let before = out.outputs.len() as f64;
             let part = self.run_batch(chunk, opts, record, rows, &mut |done| {
                 progress(before + done)
             })?;
@@ -468,7 +469,7 @@ impl GpuEngine {
         opts: &RunOptions,
         record: usize,
         rows: u32,
-        progress: &mut dyn FnMut(usize),
+        progress: &mut dyn FnMut(f64),
     ) -> Result<GpuRun, GpuError> {
         let b = self.buffers.as_ref().expect("buffers allocated");
         let n = params.len();
@@ -527,22 +528,47 @@ impl GpuEngine {
                 "scenarios still running after {dispatches} dispatches"
             )))
         };
+        // Progress as work: every dispatch advances each scenario still running by up to
+        // `max_steps` steps, against the steps the batch is expected to take; never less than
+        // the scenarios finished, never all of them before they are.
+        let expected: f64 = params.iter().map(|p| expected_steps(p) as f64).sum();
+        let per_dispatch = control.max_steps as f64;
+        let work = std::cell::Cell::new(0.0f64);
+        let running = std::cell::Cell::new(n as u32);
+        let advance = |left: u32, finished: usize, progress: &mut dyn FnMut(f64)| {
+            work.set(work.get() + per_dispatch * running.get() as f64);
+            running.set(left);
+            let estimate = (n as f64 * work.get() / expected.max(1.0)).min(n as f64 - 0.5);
+            let floor = finished as f64;
+            progress(if left == 0 && finished == n {
+                n as f64
+            } else {
+                estimate.max(floor)
+            });
+        };
         let pl = &self.pipelines;
         let rec = (record > 0) as usize;
         let mut solve_dispatches = 0;
         let mut dispatches = 0;
         if opts.passes {
             if params.iter().any(|p| solve_iterations(p) > 1) {
-                run_until_none_left(&pl.solve, &mut solve_dispatches, &mut |_| {})?;
+                running.set(params.iter().filter(|p| solve_iterations(p) > 1).count() as u32);
+                run_until_none_left(&pl.solve, &mut solve_dispatches, &mut |left| {
+                    advance(left, 0, progress)
+                })?;
             }
             dispatches = solve_dispatches;
-            run_until_none_left(&pl.precrash[rec], &mut dispatches, &mut |_| {})?;
+            running.set(n as u32);
+            run_until_none_left(&pl.precrash[rec], &mut dispatches, &mut |left| {
+                advance(left, 0, progress)
+            })?;
+            running.set(n as u32);
             run_until_none_left(&pl.contact[rec], &mut dispatches, &mut |left| {
-                progress(n - left as usize)
+                advance(left, n - left as usize, progress)
             })?;
         } else {
             run_until_none_left(&pl.all[rec], &mut dispatches, &mut |left| {
-                progress(n - left as usize)
+                advance(left, n - left as usize, progress)
             })?;
         }
         let out_bytes = (n * std::mem::size_of::<Outputs>()) as u64;
@@ -592,6 +618,19 @@ impl GpuEngine {
 pub fn record_rows(p: &Params, every: u32) -> u32 {
     let samples = p.total_ticks / p.output_ticks + 1;
     samples.div_ceil(every.max(1))
+}
+
+/// The RK4 steps a scenario is expected to take, for progress reports only: every solve
+/// iteration's pre-crash steps, then the fine step through the occupant window (or the fine
+/// hold after a typical 0.1 s of rail contact, if longer), the post step after.
+pub fn expected_steps(p: &Params) -> u64 {
+    let pre = (p.precrash_ticks / p.pre_step_ticks.max(1)) as u64 * solve_iterations(p) as u64;
+    let after = (p.total_ticks - p.precrash_ticks) as u64;
+    let typical_rails_off = (0.1 / p.tick_s as f64) as u64;
+    let fine = (p.occupant_window_end_tick.saturating_sub(p.precrash_ticks) as u64)
+        .max(typical_rails_off + p.fine_hold_ticks as u64)
+        .min(after);
+    pre + fine + (after - fine) / p.post_step_ticks.max(1) as u64
 }
 
 /// An upper bound of the RK4 steps a scenario can take (all solve iterations, the crash phase

@@ -506,22 +506,6 @@ impl Check<'_> {
             Err(self.err(key, format!("must be > 0 (got {v})")))
         }
     }
-    fn non_negative(&self, key: &str, v: f64) -> Result<(), InputError> {
-        self.finite(key, v)?;
-        if v >= 0.0 {
-            Ok(())
-        } else {
-            Err(self.err(key, format!("must be >= 0 (got {v})")))
-        }
-    }
-    fn fraction(&self, key: &str, v: f64) -> Result<(), InputError> {
-        self.finite(key, v)?;
-        if v > 0.0 && v < 1.0 {
-            Ok(())
-        } else {
-            Err(self.err(key, format!("must be between 0 and 1 (got {v})")))
-        }
-    }
     /// `v` as a whole number of `unit`-long ticks.
     fn ticks(&self, key: &str, v: f64, unit: f64, unit_key: &str) -> Result<u32, InputError> {
         let n = (v / unit).round();
@@ -554,8 +538,6 @@ impl Check<'_> {
             ));
         }
         for i in 0..n {
-            self.finite(&format!("{key}.deflection_m"), c.deflection_m[i])?;
-            self.non_negative(&format!("{key}.force_kn"), c.force_kn[i])?;
             if i > 0 && c.deflection_m[i] <= c.deflection_m[i - 1] {
                 return Err(self.err(
                     &format!("{key}.deflection_m"),
@@ -573,38 +555,30 @@ impl Check<'_> {
     }
 }
 
-/// Every value-level check, each naming its key.
+/// Every key within its declared range (`ranges::KEY_RANGES`), whole numbers where it must.
+fn check_ranges(k: &Check, c: &Config) -> Result<(), InputError> {
+    for r in super::ranges::KEY_RANGES {
+        for v in r.values(c) {
+            if !r.contains(v) {
+                return Err(k.err(
+                    r.key,
+                    format!(
+                        "{} is outside the valid range {} (docs/CONFIG_KEYS.md)",
+                        super::ranges::short_value(v),
+                        r.describe()
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Every value-level check, each naming its key: the declared ranges, then the rules that tie
+/// keys together.
 pub fn validate(source: &str, c: &Config) -> Result<(), InputError> {
     let k = Check { source };
-    let s = &c.schedule;
-    k.finite("schedule.t0_s", s.t0_s)?;
-    if s.t0_s >= 0.0 {
-        return Err(k.err(
-            "schedule.t0_s",
-            format!(
-                "must be < 0: the pre-crash phase precedes contact at t = 0 (got {})",
-                s.t0_s
-            ),
-        ));
-    }
-    k.positive("schedule.t_end_s", s.t_end_s)?;
-    k.positive("schedule.dt_crash_s", s.dt_crash_s)?;
-    k.positive("schedule.dt_precrash_s", s.dt_precrash_s)?;
-    k.positive("schedule.dt_post_s", s.dt_post_s)?;
-    k.non_negative("schedule.fine_hold_s", s.fine_hold_s)?;
-    k.positive("schedule.controller_period_s", s.controller_period_s)?;
-    k.positive("schedule.output_period_s", s.output_period_s)?;
-    if s.v0_solve_iterations == 0 {
-        return Err(k.err("schedule.v0_solve_iterations", "must be >= 1".into()));
-    }
-    k.non_negative("schedule.v0_guess_decel_mps2", s.v0_guess_decel_mps2)?;
-    k.positive("schedule.v0_tolerance_mps", s.v0_tolerance_mps)?;
-    k.positive(
-        "schedule.energy_residual_tolerance",
-        s.energy_residual_tolerance,
-    )?;
-    k.positive("scenario.impact_speed_kmh", c.scenario.impact_speed_kmh)?;
-
+    check_ranges(&k, c)?;
     if c.cases.is_empty() {
         return Err(k.err("cases", "at least one [[cases]] entry is needed".into()));
     }
@@ -629,107 +603,16 @@ pub fn validate(source: &str, c: &Config) -> Result<(), InputError> {
             ));
         }
     }
-
-    let v = &c.vehicle;
-    k.positive("vehicle.mass_kg", v.mass_kg)?;
-    k.positive("vehicle.iyy_kgm2", v.iyy_kgm2)?;
-    k.positive("vehicle.l_f_m", v.l_f_m)?;
-    k.positive("vehicle.l_r_m", v.l_r_m)?;
-    k.positive("vehicle.cg_height_m", v.cg_height_m)?;
-    k.non_negative("vehicle.upper_rail_height_m", v.upper_rail_height_m)?;
-    k.non_negative("vehicle.lower_rail_height_m", v.lower_rail_height_m)?;
-    k.non_negative("vehicle.upper_rail_gap_m", v.upper_rail_gap_m)?;
-    k.positive("vehicle.wheel_reach_m", v.wheel_reach_m)?;
-    k.positive("vehicle.gravity_mps2", v.gravity_mps2)?;
-
-    let su = &c.suspension;
-    k.non_negative("suspension.k_front_npm", su.k_front_npm)?;
-    k.non_negative("suspension.k_rear_npm", su.k_rear_npm)?;
-    k.non_negative("suspension.c_front_nspm", su.c_front_nspm)?;
-    k.non_negative("suspension.c_rear_nspm", su.c_rear_nspm)?;
-    k.positive("suspension.travel_limit_m", su.travel_limit_m)?;
-
-    let r = &c.rails;
-    k.positive("rails.unload_stiffness_npm", r.unload_stiffness_npm)?;
-    k.non_negative("rails.rebound_time_s", r.rebound_time_s)?;
-    k.positive("rails.force_scale", r.force_scale)?;
-    k.curve("rails.upper", &r.upper)?;
-    k.curve("rails.lower", &r.lower)?;
-
-    let b = &c.bumper;
-    k.positive("bumper.stroke_m", b.stroke_m)?;
-    k.non_negative("bumper.damping_nspm", b.damping_nspm)?;
-    k.positive("bumper.cross_member_mass_kg", b.cross_member_mass_kg)?;
-
-    let t = &c.tyre;
-    k.positive("tyre.radius_m", t.radius_m)?;
-    k.positive("tyre.wheel_inertia_kgm2", t.wheel_inertia_kgm2)?;
-    k.positive("tyre.slip_speed_floor_mps", t.slip_speed_floor_mps)?;
-    k.positive("tyre.burckhardt_c1", t.burckhardt_c1)?;
-    k.positive("tyre.burckhardt_c2", t.burckhardt_c2)?;
-    k.non_negative("tyre.burckhardt_c3", t.burckhardt_c3)?;
-    k.non_negative("tyre.low_speed_mps", t.low_speed_mps)?;
-    k.positive("tyre.slide_speed_mps", t.slide_speed_mps)?;
-
-    let a = &c.abs;
-    k.fraction("abs.target_slip", a.target_slip)?;
-    k.positive("abs.actuator_lag_s", a.actuator_lag_s)?;
-    k.non_negative("abs.torque_max_front_nm", a.torque_max_front_nm)?;
-    k.non_negative("abs.torque_max_rear_nm", a.torque_max_rear_nm)?;
-    k.non_negative("abs.kp_nms_per_rad", a.kp_nms_per_rad)?;
-    k.non_negative("abs.ki_nm_per_rad", a.ki_nm_per_rad)?;
-    k.non_negative("abs.ideal_mu", a.ideal_mu)?;
-
-    let u = &c.upc;
-    k.finite("upc.pitch_ref_deg", u.pitch_ref_deg)?;
-    k.positive("upc.pitch_scale_deg", u.pitch_scale_deg)?;
-    k.positive("upc.rate_scale_degps", u.rate_scale_degps)?;
-    k.non_negative("upc.force_max_n", u.force_max_n)?;
-    k.positive("upc.actuator_lag_s", u.actuator_lag_s)?;
-    if u.grid_points < 3 {
-        return Err(k.err(
-            "upc.grid_points",
-            format!("must be >= 3 (got {})", u.grid_points),
-        ));
-    }
+    k.curve("rails.upper", &c.rails.upper)?;
+    k.curve("rails.lower", &c.rails.lower)?;
     validate_occupant(&k, c)?;
-    schedule_ticks(&k, s)?;
+    schedule_ticks(&k, &c.schedule)?;
     criteria_samples(&k, c)?;
     Ok(())
 }
 
 fn validate_occupant(k: &Check, c: &Config) -> Result<(), InputError> {
     let o = &c.occupant;
-    k.positive("occupant.cg_height_nominal_m", o.cg_height_nominal_m)?;
-    for (key, v) in [
-        ("occupant.pelvis_mass_kg", o.pelvis_mass_kg),
-        ("occupant.torso_mass_kg", o.torso_mass_kg),
-        ("occupant.head_mass_kg", o.head_mass_kg),
-        ("occupant.torso_length_m", o.torso_length_m),
-        ("occupant.head_length_m", o.head_length_m),
-        ("occupant.pelvis_offset_m", o.pelvis_offset_m),
-        (
-            "occupant.shoulder_belt_contact_m",
-            o.shoulder_belt_contact_m,
-        ),
-        ("occupant.dring_offset_m", o.dring_offset_m),
-        ("occupant.airbag_offset_m", o.airbag_offset_m),
-        ("occupant.pelvis_inertia_kgm2", o.pelvis_inertia_kgm2),
-        ("occupant.torso_inertia_kgm2", o.torso_inertia_kgm2),
-        ("occupant.head_inertia_kgm2", o.head_inertia_kgm2),
-    ] {
-        k.positive(key, v)?;
-    }
-    for (key, v) in [
-        ("occupant.pelvis_angle_deg", o.pelvis_angle_deg),
-        ("occupant.dring_angle_deg", o.dring_angle_deg),
-        ("occupant.airbag_angle_deg", o.airbag_angle_deg),
-    ] {
-        k.finite(key, v)?;
-    }
-    k.non_negative("occupant.hip_stiffness_nmprad", o.hip_stiffness_nmprad)?;
-    k.non_negative("occupant.neck_stiffness_nmprad", o.neck_stiffness_nmprad)?;
-    k.non_negative("occupant.joint_zeta", o.joint_zeta)?;
     if o.shoulder_belt_contact_m > o.torso_length_m {
         return Err(k.err(
             "occupant.shoulder_belt_contact_m",
@@ -739,32 +622,6 @@ fn validate_occupant(k: &Check, c: &Config) -> Result<(), InputError> {
             ),
         ));
     }
-    let r = &c.restraints;
-    k.non_negative(
-        "restraints.belt_total_stiffness_npm",
-        r.belt_total_stiffness_npm,
-    )?;
-    k.fraction("restraints.belt_shoulder_share", r.belt_shoulder_share)?;
-    k.non_negative("restraints.belt_zeta", r.belt_zeta)?;
-    k.non_negative("restraints.lap_slack_m", r.lap_slack_m)?;
-    k.non_negative("restraints.shoulder_slack_m", r.shoulder_slack_m)?;
-    k.non_negative("restraints.airbag_stiffness_npm", r.airbag_stiffness_npm)?;
-    k.non_negative("restraints.airbag_zeta", r.airbag_zeta)?;
-    k.non_negative("restraints.airbag_slack_m", r.airbag_slack_m)?;
-    let se = &c.seat;
-    k.non_negative("seat.pan_stiffness_npm", se.pan_stiffness_npm)?;
-    k.non_negative("seat.pan_zeta", se.pan_zeta)?;
-    k.non_negative("seat.back_stiffness_nmprad", se.back_stiffness_nmprad)?;
-    k.non_negative("seat.back_zeta", se.back_zeta)?;
-    k.non_negative(
-        "seat.headrest_stiffness_nmprad",
-        se.headrest_stiffness_nmprad,
-    )?;
-    k.non_negative("seat.headrest_zeta", se.headrest_zeta)?;
-    let cr = &c.criteria;
-    k.positive("criteria.occupant_window_s", cr.occupant_window_s)?;
-    k.positive("criteria.asi_limit_g", cr.asi_limit_g)?;
-    k.positive("criteria.bric_omega_crit_radps", cr.bric_omega_crit_radps)?;
     if c.risks.len() > RISK_SLOTS {
         return Err(k.err(
             "risks",

@@ -1,31 +1,50 @@
-//! CSV writing: RFC 4180 quoting, numbers with 7 significant digits, empty cells for missing.
+//! CSV writing: RFC 4180 quoting, numbers that every reader types correctly and that read back
+//! exactly, empty cells for missing or non-finite values.
+//!
+//! - A float is always written as a float (`1.0`, `1.0e20`, never `1`), so DuckDB's and pandas'
+//!   type detection give DOUBLE, not BIGINT.
+//! - f64 values (statistics, f64 histories) use the shortest decimal that reads back as the same
+//!   f64; f32 values (every per-scenario output: the engine's outputs are f32 on every path) the
+//!   shortest that reads back as the same f32.
+//! - Non-finite values (a failed scenario's NaN) are empty cells: `inf` or `NaN` in a numeric
+//!   column turns it into text in DuckDB's detection.
 
 use crate::metrics::Value;
 use std::fmt::Write;
 
-/// A number rounded to 7 significant digits, shortest form (`0.3`, not `0.30000001192092896`).
-pub fn fmt_num(v: f64) -> String {
-    if !v.is_finite() {
-        return if v.is_nan() {
-            "NaN".into()
-        } else if v > 0.0 {
-            "inf".into()
-        } else {
-            "-inf".into()
-        };
-    }
-    let rounded: f64 = format!("{v:.6e}").parse().expect("formatted float parses");
-    let mag = rounded.abs();
-    if mag != 0.0 && !(1e-4..1e15).contains(&mag) {
-        format!("{rounded:e}")
-    } else {
-        format!("{rounded}")
+/// Rust's shortest round-trip form (`{:?}`: `0.1`, `1.0`, `1e20`), with `.0` before a bare
+/// exponent so that no reader can take it for an integer.
+fn float_text(shortest: String) -> String {
+    match shortest.find('e') {
+        Some(e) if !shortest[..e].contains('.') => {
+            format!("{}.0{}", &shortest[..e], &shortest[e..])
+        }
+        _ => shortest,
     }
 }
 
+/// An f64 as the shortest decimal that reads back as the same f64; empty when not finite.
+pub fn fmt_f64(v: f64) -> String {
+    if v.is_finite() {
+        float_text(format!("{v:?}"))
+    } else {
+        String::new()
+    }
+}
+
+/// An f32 as the shortest decimal that reads back as the same f32; empty when not finite.
+pub fn fmt_f32(v: f32) -> String {
+    if v.is_finite() {
+        float_text(format!("{v:?}"))
+    } else {
+        String::new()
+    }
+}
+
+/// A per-scenario value: metrics are f32 results (see `metrics::Column::get`).
 pub fn fmt_value(v: Value) -> String {
     match v {
-        Value::Num(x) => fmt_num(x),
+        Value::Num(x) => fmt_f32(x as f32),
         Value::Flag(b) => b.to_string(),
         Value::Missing => String::new(),
     }
@@ -62,5 +81,34 @@ impl CsvDoc {
             let _ = write!(self.text, "{c}");
         }
         self.text.push('\n');
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn floats_are_floats_and_read_back_exactly() {
+        assert_eq!(fmt_f64(1.0), "1.0");
+        assert_eq!(fmt_f64(0.1), "0.1");
+        assert_eq!(fmt_f64(1e20), "1.0e20");
+        assert_eq!(fmt_f64(-2.5e-7), "-2.5e-7");
+        assert_eq!(fmt_f32(0.1), "0.1");
+        assert_eq!(fmt_f32(16_777_216.0), "16777216.0");
+        for v in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            assert_eq!(fmt_f64(v), "");
+            assert_eq!(fmt_f32(v as f32), "");
+        }
+        let mut x = 0.123_456_789_012_345_67_f64;
+        for _ in 0..200 {
+            x = x * 7.3 + 1e-3;
+            x = x.fract() * 10f64.powi((x * 1e6) as i32 % 40 - 20);
+            let s = fmt_f64(x);
+            assert!(s.contains('.'), "{s}");
+            assert_eq!(s.parse::<f64>().unwrap().to_bits(), x.to_bits(), "{s}");
+            let y = x as f32;
+            assert_eq!(fmt_f32(y).parse::<f32>().unwrap().to_bits(), y.to_bits());
+        }
     }
 }

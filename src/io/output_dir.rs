@@ -1,50 +1,169 @@
-//! Output directories that never hold a half-written result: everything is written into a
-//! staging directory beside the target and moved into place only when complete. An existing
-//! directory is replaced only with `--force`.
+//! Output directories that never hold a half-written result and never have two writers.
+//!
+//! - A run owns its target: an exclusive lock (`.NAME.lock` beside it, `flock`) is taken before
+//!   any work; a second run is refused (exit 2) naming the holder, with or without `--force`.
+//!   The kernel drops the lock when a process dies, so a crash leaves no stale lock.
+//! - Everything is written into a staging directory beside the target (`.NAME.partial-PID`)
+//!   and moved into place only when complete; an existing directory is replaced only with
+//!   `--force`, and only if it is a crashsweep output.
+//! - Interrupted runs remove their staging directory (`signals`); whatever an earlier run left
+//!   (a killed process, a power cut) is removed by the next run that holds the lock, which says
+//!   so: holding the lock proves that no live run owns those names.
 
 use super::error::AppError;
 use std::fs;
+use std::io::{Read, Seek, Write};
 use std::path::{Path, PathBuf};
+
+/// Files by which a directory is recognised as a crashsweep output that `--force` may replace.
+const OUTPUT_MARKERS: [&str; 3] = ["manifest.json", "summary.csv", "partial.json"];
 
 pub struct OutputDir {
     target: PathBuf,
     staging: PathBuf,
-    force: bool,
+    lock: OutputLock,
     committed: bool,
 }
 
-impl OutputDir {
-    /// Refuse an existing `target` unless `force`; create the staging directory.
-    pub fn prepare(target: &Path, force: bool) -> Result<Self, AppError> {
-        if target.exists() && !force {
-            return Err(AppError::Refused(format!(
-                "{}: output directory exists; pass --force to replace it",
-                target.display()
-            )));
+/// The exclusive lock on one output name.
+struct OutputLock {
+    path: PathBuf,
+    file: fs::File,
+}
+
+impl Drop for OutputLock {
+    fn drop(&mut self) {
+        // Remove the name while still holding the lock: a run that opened the old file and
+        // gets the lock after us sees that its file is no longer at the path, and retries.
+        let _ = fs::remove_file(&self.path);
+        super::signals::unregister(&self.path);
+        let _ = self.file.unlock();
+    }
+}
+
+fn refused(msg: String) -> AppError {
+    AppError::Refused(msg)
+}
+
+/// The lock file's content: who holds it.
+fn holder_text(target: &Path) -> String {
+    let args: Vec<String> = std::env::args().collect();
+    let host = fs::read_to_string("/proc/sys/kernel/hostname")
+        .map(|h| h.trim().to_string())
+        .unwrap_or_else(|_| "this host".into());
+    let since = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs())
+        .unwrap_or(0);
+    format!(
+        "pid {} on {host}, since unix time {since}, writing {}: {}",
+        std::process::id(),
+        target.display(),
+        super::excerpt(&args.join(" "), 200)
+    )
+}
+
+#[cfg(unix)]
+fn same_file(a: &fs::File, path: &Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    match (a.metadata(), fs::metadata(path)) {
+        (Ok(x), Ok(y)) => x.ino() == y.ino() && x.dev() == y.dev(),
+        _ => false,
+    }
+}
+
+#[cfg(not(unix))]
+fn same_file(_: &fs::File, path: &Path) -> bool {
+    path.exists()
+}
+
+impl OutputLock {
+    fn take(target: &Path, path: PathBuf) -> Result<Self, AppError> {
+        for _ in 0..10 {
+            let mut file = fs::OpenOptions::new()
+                .read(true)
+                .write(true)
+                .create(true)
+                .truncate(false)
+                .open(&path)
+                .map_err(|e| {
+                    AppError::Runtime(format!("{}: cannot create the lock: {e}", path.display()))
+                })?;
+            match file.try_lock() {
+                Ok(()) => {}
+                Err(fs::TryLockError::WouldBlock) => {
+                    let mut who = String::new();
+                    let _ = file.read_to_string(&mut who);
+                    return Err(refused(format!(
+                        "{}: another crashsweep run is writing this output ({}); wait for it \
+                         to finish or choose another --out",
+                        target.display(),
+                        if who.trim().is_empty() {
+                            "holder unknown".to_string()
+                        } else {
+                            who.trim().to_string()
+                        }
+                    )));
+                }
+                Err(fs::TryLockError::Error(e)) => {
+                    return Err(AppError::Runtime(format!(
+                        "{}: cannot lock: {e}",
+                        path.display()
+                    )))
+                }
+            }
+            if !same_file(&file, &path) {
+                // The holder we waited on removed this name as it finished: take the new one.
+                continue;
+            }
+            file.set_len(0)?;
+            file.rewind()?;
+            file.write_all(holder_text(target).as_bytes())?;
+            file.flush()?;
+            super::signals::register(path.clone());
+            return Ok(Self { path, file });
         }
+        Err(AppError::Runtime(format!(
+            "{}: the lock kept changing hands; try again",
+            path.display()
+        )))
+    }
+}
+
+impl OutputDir {
+    /// Take the target's lock, refuse an existing `target` unless `force` (and then only a
+    /// crashsweep output), clear what interrupted runs left, create the staging directory.
+    pub fn prepare(target: &Path, force: bool) -> Result<Self, AppError> {
         let name = target
             .file_name()
+            .filter(|n| *n != "." && *n != "..")
             .ok_or_else(|| {
-                AppError::Refused(format!("{}: not a directory name", target.display()))
+                refused(format!(
+                    "{}: --out needs a directory name (not `.`, `..` or a root)",
+                    target.display()
+                ))
             })?
             .to_string_lossy()
             .to_string();
+        check_target(target, force)?;
         let parent = target
             .parent()
             .filter(|p| !p.as_os_str().is_empty())
             .unwrap_or(Path::new("."));
         fs::create_dir_all(parent)
             .map_err(|e| AppError::Runtime(format!("{}: cannot create: {e}", parent.display())))?;
+        let lock = OutputLock::take(target, parent.join(format!(".{name}.lock")))?;
+        // Checked again under the lock: a run that held it may have just committed.
+        check_target(target, force)?;
+        remove_leftovers(parent, &name);
         let staging = parent.join(format!(".{name}.partial-{}", std::process::id()));
-        if staging.exists() {
-            fs::remove_dir_all(&staging)?;
-        }
         fs::create_dir_all(&staging)
             .map_err(|e| AppError::Runtime(format!("{}: cannot create: {e}", staging.display())))?;
+        super::signals::register(staging.clone());
         Ok(Self {
             target: target.to_path_buf(),
             staging,
-            force,
+            lock,
             committed: false,
         })
     }
@@ -64,7 +183,7 @@ impl OutputDir {
         self.staging.join(rel)
     }
 
-    /// Move the finished directory into place.
+    /// Move the finished directory into place (replacing the old one, which `prepare` allowed).
     pub fn commit(mut self) -> Result<PathBuf, AppError> {
         let old = self.target.with_file_name(format!(
             ".{}.old-{}",
@@ -76,10 +195,10 @@ impl OutputDir {
         ));
         let replacing = self.target.exists();
         if replacing {
-            debug_assert!(self.force);
             fs::rename(&self.target, &old).map_err(|e| {
                 AppError::Runtime(format!("{}: cannot move aside: {e}", self.target.display()))
             })?;
+            super::signals::register(old.clone());
         }
         fs::rename(&self.staging, &self.target).map_err(|e| {
             AppError::Runtime(format!(
@@ -88,9 +207,18 @@ impl OutputDir {
             ))
         })?;
         self.committed = true;
+        super::signals::unregister(&self.staging);
         if replacing {
             let _ = fs::remove_dir_all(&old);
+            super::signals::unregister(&old);
         }
+        if !self.target.is_dir() {
+            return Err(AppError::Runtime(format!(
+                "{}: the results are not in place after the move",
+                self.target.display()
+            )));
+        }
+        let _ = &self.lock;
         Ok(self.target.clone())
     }
 }
@@ -99,19 +227,87 @@ impl Drop for OutputDir {
     fn drop(&mut self) {
         if !self.committed {
             let _ = fs::remove_dir_all(&self.staging);
+            super::signals::unregister(&self.staging);
         }
     }
 }
 
-/// Write to `path.tmp-PID`, then rename over `path`.
+/// Whether `target` may be written: absent, or (with `force`) a crashsweep output directory.
+fn check_target(target: &Path, force: bool) -> Result<(), AppError> {
+    let Ok(meta) = fs::symlink_metadata(target) else {
+        return Ok(());
+    };
+    if !meta.is_dir() {
+        return Err(refused(format!(
+            "{}: exists and is {}, not an output directory; remove it or choose another --out \
+             (--force replaces only a crashsweep output directory)",
+            target.display(),
+            if meta.file_type().is_symlink() {
+                "a symbolic link"
+            } else {
+                "a regular file"
+            }
+        )));
+    }
+    if !force {
+        return Err(refused(format!(
+            "{}: output directory exists; pass --force to replace it",
+            target.display()
+        )));
+    }
+    let mut entries = fs::read_dir(target)?;
+    let empty = entries.next().is_none();
+    if !empty && !OUTPUT_MARKERS.iter().any(|m| target.join(m).is_file()) {
+        return Err(refused(format!(
+            "{}: --force replaces only a crashsweep output directory, and this one has none of \
+             {}; remove it yourself if it is meant to go",
+            target.display(),
+            OUTPUT_MARKERS.join(", ")
+        )));
+    }
+    Ok(())
+}
+
+/// Remove `.NAME.partial-*` and `.NAME.old-*` beside the target: the caller holds the lock on
+/// NAME, so no live run owns them.
+fn remove_leftovers(parent: &Path, name: &str) {
+    let Ok(entries) = fs::read_dir(parent) else {
+        return;
+    };
+    let prefixes = [format!(".{name}.partial-"), format!(".{name}.old-")];
+    for e in entries.flatten() {
+        let file = e.file_name().to_string_lossy().to_string();
+        if prefixes.iter().any(|p| file.starts_with(p.as_str())) {
+            let path = e.path();
+            let removed = if path.is_dir() {
+                fs::remove_dir_all(&path)
+            } else {
+                fs::remove_file(&path)
+            };
+            match removed {
+                Ok(()) => eprintln!("removed {}, left by an interrupted run", path.display()),
+                Err(err) => eprintln!(
+                    "warning: cannot remove {}, left by an interrupted run: {err}",
+                    path.display()
+                ),
+            }
+        }
+    }
+}
+
+/// Write to `.NAME.tmp-PID`, flush it to disk, then rename over `path`.
 pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), AppError> {
     let tmp = path.with_file_name(format!(
         ".{}.tmp-{}",
         path.file_name().unwrap_or_default().to_string_lossy(),
         std::process::id()
     ));
-    fs::write(&tmp, contents)
-        .map_err(|e| AppError::Runtime(format!("{}: cannot write: {e}", tmp.display())))?;
+    let write = || -> std::io::Result<()> {
+        let mut f = fs::File::create(&tmp)?;
+        f.write_all(contents)?;
+        f.sync_all()
+    };
+    write().map_err(|e| AppError::Runtime(format!("{}: cannot write: {e}", tmp.display())))?;
     fs::rename(&tmp, path).map_err(|e| {
         AppError::Runtime(format!("{}: cannot rename into place: {e}", path.display()))
     })

@@ -1,9 +1,10 @@
 //! Result files of single scenarios (`paper`, `run`): `summary.csv` and `histories/caseN.csv`.
 
-use super::csv::{fmt_num, fmt_text, fmt_value, CsvDoc};
+use super::csv::{fmt_f32, fmt_f64, fmt_text, fmt_value, CsvDoc};
 use super::error::AppError;
 use super::output_dir::OutputDir;
 use crate::cpu::history::{History, HISTORY_COLUMNS};
+use crate::cpu::Precision;
 use crate::metrics::Column;
 use crate::model::Outputs;
 
@@ -34,14 +35,18 @@ pub fn summary_csv(columns: &[Column], results: &[CaseResult]) -> String {
 pub fn status_text(o: &Outputs) -> String {
     use crate::model::outputs::*;
     let mut parts = Vec::new();
+    // Not `nan`: pandas and DuckDB read that word as a missing value.
     if o.status & STATUS_NAN != 0 {
-        parts.push("nan");
+        parts.push("non_finite");
     }
     if o.status & STATUS_V0_NOT_CONVERGED != 0 {
         parts.push("v0_not_converged");
     }
     if o.status & STATUS_ENERGY_RESIDUAL != 0 {
         parts.push("energy_residual");
+    }
+    if o.status & STATUS_INPUT_REJECTED != 0 {
+        parts.push("input_rejected");
     }
     if parts.is_empty() {
         "ok".into()
@@ -54,7 +59,17 @@ pub fn history_csv(h: &History) -> String {
     let names: Vec<&str> = HISTORY_COLUMNS.iter().map(|c| c.0).collect();
     let mut doc = CsvDoc::new(&names);
     for row in &h.rows {
-        doc.row(row.iter().map(|v| fmt_num(*v)));
+        // t_s is a whole number of ticks of the f32 `tick_s` on every path: an f32 grid value,
+        // written as one (-1.5, not -1.4999999621068127).
+        let t = fmt_f32(row[0] as f32);
+        match h.precision {
+            Precision::F64 => {
+                doc.row(std::iter::once(t).chain(row[1..].iter().map(|v| fmt_f64(*v))))
+            }
+            Precision::F32 => {
+                doc.row(std::iter::once(t).chain(row[1..].iter().map(|v| fmt_f32(*v as f32))))
+            }
+        }
     }
     doc.text
 }

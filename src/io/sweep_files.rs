@@ -1,7 +1,7 @@
 //! The files of a sweep: summary.csv (long format), risk.csv, histograms.csv, scenarios.csv,
 //! manifest.json, and a shard's partial.json (the mergeable aggregate).
 
-use super::csv::{fmt_num, fmt_text, fmt_value, CsvDoc};
+use super::csv::{fmt_f64, fmt_text, fmt_value, CsvDoc};
 use super::error::AppError;
 use crate::io::config::LoadedConfig;
 use crate::metrics::Column;
@@ -24,7 +24,7 @@ pub const QUANTILES: [(&str, f64); 7] = [
 ];
 
 fn opt(v: Option<f64>) -> String {
-    v.map(fmt_num).unwrap_or_default()
+    v.map(fmt_f64).unwrap_or_default()
 }
 
 fn unit_of<'a>(columns: &'a [Column], name: &str) -> &'a str {
@@ -108,17 +108,17 @@ pub fn risk_csv(agg: &SweepAgg, cfg: &LoadedConfig) -> String {
             doc.row([
                 fmt_text(group),
                 crit.to_string(),
-                fmt_num(l.value),
+                fmt_f64(l.value),
                 crit_unit(crit).to_string(),
                 n.to_string(),
                 k.to_string(),
                 if n > 0 {
-                    fmt_num(k as f64 / n as f64)
+                    fmt_f64(k as f64 / n as f64)
                 } else {
                     String::new()
                 },
-                fmt_num(lo),
-                fmt_num(hi),
+                fmt_f64(lo),
+                fmt_f64(hi),
                 "clopper-pearson-95".to_string(),
                 String::new(),
                 String::new(),
@@ -186,8 +186,8 @@ pub fn histograms_csv(agg: &SweepAgg, bins: u32) -> String {
                 doc.row([
                     fmt_text(group),
                     fmt_text(name),
-                    fmt_num(a),
-                    fmt_num(z),
+                    fmt_f64(a),
+                    fmt_f64(z),
                     c.to_string(),
                 ]);
             }
@@ -231,9 +231,14 @@ impl<W: Write> ScenarioCsv<W> {
                 .iter()
                 .zip(&self.keep)
                 .filter(|(_, k)| **k)
-                .map(|(v, _)| fmt_num(*v)),
+                .map(|(v, _)| fmt_f64(*v)),
         );
-        cells.extend(self.columns.iter().map(|c| fmt_value(c.get(o))));
+        if o.status & crate::model::outputs::STATUS_INPUT_REJECTED != 0 {
+            // Never integrated: no value means anything.
+            cells.extend(self.columns.iter().map(|_| String::new()));
+        } else {
+            cells.extend(self.columns.iter().map(|c| fmt_value(c.get(o))));
+        }
         cells.push(crate::io::results::status_text(o));
         writeln!(self.out, "{}", cells.join(","))
     }
@@ -249,9 +254,10 @@ impl<W: Write> ScenarioCsv<W> {
 pub struct GroupCounts {
     pub scenarios: u64,
     pub failed: u64,
-    pub failed_nan: u64,
+    pub failed_non_finite: u64,
     pub failed_v0_not_converged: u64,
     pub failed_energy_residual: u64,
+    pub failed_input_rejected: u64,
 }
 
 pub fn group_counts(agg: &SweepAgg) -> std::collections::BTreeMap<String, GroupCounts> {
@@ -263,13 +269,32 @@ pub fn group_counts(agg: &SweepAgg) -> std::collections::BTreeMap<String, GroupC
                 GroupCounts {
                     scenarios: g.scenarios,
                     failed: g.failed,
-                    failed_nan: g.failed_nan,
+                    failed_non_finite: g.failed_nan,
                     failed_v0_not_converged: g.failed_v0,
                     failed_energy_residual: g.failed_energy,
+                    failed_input_rejected: g.failed_input,
                 },
             )
         })
         .collect()
+}
+
+/// Where and how a run (or shard) ran, for manifests and for merge's mix check.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct RunInfo {
+    /// `cpu` or `gpu`.
+    pub backend: String,
+    /// The adapter's name (GPU runs).
+    pub adapter: Option<String>,
+    /// `f32` or `f64`: the float type the scenarios were integrated in.
+    pub precision: String,
+    /// The runner as one line (`gpu f32: llvmpipe ... (Vulkan, Cpu)`).
+    pub description: String,
+    pub wall_time_s: f64,
+    pub scenarios_per_s: f64,
+    /// Scenarios whose inputs were refused, and the first few reasons.
+    pub rejected: u64,
+    pub rejected_examples: Vec<String>,
 }
 
 /// A shard's mergeable result, with the configs the merged files need.
@@ -280,6 +305,12 @@ pub struct Partial {
     pub shard_index: u64,
     pub shard_count: u64,
     pub n: u64,
+    /// The shard's scenario indices, [first, end).
+    pub first: u64,
+    pub end: u64,
+    /// Whether the shard wrote scenarios.csv (merge concatenates them).
+    pub scenarios_csv: bool,
+    pub run: RunInfo,
     pub sweep: crate::sweep::config::SweepFile,
     pub base: crate::io::config::Config,
     pub aggregate: SweepAgg,
@@ -287,6 +318,35 @@ pub struct Partial {
 
 pub fn to_json<T: Serialize>(v: &T) -> Result<String, AppError> {
     serde_json::to_string_pretty(v).map_err(|e| AppError::Runtime(format!("json: {e}")))
+}
+
+/// The checksum partial.json carries of its body (FNV-1a, 64 bit, of the body's exact text):
+/// it catches an edited or truncated file, not a forger.
+pub fn checksum(text: &str) -> String {
+    format!(
+        "fnv1a64:{:016x}",
+        crate::sweep::config::fnv1a64(text.as_bytes())
+    )
+}
+
+/// File format tag of partial.json.
+const PARTIAL_FORMAT: &str = "crashsweep-partial-2";
+
+#[derive(Deserialize)]
+struct PartialFile<'a> {
+    format: String,
+    checksum: String,
+    #[serde(borrow)]
+    body: &'a serde_json::value::RawValue,
+}
+
+/// partial.json: the format tag, the checksum, then the body it covers.
+pub fn partial_json(p: &Partial) -> Result<String, AppError> {
+    let body = to_json(p)?;
+    Ok(format!(
+        "{{\n\"format\": \"{PARTIAL_FORMAT}\",\n\"checksum\": \"{}\",\n\"body\": {body}\n}}\n",
+        checksum(&body)
+    ))
 }
 
 pub fn read_partial(dir: &std::path::Path) -> Result<Partial, AppError> {
@@ -297,10 +357,23 @@ pub fn read_partial(dir: &std::path::Path) -> Result<Partial, AppError> {
             path.display()
         ))
     })?;
-    serde_json::from_str(&text).map_err(|e| {
-        AppError::Refused(format!(
-            "{}: not a crashsweep partial aggregate: {e}",
-            path.display()
-        ))
-    })
+    let bad = |what: String| AppError::Refused(format!("{}: {what}", path.display()));
+    let file: PartialFile = serde_json::from_str(&text)
+        .map_err(|e| bad(format!("not a crashsweep partial aggregate: {e}")))?;
+    if file.format != PARTIAL_FORMAT {
+        return Err(bad(format!(
+            "format `{}`, expected `{PARTIAL_FORMAT}` (written by another crashsweep version)",
+            file.format
+        )));
+    }
+    let actual = checksum(file.body.get());
+    if actual != file.checksum {
+        return Err(bad(format!(
+            "checksum mismatch (the file says {}, its content gives {actual}): the file was \
+             edited or damaged",
+            file.checksum
+        )));
+    }
+    serde_json::from_str(file.body.get())
+        .map_err(|e| bad(format!("not a crashsweep partial aggregate: {e}")))
 }

@@ -10,6 +10,9 @@ use crate::flat_struct;
 pub const STATUS_NAN: u32 = 1;
 pub const STATUS_V0_NOT_CONVERGED: u32 = 2;
 pub const STATUS_ENERGY_RESIDUAL: u32 = 4;
+/// Set by the host, never by an integrator: the scenario's drawn inputs were refused (outside a
+/// key's valid range under `out_of_range = "reject"`), so it was not integrated.
+pub const STATUS_INPUT_REJECTED: u32 = 8;
 
 /// Marker for "never happened" times (bumper never bottomed, ...): written as an empty CSV cell.
 pub const NEVER_S: f32 = f32::INFINITY;
@@ -92,5 +95,13 @@ flat_struct! {
 impl Outputs {
     pub fn failed(&self) -> bool {
         self.status != 0
+    }
+
+    /// A scenario that was never integrated: only its status means anything.
+    pub fn rejected() -> Self {
+        Self {
+            status: STATUS_INPUT_REJECTED,
+            ..bytemuck::Zeroable::zeroed()
+        }
     }
 }

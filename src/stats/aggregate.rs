@@ -111,6 +111,9 @@ pub struct GroupAgg {
     pub failed_nan: u64,
     pub failed_v0: u64,
     pub failed_energy: u64,
+    /// Inputs refused (never integrated).
+    #[serde(default)]
+    pub failed_input: u64,
     /// One per continuous column, in column order.
     pub metrics: Vec<MetricAgg>,
     /// One per flag column, in column order.
@@ -126,6 +129,7 @@ impl GroupAgg {
             self.failed_nan += (o.status & STATUS_NAN != 0) as u64;
             self.failed_v0 += (o.status & STATUS_V0_NOT_CONVERGED != 0) as u64;
             self.failed_energy += (o.status & STATUS_ENERGY_RESIDUAL != 0) as u64;
+            self.failed_input += (o.status & STATUS_INPUT_REJECTED != 0) as u64;
             return;
         }
         let (mut m, mut f) = (0, 0);
@@ -153,6 +157,7 @@ impl GroupAgg {
         self.failed_nan += o.failed_nan;
         self.failed_v0 += o.failed_v0;
         self.failed_energy += o.failed_energy;
+        self.failed_input += o.failed_input;
         for (a, b) in self.metrics.iter_mut().zip(&o.metrics) {
             a.merge(b);
         }
@@ -211,5 +216,105 @@ impl SweepAgg {
         for (name, g) in &other.groups {
             self.group(name.clone()).merge(g);
         }
+    }
+}
+
+impl SweepAgg {
+    /// The invariants every aggregate of `scenarios` scenarios of these columns and cases holds;
+    /// the first broken one, in words. `merge` refuses a shard that breaks one (a group deleted,
+    /// a count edited), which a well-formed file alone does not prove.
+    pub fn check(&self, columns: &[Column], cases: &[u32], scenarios: u64) -> Result<(), String> {
+        let fresh = SweepAgg::new(columns);
+        if self.continuous != fresh.continuous || self.flags != fresh.flags {
+            return Err("its metric columns are not those of its base config".into());
+        }
+        let allowed: Vec<String> = cases.iter().map(|c| group_name(*c)).collect();
+        if let Some(g) = self
+            .groups
+            .keys()
+            .find(|g| g.as_str() != ALL && !allowed.contains(g))
+        {
+            return Err(format!("group `{g}` is not a case of its base config"));
+        }
+        let empty = GroupAgg::default();
+        let all = self.groups.get(ALL).unwrap_or(&empty);
+        if all.scenarios != scenarios {
+            return Err(format!(
+                "group `all` counts {} scenarios, the shard's range holds {scenarios}",
+                all.scenarios
+            ));
+        }
+        let mut sum = GroupAgg {
+            metrics: vec![MetricAgg::default(); self.continuous.len()],
+            flags: vec![FlagAgg::default(); self.flags.len()],
+            ..Default::default()
+        };
+        for (name, g) in &self.groups {
+            if g.metrics.len() != self.continuous.len() || g.flags.len() != self.flags.len() {
+                return Err(format!("group `{name}` has the wrong number of metrics"));
+            }
+            let failed_parts = g.failed_nan + g.failed_v0 + g.failed_energy + g.failed_input;
+            if g.failed > g.scenarios || failed_parts < g.failed || failed_parts > 4 * g.failed {
+                return Err(format!(
+                    "group `{name}`: {} failed of {} scenarios, reasons counted {failed_parts}",
+                    g.failed, g.scenarios
+                ));
+            }
+            let ok = g.scenarios - g.failed;
+            for (m, metric) in g.metrics.iter().zip(&self.continuous) {
+                if m.n > ok {
+                    return Err(format!(
+                        "group `{name}`: metric `{metric}` counts {} values of {ok} scenarios",
+                        m.n
+                    ));
+                }
+            }
+            for (f, flag) in g.flags.iter().zip(&self.flags) {
+                if f.n != ok || f.k > f.n {
+                    return Err(format!(
+                        "group `{name}`: flag `{flag}` counts {} of {} (expected n = {ok})",
+                        f.k, f.n
+                    ));
+                }
+            }
+            if name != ALL {
+                sum.merge(g);
+            }
+        }
+        let counts = |g: &GroupAgg| {
+            [
+                g.scenarios,
+                g.failed,
+                g.failed_nan,
+                g.failed_v0,
+                g.failed_energy,
+                g.failed_input,
+            ]
+        };
+        if counts(&sum) != counts(all) {
+            return Err(format!(
+                "the case groups' counts (scenarios, failed by reason) {:?} do not add up to \
+                 group `all`'s {:?}",
+                counts(&sum),
+                counts(all)
+            ));
+        }
+        for (i, metric) in self.continuous.iter().enumerate() {
+            if sum.metrics[i].n != all.metrics[i].n {
+                return Err(format!(
+                    "metric `{metric}`: the case groups count {} values, group `all` {}",
+                    sum.metrics[i].n, all.metrics[i].n
+                ));
+            }
+        }
+        for (i, flag) in self.flags.iter().enumerate() {
+            if sum.flags[i] != all.flags[i] {
+                return Err(format!(
+                    "flag `{flag}`: the case groups count {:?}, group `all` {:?}",
+                    sum.flags[i], all.flags[i]
+                ));
+            }
+        }
+        Ok(())
     }
 }

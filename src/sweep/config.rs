@@ -19,6 +19,23 @@ pub const FIRST_CLASS: [&str; 5] = [
     "belt_total_stiffness_npm",
 ];
 
+/// The model config key a first-class input sets (its valid range is that key's).
+pub fn first_class_key(name: &str) -> Option<&'static str> {
+    match name {
+        "impact_speed_kmh" => Some("scenario.impact_speed_kmh"),
+        "mass_kg" => Some("vehicle.mass_kg"),
+        "cg_height_m" => Some("vehicle.cg_height_m"),
+        "belt_total_stiffness_npm" => Some("restraints.belt_total_stiffness_npm"),
+        _ => None,
+    }
+}
+
+/// Largest sizes a sweep config may ask for, checked before anything runs.
+pub const MAX_N: u64 = 1_000_000_000;
+pub const MAX_HISTOGRAM_BINS: u32 = 10_000;
+pub const MAX_BATCH_SIZE: u64 = 1 << 22;
+pub const MAX_INPUTS: usize = 64;
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SweepSection {
@@ -28,7 +45,7 @@ pub struct SweepSection {
     pub seed: u64,
     pub plan: Plan,
     /// auto | cpu | gpu (the command line's --backend overrides it).
-    pub backend: String,
+    pub backend: crate::backend::BackendChoice,
     /// Scenarios per GPU batch; 0 sizes batches from the device's limits.
     pub batch_size: u64,
     /// Write scenarios.csv (one row per scenario; off for huge N).
@@ -63,21 +80,30 @@ pub fn load_sweep(path: &Path) -> Result<LoadedSweep, InputError> {
     let file: SweepFile =
         toml::from_str(&text).map_err(|e| crate::io::config::toml_error(&source, &text, &e))?;
     let s = &file.sweep;
-    if s.n == 0 {
-        return Err(InputError::new(&source, "sweep.n", "must be at least 1"));
-    }
-    if s.histogram_bins == 0 {
+    let size = |key: &str, v: u64, lo: u64, hi: u64| {
+        if v < lo || v > hi {
+            Err(InputError::new(
+                &source,
+                key,
+                format!("must be between {lo} and {hi} (got {v})"),
+            ))
+        } else {
+            Ok(())
+        }
+    };
+    size("sweep.n", s.n, 1, MAX_N)?;
+    size(
+        "sweep.histogram_bins",
+        s.histogram_bins as u64,
+        1,
+        MAX_HISTOGRAM_BINS as u64,
+    )?;
+    size("sweep.batch_size", s.batch_size, 0, MAX_BATCH_SIZE)?;
+    if file.inputs.len() > MAX_INPUTS {
         return Err(InputError::new(
             &source,
-            "sweep.histogram_bins",
-            "must be at least 1",
-        ));
-    }
-    if !["auto", "cpu", "gpu"].contains(&s.backend.as_str()) {
-        return Err(InputError::new(
-            &source,
-            "sweep.backend",
-            format!("unknown backend `{}` (auto, cpu or gpu)", s.backend),
+            "inputs",
+            format!("at most {MAX_INPUTS} inputs (got {})", file.inputs.len()),
         ));
     }
     let base_path = path.parent().unwrap_or(Path::new(".")).join(&s.base);
@@ -113,16 +139,19 @@ pub fn load_sweep(path: &Path) -> Result<LoadedSweep, InputError> {
                     format!("case {v} is not one of the base config's cases {ids:?}"),
                 ));
             }
-        } else if !FIRST_CLASS.contains(&name.as_str()) && !is_scalar_key(&base_table, name) {
-            return Err(InputError::new(
-                &source,
-                key,
-                format!(
-                    "unknown parameter: not a first-class input ({}) nor a numeric key of {}",
-                    FIRST_CLASS.join(", "),
-                    base.source
-                ),
-            ));
+        } else {
+            if !FIRST_CLASS.contains(&name.as_str()) && !is_scalar_key(&base_table, name) {
+                return Err(InputError::new(
+                    &source,
+                    key,
+                    format!(
+                        "unknown parameter: not a first-class input ({}) nor a numeric key of {}",
+                        FIRST_CLASS.join(", "),
+                        base.source
+                    ),
+                ));
+            }
+            check_support(&source, &key, name, dist)?;
         }
     }
     if s.plan == Plan::Sobol && file.inputs.len() > SOBOL_DIMS {
@@ -144,6 +173,70 @@ pub fn load_sweep(path: &Path) -> Result<LoadedSweep, InputError> {
     })
 }
 
+/// The input's support must lie in its key's valid range; an unbounded distribution needs
+/// `out_of_range = "reject"` (draws outside become failed scenarios, never clipped values).
+fn check_support(source: &str, key: &str, name: &str, dist: &Dist) -> Result<(), InputError> {
+    let model_key = first_class_key(name).unwrap_or(name);
+    let Some(range) = crate::io::ranges::range_of(model_key) else {
+        return Err(InputError::new(
+            source,
+            key,
+            format!("`{model_key}` has no declared valid range, so it cannot be sampled"),
+        ));
+    };
+    if range.integer {
+        return Err(InputError::new(
+            source,
+            key,
+            format!(
+                "`{model_key}` takes whole numbers; sampling integer keys is not supported                  (run one sweep per value instead)"
+            ),
+        ));
+    }
+    let (lo, hi) = dist.support();
+    let bounded = lo.is_finite() && hi.is_finite();
+    if !bounded {
+        if dist.out_of_range().is_none() {
+            return Err(InputError::new(
+                source,
+                key,
+                format!(
+                    "a {} distribution is unbounded but `{model_key}` is valid only in {}:                      use truncated_normal (lo, hi) or uniform, or set out_of_range = \"reject\" \
+                     to count draws outside the range as failed scenarios (status \
+                     input_rejected)",
+                    dist.kind(),
+                    range.describe()
+                ),
+            ));
+        }
+        return Ok(());
+    }
+    if let Dist::Discrete { values, .. } = dist {
+        if let Some(v) = values.iter().find(|v| !range.contains(**v)) {
+            return Err(InputError::new(
+                source,
+                format!("{key}.values"),
+                format!(
+                    "{v} is outside `{model_key}`'s valid range {}",
+                    range.describe()
+                ),
+            ));
+        }
+    } else if !range.contains_interval(lo, hi) {
+        return Err(InputError::new(
+            source,
+            key,
+            format!(
+                "the {} distribution's support [{lo}, {hi}] reaches outside `{model_key}`'s \
+                 valid range {}",
+                dist.kind(),
+                range.describe()
+            ),
+        ));
+    }
+    Ok(())
+}
+
 fn is_scalar_key(t: &toml::Table, key: &str) -> bool {
     let mut node = t;
     let parts: Vec<&str> = key.split('.').collect();
@@ -163,11 +256,17 @@ impl LoadedSweep {
     /// A stable identity of the sweep (both configs' text and the crate version): shards of
     /// different configs or versions must not merge.
     pub fn identity(&self) -> String {
-        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-        for b in self.text.bytes().chain(env!("CARGO_PKG_VERSION").bytes()) {
-            h ^= b as u64;
-            h = h.wrapping_mul(0x0100_0000_01b3);
-        }
-        format!("{h:016x}")
+        let text = format!("{}{}", self.text, env!("CARGO_PKG_VERSION"));
+        format!("{:016x}", fnv1a64(text.as_bytes()))
     }
+}
+
+/// FNV-1a, 64 bit: config identities and partial.json checksums.
+pub fn fnv1a64(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in bytes {
+        h ^= *b as u64;
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    h
 }

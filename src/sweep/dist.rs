@@ -17,6 +17,9 @@ pub enum Dist {
     Normal {
         mean: f64,
         sd: f64,
+        /// Required where the key's valid range is bounded: how draws outside it are handled.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        out_of_range: Option<OutOfRange>,
     },
     TruncatedNormal {
         mean: f64,
@@ -28,6 +31,8 @@ pub enum Dist {
     Lognormal {
         mu: f64,
         sigma: f64,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        out_of_range: Option<OutOfRange>,
     },
     Triangular {
         lo: f64,
@@ -39,6 +44,18 @@ pub enum Dist {
         values: Vec<f64>,
         weights: Option<Vec<f64>>,
     },
+}
+
+/// Most values a discrete distribution may list.
+pub const MAX_DISCRETE_VALUES: usize = 10_000;
+
+/// What happens to a draw of an unbounded distribution outside its key's valid range.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OutOfRange {
+    /// The scenario is not integrated: it is flagged `input_rejected` and counted as failed
+    /// (never clipped into range, which would pile probability onto the bound).
+    Reject,
 }
 
 /// Keep u inside (0, 1): the quantile of an unbounded distribution at 0 or 1 is infinite.
@@ -67,7 +84,7 @@ impl Dist {
                 }
                 Ok(())
             }
-            Dist::Normal { mean, sd } => {
+            Dist::Normal { mean, sd, .. } => {
                 finite("mean", *mean)?;
                 if !(*sd > 0.0 && sd.is_finite()) {
                     return bad("sd", format!("must be > 0 (got {sd})"));
@@ -78,6 +95,7 @@ impl Dist {
                 Dist::Normal {
                     mean: *mean,
                     sd: *sd,
+                    out_of_range: None,
                 }
                 .validate()?;
                 Dist::Uniform { lo: *lo, hi: *hi }.validate()?;
@@ -86,7 +104,7 @@ impl Dist {
                 }
                 Ok(())
             }
-            Dist::Lognormal { mu, sigma } => {
+            Dist::Lognormal { mu, sigma, .. } => {
                 finite("mu", *mu)?;
                 if !(*sigma > 0.0 && sigma.is_finite()) {
                     return bad("sigma", format!("must be > 0 (got {sigma})"));
@@ -109,6 +127,15 @@ impl Dist {
                 if values.is_empty() {
                     return bad("values", "needs at least one value".into());
                 }
+                if values.len() > MAX_DISCRETE_VALUES {
+                    return bad(
+                        "values",
+                        format!(
+                            "at most {MAX_DISCRETE_VALUES} values (got {})",
+                            values.len()
+                        ),
+                    );
+                }
                 for v in values {
                     finite("values", *v)?;
                 }
@@ -130,12 +157,52 @@ impl Dist {
         }
     }
 
+    /// The smallest and largest value a draw can take (infinite for unbounded distributions).
+    pub fn support(&self) -> (f64, f64) {
+        match self {
+            Dist::Fixed { value } => (*value, *value),
+            Dist::Uniform { lo, hi }
+            | Dist::TruncatedNormal { lo, hi, .. }
+            | Dist::Triangular { lo, hi, .. } => (*lo, *hi),
+            Dist::Normal { .. } => (f64::NEG_INFINITY, f64::INFINITY),
+            Dist::Lognormal { .. } => (0.0, f64::INFINITY),
+            Dist::Discrete { values, .. } => values
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                    (a.min(*v), b.max(*v))
+                }),
+        }
+    }
+
+    /// The out-of-range rule of an unbounded distribution, `None` when bounded or not given.
+    pub fn out_of_range(&self) -> Option<OutOfRange> {
+        match self {
+            Dist::Normal { out_of_range, .. } | Dist::Lognormal { out_of_range, .. } => {
+                *out_of_range
+            }
+            _ => None,
+        }
+    }
+
+    /// `normal`, `uniform`, ... as in the config.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Dist::Fixed { .. } => "fixed",
+            Dist::Uniform { .. } => "uniform",
+            Dist::Normal { .. } => "normal",
+            Dist::TruncatedNormal { .. } => "truncated_normal",
+            Dist::Lognormal { .. } => "lognormal",
+            Dist::Triangular { .. } => "triangular",
+            Dist::Discrete { .. } => "discrete",
+        }
+    }
+
     /// The value at cumulative probability u ∈ [0, 1).
     pub fn quantile(&self, u: f64) -> f64 {
         match self {
             Dist::Fixed { value } => *value,
             Dist::Uniform { lo, hi } => lo + (hi - lo) * u,
-            Dist::Normal { mean, sd } => Normal::new(*mean, *sd)
+            Dist::Normal { mean, sd, .. } => Normal::new(*mean, *sd)
                 .expect("validated")
                 .inverse_cdf(open_unit(u)),
             Dist::TruncatedNormal { mean, sd, lo, hi } => {
@@ -143,7 +210,7 @@ impl Dist {
                 let (a, b) = (n.cdf(*lo), n.cdf(*hi));
                 n.inverse_cdf(open_unit(a + u * (b - a))).clamp(*lo, *hi)
             }
-            Dist::Lognormal { mu, sigma } => LogNormal::new(*mu, *sigma)
+            Dist::Lognormal { mu, sigma, .. } => LogNormal::new(*mu, *sigma)
                 .expect("validated")
                 .inverse_cdf(open_unit(u)),
             Dist::Triangular { lo, mode, hi } => Triangular::new(*lo, *hi, *mode)

@@ -118,16 +118,80 @@ pub fn resolve(sweep: &LoadedSweep, d: &Draw) -> Result<Params, InputError> {
     LoadedConfig { source, config }.resolve(d.case)
 }
 
+/// How many rejected scenarios' reasons a run keeps for its report.
+pub const REJECTED_EXAMPLES: usize = 5;
+
+/// What a run reports besides the outputs it hands on.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct RunReport {
+    /// Scenarios whose drawn inputs were refused (flagged `input_rejected`, never integrated).
+    pub rejected: u64,
+    /// The first few reasons, `scenario i: ...`.
+    pub rejected_examples: Vec<String>,
+}
+
+/// Check, before anything is integrated, that the sweep resolves at the ends of every input's
+/// support (the others at their medians): a range rule that ties keys together (a derived
+/// inertia, a point that must stay on the torso) is found here, naming the input, not in
+/// scenario 12,345.
+pub fn preflight(sweep: &LoadedSweep) -> Result<(), InputError> {
+    let names: Vec<&String> = sweep.file.inputs.keys().collect();
+    let dists: Vec<&Dist> = sweep.file.inputs.values().collect();
+    let median: Vec<f64> = dists.iter().map(|d| d.quantile(0.5)).collect();
+    let case = match names.iter().position(|n| *n == "case") {
+        Some(d) => median[d] as u32,
+        None => sweep.base.config.cases[0].id,
+    };
+    for (d, dist) in dists.iter().enumerate() {
+        if names[d] == "case" {
+            continue;
+        }
+        for u in [0.0, 1.0 - 1e-12] {
+            let mut values = median.clone();
+            values[d] = dist.quantile(u);
+            if dist.out_of_range().is_some() {
+                // Unbounded: only draws inside the range are integrated, so check those.
+                let key = super::config::first_class_key(names[d]).unwrap_or(names[d]);
+                if let Some(r) = crate::io::ranges::range_of(key) {
+                    if !r.contains(values[d]) {
+                        continue;
+                    }
+                }
+            }
+            let draw = Draw {
+                index: 0,
+                case,
+                values,
+            };
+            if let Err(e) = resolve(sweep, &draw) {
+                return Err(InputError::new(
+                    &sweep.source,
+                    format!("inputs.{}", names[d]),
+                    format!(
+                        "at {} = {} (an end of its distribution, the other inputs at their \
+                         medians) the model config is invalid: {e}",
+                        names[d], draw.values[d]
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Integrate a shard of the sweep, handing each scenario's draw and outputs to `consume` in
-/// index order (the caller aggregates them, and writes scenarios.csv if asked).
+/// index order (the caller aggregates them, and writes scenarios.csv if asked). A scenario whose
+/// inputs do not resolve (a draw outside its key's range under `out_of_range = "reject"`) is
+/// not integrated: it is handed on with `STATUS_INPUT_REJECTED` and counted in the report.
 pub fn run_sweep(
     sweep: &LoadedSweep,
     runner: &mut Runner,
     shard: Shard,
     consume: &mut dyn FnMut(&Draw, &Outputs) -> Result<(), String>,
-    progress: &mut dyn FnMut(u64),
-) -> Result<(), String> {
+    progress: &mut dyn FnMut(f64),
+) -> Result<RunReport, String> {
     let range = shard.range(sweep.file.sweep.n);
+    let mut report = RunReport::default();
     let mut start = range.start;
     while start < range.end {
         let end = (start + CHUNK).min(range.end);
@@ -135,22 +199,33 @@ pub fn run_sweep(
             .into_par_iter()
             .map(|i| draw(sweep, i))
             .collect();
-        let params = draws
-            .par_iter()
-            .map(|d| resolve(sweep, d))
-            .collect::<Result<Vec<_>, _>>()
-            .map_err(|e| e.to_string())?;
-        let done_before = start - range.start;
+        let resolved: Vec<Result<Params, InputError>> =
+            draws.par_iter().map(|d| resolve(sweep, d)).collect();
+        let params: Vec<Params> = resolved.iter().filter_map(|r| r.clone().ok()).collect();
+        let done_before = (start - range.start) as f64;
         let result = runner
-            .run(&params, 0, &mut |k| progress(done_before + k as u64))
+            .run(&params, 0, &mut |k| progress(done_before + k))
             .map_err(|e| e.to_string())?;
-        for (d, o) in draws.iter().zip(&result.outputs) {
-            consume(d, o)?;
+        let mut integrated = result.outputs.iter();
+        for (d, r) in draws.iter().zip(&resolved) {
+            let o = match r {
+                Ok(_) => *integrated.next().expect("one output per resolved scenario"),
+                Err(e) => {
+                    report.rejected += 1;
+                    if report.rejected_examples.len() < REJECTED_EXAMPLES {
+                        report
+                            .rejected_examples
+                            .push(format!("scenario {}: {e}", d.index));
+                    }
+                    Outputs::rejected()
+                }
+            };
+            consume(d, &o)?;
         }
-        progress(end - range.start);
+        progress((end - range.start) as f64);
         start = end;
     }
-    Ok(())
+    Ok(report)
 }
 
 /// The inputs' distributions by name (for the manifest and scenarios.csv header).

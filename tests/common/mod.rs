@@ -73,6 +73,7 @@ hi = 64.0
 dist = "normal"
 mean = 1250.0
 sd = 80.0
+out_of_range = "reject"
 
 [inputs."rails.force_scale"]
 dist = "triangular"

@@ -1,0 +1,171 @@
+//! Progress of long runs: a bar on a terminal, log lines otherwise (batch logs, CI), with an
+//! honest rate (scenarios done over the time they took) and no ETA before there is a rate.
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressState, ProgressStyle};
+use std::io::IsTerminal;
+use std::time::{Duration, Instant};
+
+/// `--progress`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum ProgressMode {
+    /// A bar on a terminal, log lines when stderr is not one.
+    #[default]
+    Auto,
+    /// A bar (drawn only on a terminal).
+    Bar,
+    /// A line on stderr every --progress-interval seconds.
+    Log,
+    /// Nothing until the final line.
+    Off,
+}
+
+/// The bar shows only for runs longer than this.
+const BAR_DELAY: Duration = Duration::from_secs(1);
+/// No rate (and so no ETA) is claimed before this much time and some work.
+const RATE_AFTER: Duration = Duration::from_millis(500);
+
+pub struct Progress {
+    total: u64,
+    t0: Instant,
+    mode: ProgressMode,
+    interval: Duration,
+    last_log: Option<Instant>,
+    bar: Option<ProgressBar>,
+    bar_shown: bool,
+}
+
+fn rate(done: f64, elapsed: Duration) -> Option<f64> {
+    (done > 0.0 && elapsed >= RATE_AFTER).then(|| done / elapsed.as_secs_f64())
+}
+
+/// `1 h 02 min`, `3 min 05 s`, `42 s`.
+pub fn fmt_duration(s: f64) -> String {
+    if s < 59.95 {
+        return format!("{:.1} s", s.max(0.0));
+    }
+    let s = s.round() as u64;
+    if s >= 3600 {
+        format!("{} h {:02} min", s / 3600, (s % 3600) / 60)
+    } else if s >= 60 {
+        format!("{} min {:02} s", s / 60, s % 60)
+    } else {
+        format!("{s} s")
+    }
+}
+
+/// `rate 250.1 scenarios/s, ETA 35 s`, or `rate -, ETA -` before there is a rate.
+fn rate_eta(done: f64, total: u64, elapsed: Duration) -> String {
+    match rate(done, elapsed) {
+        Some(r) => format!(
+            "{r:.1} scenarios/s, ETA {}",
+            fmt_duration((total as f64 - done).max(0.0) / r)
+        ),
+        None => "rate -, ETA -".into(),
+    }
+}
+
+impl Progress {
+    /// `interval`: between log lines (the bar redraws itself).
+    pub fn new(mode: ProgressMode, total: u64, interval: Duration) -> Self {
+        let mode = match mode {
+            ProgressMode::Auto if std::io::stderr().is_terminal() => ProgressMode::Bar,
+            ProgressMode::Auto => ProgressMode::Log,
+            m => m,
+        };
+        let bar = (mode == ProgressMode::Bar).then(|| {
+            let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::hidden());
+            let style = ProgressStyle::with_template("{bar:40} {pos}/{len} scenarios  {rate_eta}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar())
+                .with_key(
+                    "rate_eta",
+                    |s: &ProgressState, w: &mut dyn std::fmt::Write| {
+                        let _ = w.write_str(&rate_eta(
+                            s.pos() as f64,
+                            s.len().unwrap_or(0),
+                            s.elapsed(),
+                        ));
+                    },
+                );
+            bar.set_style(style);
+            bar
+        });
+        Self {
+            total,
+            t0: Instant::now(),
+            mode,
+            interval,
+            last_log: None,
+            bar,
+            bar_shown: false,
+        }
+    }
+
+    /// `done` scenarios (fractional: GPU scenarios advance together) out of the total.
+    pub fn update(&mut self, done: f64) {
+        let elapsed = self.t0.elapsed();
+        match self.mode {
+            ProgressMode::Bar => {
+                if let Some(bar) = &self.bar {
+                    if !self.bar_shown && elapsed > BAR_DELAY {
+                        bar.set_draw_target(ProgressDrawTarget::stderr());
+                        self.bar_shown = true;
+                    }
+                    bar.set_position(done.floor() as u64);
+                }
+            }
+            ProgressMode::Log => {
+                let due = match self.last_log {
+                    None => elapsed >= self.interval,
+                    Some(t) => t.elapsed() >= self.interval,
+                };
+                if due && (done as u64) < self.total {
+                    self.last_log = Some(Instant::now());
+                    eprintln!(
+                        "progress: {}/{} scenarios ({:.1} %), {}",
+                        done.floor() as u64,
+                        self.total,
+                        100.0 * done / self.total.max(1) as f64,
+                        rate_eta(done, self.total, elapsed)
+                    );
+                }
+            }
+            ProgressMode::Auto | ProgressMode::Off => {}
+        }
+    }
+
+    pub fn finish(&mut self) {
+        if let Some(bar) = self.bar.take() {
+            bar.finish_and_clear();
+        }
+    }
+
+    pub fn elapsed_s(&self) -> f64 {
+        self.t0.elapsed().as_secs_f64()
+    }
+}
+
+impl Drop for Progress {
+    fn drop(&mut self) {
+        self.finish();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn no_rate_or_eta_before_there_is_work_and_time() {
+        assert_eq!(rate_eta(0.0, 100, Duration::from_secs(10)), "rate -, ETA -");
+        assert_eq!(
+            rate_eta(5.0, 100, Duration::from_millis(10)),
+            "rate -, ETA -"
+        );
+        assert_eq!(
+            rate_eta(50.0, 100, Duration::from_secs(10)),
+            "5.0 scenarios/s, ETA 10.0 s"
+        );
+        assert_eq!(fmt_duration(3725.0), "1 h 02 min");
+        assert_eq!(fmt_duration(185.0), "3 min 05 s");
+    }
+}

@@ -1,0 +1,68 @@
+//! Interrupted runs leave nothing behind: on SIGINT, SIGTERM or SIGHUP the paths registered
+//! here (staging directories, output locks) are removed and the process exits with 128 + the
+//! signal number, as a shell reports it.
+
+use std::path::PathBuf;
+use std::sync::Mutex;
+
+static CLEANUP: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+/// Remove `path` (file or directory) if the process is interrupted before `unregister`.
+pub fn register(path: PathBuf) {
+    CLEANUP.lock().unwrap_or_else(|e| e.into_inner()).push(path);
+}
+
+pub fn unregister(path: &std::path::Path) {
+    CLEANUP
+        .lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .retain(|p| p != path);
+}
+
+fn remove(path: &std::path::Path) {
+    // Files may still be appearing in a staging directory: a few tries.
+    for _ in 0..5 {
+        let gone = if path.is_dir() {
+            std::fs::remove_dir_all(path).is_ok()
+        } else {
+            std::fs::remove_file(path).is_ok()
+        };
+        if gone || !path.exists() {
+            return;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+}
+
+/// Remove every registered path now (normal exit: the private runtime directory).
+pub fn cleanup_now() {
+    let paths = std::mem::take(&mut *CLEANUP.lock().unwrap_or_else(|e| e.into_inner()));
+    for p in paths.iter().rev() {
+        remove(p);
+    }
+}
+
+/// Start the signal thread (once, at program start).
+#[cfg(unix)]
+pub fn install() {
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+    let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP]) else {
+        return;
+    };
+    std::thread::spawn(move || {
+        if let Some(sig) = signals.forever().next() {
+            let paths = std::mem::take(&mut *CLEANUP.lock().unwrap_or_else(|e| e.into_inner()));
+            for p in paths.iter().rev() {
+                let staging = p.is_dir();
+                remove(p);
+                if staging {
+                    eprintln!("interrupted: removed the staging directory {}", p.display());
+                }
+            }
+            std::process::exit(128 + sig);
+        }
+    });
+}
+
+#[cfg(not(unix))]
+pub fn install() {}
