@@ -146,7 +146,7 @@ fn malformed_set_is_rejected() {
         "set3",
         &paper_text(),
         &["--set", "vehicle.mass_kg=heavy"],
-        &["vehicle.mass_kg", "invalid type"],
+        &["--set", "vehicle.mass_kg", "not a number"],
     );
     expect_bad_config(
         "set4",
@@ -357,4 +357,202 @@ fn bad_occupant_input_is_rejected() {
         &[],
         &["bad.toml", "risks[0].sigma", "> 0"],
     );
+}
+
+fn run_args(args: &[&str]) -> (Option<i32>, String) {
+    let o = bin().args(args).output().unwrap();
+    (o.status.code(), stderr(&o))
+}
+
+#[test]
+fn a_bad_set_value_is_reported_as_the_set_not_at_a_line_of_the_config() {
+    let dir = scratch("set-type");
+    let out = dir.join("out");
+    let o = out.to_str().unwrap();
+    let base = [
+        "run",
+        "--config",
+        "configs/paper.toml",
+        "--case",
+        "1",
+        "--out",
+        o,
+    ];
+    let (code, err) = run_args(&[&base[..], &["--set", "vehicle.mass_kg=abc"]].concat());
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("--set") && err.contains("vehicle.mass_kg") && err.contains("not a number"),
+        "{err}"
+    );
+    assert!(
+        !err.contains("line"),
+        "no line number of a re-serialised config: {err}"
+    );
+    let (code, err) = run_args(&[&base[..], &["--set", "options.abs_model=true"]].concat());
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("options.abs_model") && err.contains("not a string"),
+        "{err}"
+    );
+    assert!(!out.exists());
+}
+
+#[test]
+fn huge_values_are_never_echoed_whole() {
+    let dir = scratch("huge");
+    let text = paper_text().replace(
+        "abs_model = \"slip\"",
+        &format!("abs_model = \"{}\"", "b".repeat(200_000)),
+    );
+    let cfg = dir.join("big.toml");
+    std::fs::write(&cfg, text).unwrap();
+    let out = dir.join("out");
+    let (code, err) = run_args(&[
+        "run",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--case",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, Some(2));
+    assert!(err.len() < 2_000, "{} bytes of message", err.len());
+    assert!(
+        err.contains("options.abs_model") && err.contains("characters)"),
+        "{err}"
+    );
+    let (code, err) = run_args(&[
+        "run",
+        "--config",
+        "configs/paper.toml",
+        "--case",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        &format!("vehicle.mass_kg={}", "9".repeat(100_000)),
+    ]);
+    assert_eq!(code, Some(2));
+    assert!(err.len() < 2_000, "{} bytes of message", err.len());
+}
+
+#[test]
+fn options_the_backend_cannot_honour_are_refused_not_changed() {
+    let dir = scratch("refuse-options");
+    let out = dir.join("out");
+    let o = out.to_str().unwrap();
+    let base = [
+        "run",
+        "--config",
+        "configs/paper.toml",
+        "--case",
+        "1",
+        "--out",
+        o,
+    ];
+    let (code, err) = run_args(&[&base[..], &["--steps-per-dispatch", "0"]].concat());
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("--steps-per-dispatch") && err.contains("1..=10000"),
+        "{err}"
+    );
+    let (code, err) = run_args(&[&base[..], &["--backend", "gpu", "--precision", "f64"]].concat());
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("--precision f64 with --backend gpu"), "{err}");
+    let (code, err) = run_args(&["verify", "--n", "10", "--backend", "cpu"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("verify compares the GPU path against the CPU reference"),
+        "{err}"
+    );
+    let (code, err) = run_args(&["verify", "--n", "0"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("--n: must be between 1 and 1000000"), "{err}");
+    assert!(!out.exists());
+}
+
+#[test]
+fn job_array_errors_name_the_variables_and_arrays_may_start_at_1() {
+    use crashsweep::io::sweep_job::shard_from_env;
+    let env = |vars: &'static [(&'static str, &'static str)]| {
+        move |k: &str| {
+            vars.iter()
+                .find(|(n, _)| *n == k)
+                .map(|(_, v)| v.to_string())
+        }
+    };
+    // sbatch --array=1-16: task ids 1..16 are shards 0..15.
+    let slurm = env(&[
+        ("SLURM_ARRAY_TASK_ID", "16"),
+        ("SLURM_ARRAY_TASK_MIN", "1"),
+        ("SLURM_ARRAY_TASK_COUNT", "16"),
+    ]);
+    let s = shard_from_env(None, &slurm).unwrap();
+    assert_eq!((s.index, s.count), (15, 16));
+    let bad = env(&[
+        ("SLURM_ARRAY_TASK_ID", "16"),
+        ("SLURM_ARRAY_TASK_COUNT", "16"),
+    ]);
+    let e = shard_from_env(None, &bad).unwrap_err().to_string();
+    assert!(
+        e.contains("SLURM_ARRAY_TASK_ID=16") && e.contains("SLURM_ARRAY_TASK_COUNT=16"),
+        "{e}"
+    );
+    assert!(
+        !e.contains("--shard `"),
+        "speaks of the variables, not of --shard: {e}"
+    );
+    let junk = env(&[
+        ("SLURM_ARRAY_TASK_ID", "x"),
+        ("SLURM_ARRAY_TASK_COUNT", "4"),
+    ]);
+    let e = shard_from_env(None, &junk).unwrap_err().to_string();
+    assert!(
+        e.contains("SLURM_ARRAY_TASK_ID=x: not a whole number"),
+        "{e}"
+    );
+    let k8s = env(&[("JOB_COMPLETION_INDEX", "3"), ("CRASHSWEEP_SHARDS", "3")]);
+    let e = shard_from_env(None, &k8s).unwrap_err().to_string();
+    assert!(
+        e.contains("JOB_COMPLETION_INDEX=3 with CRASHSWEEP_SHARDS=3"),
+        "{e}"
+    );
+    let e = shard_from_env(Some("3/3"), &k8s).unwrap_err().to_string();
+    assert!(e.starts_with("--shard"), "{e}");
+}
+
+#[test]
+fn a_verify_failure_names_the_tolerance_and_the_scenario() {
+    use crashsweep::consistency::compare;
+    let cfg = paper_config();
+    let cols = cfg.columns();
+    let reference: Vec<crashsweep::model::Outputs> = (0..4)
+        .map(|_| crashsweep::model::Outputs {
+            hic15: 500.0,
+            ..bytemuck::Zeroable::zeroed()
+        })
+        .collect();
+    let mut other = reference.clone();
+    other[2].hic15 = 520.0;
+    let report = compare(&cols, &reference, &other);
+    assert!(!report.ok());
+    let lines = report.failures(&|i| format!("inputs of {i}"));
+    assert_eq!(lines.len(), 1, "{lines:?}");
+    let l = &lines[0];
+    assert!(
+        l.starts_with("hic15:")
+            && l.contains("exceeds the tolerance 5.0e-3")
+            && l.contains("worst: scenario 2 (inputs of 2)")
+            && l.contains("reference 500, compared 520"),
+        "{l}"
+    );
+}
+
+fn paper_config() -> crashsweep::io::config::LoadedConfig {
+    crashsweep::io::config::load_config(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/paper.toml"),
+        &[],
+    )
+    .unwrap()
 }

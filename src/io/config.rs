@@ -367,8 +367,16 @@ pub fn parse_config(source: &str, text: &str, sets: &[String]) -> Result<LoadedC
         }
         let merged =
             toml::to_string(&table).map_err(|e| InputError::new(source, "", e.to_string()))?;
-        toml::from_str(&merged)
-            .map_err(|e| toml_error(&format!("{source} (with --set overrides)"), &merged, &e))?
+        toml::from_str(&merged).map_err(|e| {
+            // Line numbers of the re-serialised text mean nothing to the user: key only.
+            let at = toml_error(source, &merged, &e);
+            let msg = e.message().trim().to_string();
+            InputError::new(
+                format!("{source} (with --set overrides)"),
+                at.key,
+                super::excerpt(&msg, 300),
+            )
+        })?
     };
     validate(source, &config)?;
     Ok(LoadedConfig {
@@ -445,8 +453,9 @@ pub fn apply_set(table: &mut toml::Table, set: &str) -> Result<(), InputError> {
             "expected key=value with a key and a value",
         ));
     }
+    let shown = super::excerpt(raw, 80);
     let value = parse_set_value(raw)
-        .ok_or_else(|| InputError::new("--set", key, format!("cannot parse value `{raw}`")))?;
+        .ok_or_else(|| InputError::new("--set", key, format!("cannot parse value `{shown}`")))?;
     let parts: Vec<&str> = key.split('.').collect();
     let (last, parents) = parts.split_last().expect("split yields at least one part");
     let mut node = table;
@@ -461,10 +470,61 @@ pub fn apply_set(table: &mut toml::Table, set: &str) -> Result<(), InputError> {
             Err(InputError::new("--set", key, "names a table, not a value"))
         }
         Some(slot) => {
-            *slot = value;
+            *slot = same_type(slot, value).ok_or_else(|| {
+                InputError::new(
+                    "--set",
+                    key,
+                    format!(
+                        "`{shown}` is not {} like the config's `{}`",
+                        type_name(slot),
+                        super::excerpt(&slot.to_string(), 80)
+                    ),
+                )
+            })?;
             Ok(())
         }
         None => Err(InputError::new("--set", key, "unknown key")),
+    }
+}
+
+/// `new` as a value of the slot's type (an integer where a float is expected becomes a float),
+/// or `None` when it cannot be one: caught here, with the `--set` named, rather than by serde
+/// at a line of the re-serialised config.
+fn same_type(slot: &toml::Value, new: toml::Value) -> Option<toml::Value> {
+    use toml::Value::*;
+    match (slot, new) {
+        (Float(_), Integer(i)) => Some(Float(i as f64)),
+        (Float(_), v @ Float(_))
+        | (Integer(_), v @ Integer(_))
+        | (String(_), v @ String(_))
+        | (Boolean(_), v @ Boolean(_)) => Some(v),
+        (Array(old), Array(items)) => {
+            let numeric = old.iter().all(|x| x.is_float() || x.is_integer());
+            if numeric {
+                items
+                    .into_iter()
+                    .map(|x| match x {
+                        Integer(i) => Some(Float(i as f64)),
+                        v @ Float(_) => Some(v),
+                        _ => None,
+                    })
+                    .collect::<Option<Vec<_>>>()
+                    .map(Array)
+            } else {
+                Some(Array(items))
+            }
+        }
+        _ => None,
+    }
+}
+
+fn type_name(v: &toml::Value) -> &'static str {
+    match v {
+        toml::Value::Float(_) | toml::Value::Integer(_) => "a number",
+        toml::Value::String(_) => "a string",
+        toml::Value::Boolean(_) => "true or false",
+        toml::Value::Array(_) => "a list",
+        _ => "a value",
     }
 }
 

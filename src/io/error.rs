@@ -18,10 +18,11 @@ impl InputError {
         key: impl Into<String>,
         message: impl Into<String>,
     ) -> Self {
+        // A user's value can be huge (a 200 kB string in a config): never echo it whole.
         Self {
-            source: source.into(),
-            key: key.into(),
-            message: message.into(),
+            source: super::excerpt(&source.into(), 300),
+            key: super::excerpt(&key.into(), 200),
+            message: super::excerpt(&message.into(), 600),
         }
     }
 }

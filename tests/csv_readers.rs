@@ -1,0 +1,86 @@
+//! The CSV files as pandas and DuckDB read them: statuses no reader takes for missing values,
+//! float columns typed as floats, and statistics that a reader recomputes from scenarios.csv.
+//! Needs a Python with pandas and duckdb (`CRASHSWEEP_PYTHON`, else `python3`); without one
+//! the test prints SKIP, and fails when `CRASHSWEEP_REQUIRE_READERS=1` (CI).
+
+mod common;
+use common::{run_cli, scratch_dir, short_sweep};
+use crashsweep::io::results::status_text;
+use crashsweep::model::outputs::*;
+use crashsweep::model::Outputs;
+
+#[test]
+fn status_names_are_words_no_reader_takes_for_missing() {
+    let with = |status: u32| {
+        status_text(&Outputs {
+            status,
+            ..bytemuck::Zeroable::zeroed()
+        })
+    };
+    assert_eq!(with(0), "ok");
+    assert_eq!(with(STATUS_NAN), "non_finite");
+    assert_eq!(
+        with(STATUS_NAN | STATUS_ENERGY_RESIDUAL),
+        "non_finite+energy_residual"
+    );
+    assert_eq!(with(STATUS_V0_NOT_CONVERGED), "v0_not_converged");
+    assert_eq!(with(STATUS_INPUT_REJECTED), "input_rejected");
+}
+
+fn python() -> Option<String> {
+    let py = std::env::var("CRASHSWEEP_PYTHON").unwrap_or_else(|_| "python3".into());
+    let ok = std::process::Command::new(&py)
+        .args(["-c", "import pandas, duckdb"])
+        .output()
+        .map(|o| o.status.success())
+        .unwrap_or(false);
+    ok.then_some(py)
+}
+
+#[test]
+fn pandas_and_duckdb_read_the_sweep_files_as_typed_and_recompute_the_statistics() {
+    let Some(py) = python() else {
+        let why = "no Python with pandas and duckdb (set CRASHSWEEP_PYTHON)";
+        if std::env::var("CRASHSWEEP_REQUIRE_READERS").as_deref() == Ok("1") {
+            panic!("CRASHSWEEP_REQUIRE_READERS=1 but {why}");
+        }
+        eprintln!("SKIP pandas_and_duckdb_read_the_sweep_files: {why}");
+        return;
+    };
+    let dir = scratch_dir("readers");
+    // Draws below 300 kg are rejected; a tight energy check fails the EB cases: the files hold
+    // ok, input_rejected and energy_residual rows.
+    let config = short_sweep(&dir, 240, "random", "");
+    let text = std::fs::read_to_string(&config)
+        .unwrap()
+        .replace("mean = 1250.0\nsd = 80.0", "mean = 1000.0\nsd = 550.0");
+    std::fs::write(&config, text).unwrap();
+    let base = dir.join("base.toml");
+    let text = std::fs::read_to_string(&base).unwrap().replace(
+        "energy_residual_tolerance = 0.005",
+        "energy_residual_tolerance = 1e-12",
+    );
+    std::fs::write(&base, text).unwrap();
+    let out = dir.join("out");
+    let (code, err) = run_cli(&[
+        "sweep",
+        config.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, Some(0), "{err}");
+    let script =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/readers/check_csv.py");
+    let o = std::process::Command::new(&py)
+        .arg(script)
+        .arg(&out)
+        .output()
+        .unwrap();
+    let said = format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(o.status.success(), "{said}");
+    eprintln!("{said}");
+}
