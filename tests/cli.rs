@@ -364,21 +364,22 @@ fn run_args(args: &[&str]) -> (Option<i32>, String) {
     (o.status.code(), stderr(&o))
 }
 
+/// `run --config CONFIG --case 1 --out OUT EXTRA...`: exit code and stderr.
+fn run_case1(config: &str, out: &Path, extra: &[&str]) -> (Option<i32>, String) {
+    let o = out.to_str().unwrap();
+    let base = ["run", "--config", config, "--case", "1", "--out", o];
+    run_args(&[&base[..], extra].concat())
+}
+
 #[test]
 fn a_bad_set_value_is_reported_as_the_set_not_at_a_line_of_the_config() {
     let dir = scratch("set-type");
     let out = dir.join("out");
-    let o = out.to_str().unwrap();
-    let base = [
-        "run",
-        "--config",
+    let (code, err) = run_case1(
         "configs/paper.toml",
-        "--case",
-        "1",
-        "--out",
-        o,
-    ];
-    let (code, err) = run_args(&[&base[..], &["--set", "vehicle.mass_kg=abc"]].concat());
+        &out,
+        &["--set", "vehicle.mass_kg=abc"],
+    );
     assert_eq!(code, Some(2), "{err}");
     assert!(
         err.contains("--set") && err.contains("vehicle.mass_kg") && err.contains("not a number"),
@@ -388,7 +389,11 @@ fn a_bad_set_value_is_reported_as_the_set_not_at_a_line_of_the_config() {
         !err.contains("line"),
         "no line number of a re-serialised config: {err}"
     );
-    let (code, err) = run_args(&[&base[..], &["--set", "options.abs_model=true"]].concat());
+    let (code, err) = run_case1(
+        "configs/paper.toml",
+        &out,
+        &["--set", "options.abs_model=true"],
+    );
     assert_eq!(code, Some(2), "{err}");
     assert!(
         err.contains("options.abs_model") && err.contains("not a string"),
@@ -407,32 +412,15 @@ fn huge_values_are_never_echoed_whole() {
     let cfg = dir.join("big.toml");
     std::fs::write(&cfg, text).unwrap();
     let out = dir.join("out");
-    let (code, err) = run_args(&[
-        "run",
-        "--config",
-        cfg.to_str().unwrap(),
-        "--case",
-        "1",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let (code, err) = run_case1(cfg.to_str().unwrap(), &out, &[]);
     assert_eq!(code, Some(2));
     assert!(err.len() < 2_000, "{} bytes of message", err.len());
     assert!(
         err.contains("options.abs_model") && err.contains("characters)"),
         "{err}"
     );
-    let (code, err) = run_args(&[
-        "run",
-        "--config",
-        "configs/paper.toml",
-        "--case",
-        "1",
-        "--out",
-        out.to_str().unwrap(),
-        "--set",
-        &format!("vehicle.mass_kg={}", "9".repeat(100_000)),
-    ]);
+    let huge = format!("vehicle.mass_kg={}", "9".repeat(100_000));
+    let (code, err) = run_case1("configs/paper.toml", &out, &["--set", &huge]);
     assert_eq!(code, Some(2));
     assert!(err.len() < 2_000, "{} bytes of message", err.len());
 }
@@ -441,23 +429,17 @@ fn huge_values_are_never_echoed_whole() {
 fn options_the_backend_cannot_honour_are_refused_not_changed() {
     let dir = scratch("refuse-options");
     let out = dir.join("out");
-    let o = out.to_str().unwrap();
-    let base = [
-        "run",
-        "--config",
-        "configs/paper.toml",
-        "--case",
-        "1",
-        "--out",
-        o,
-    ];
-    let (code, err) = run_args(&[&base[..], &["--steps-per-dispatch", "0"]].concat());
+    let (code, err) = run_case1("configs/paper.toml", &out, &["--steps-per-dispatch", "0"]);
     assert_eq!(code, Some(2), "{err}");
     assert!(
         err.contains("--steps-per-dispatch") && err.contains("1..=10000"),
         "{err}"
     );
-    let (code, err) = run_args(&[&base[..], &["--backend", "gpu", "--precision", "f64"]].concat());
+    let (code, err) = run_case1(
+        "configs/paper.toml",
+        &out,
+        &["--backend", "gpu", "--precision", "f64"],
+    );
     assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("--precision f64 with --backend gpu"), "{err}");
     let (code, err) = run_args(&["verify", "--n", "10", "--backend", "cpu"]);

@@ -4,7 +4,7 @@
 //! the test prints SKIP, and fails when `CRASHSWEEP_REQUIRE_READERS=1` (CI).
 
 mod common;
-use common::{run_cli, scratch_dir, short_sweep};
+use common::{edit_file, scratch_dir, short_sweep, sweep_cli};
 use crashsweep::io::results::status_text;
 use crashsweep::model::outputs::*;
 use crashsweep::model::Outputs;
@@ -51,23 +51,18 @@ fn pandas_and_duckdb_read_the_sweep_files_as_typed_and_recompute_the_statistics(
     // Draws below 300 kg are rejected; a tight energy check fails the EB cases: the files hold
     // ok, input_rejected and energy_residual rows.
     let config = short_sweep(&dir, 240, "random", "");
-    let text = std::fs::read_to_string(&config)
-        .unwrap()
-        .replace("mean = 1250.0\nsd = 80.0", "mean = 1000.0\nsd = 550.0");
-    std::fs::write(&config, text).unwrap();
-    let base = dir.join("base.toml");
-    let text = std::fs::read_to_string(&base).unwrap().replace(
+    edit_file(
+        &config,
+        "mean = 1250.0\nsd = 80.0",
+        "mean = 1000.0\nsd = 550.0",
+    );
+    edit_file(
+        &dir.join("base.toml"),
         "energy_residual_tolerance = 0.005",
         "energy_residual_tolerance = 1e-12",
     );
-    std::fs::write(&base, text).unwrap();
     let out = dir.join("out");
-    let (code, err) = run_cli(&[
-        "sweep",
-        config.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let (code, err) = sweep_cli(&config, &out, &[]);
     assert_eq!(code, Some(0), "{err}");
     let script =
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/readers/check_csv.py");

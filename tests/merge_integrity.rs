@@ -2,19 +2,12 @@
 //! timing in the manifest) and refuses shards that are damaged, edited or mixed.
 
 mod common;
-use common::{names_in, run_cli, scratch_dir, short_sweep};
+use common::{names_in, run_cli, scratch_dir, short_sweep, sweep_cli};
 use crashsweep::io::sweep_files::checksum;
 use std::path::{Path, PathBuf};
 
 fn sweep(config: &Path, out: &Path, extra: &[&str]) {
-    let mut args = vec![
-        "sweep",
-        config.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ];
-    args.extend(extra);
-    let (code, err) = run_cli(&args);
+    let (code, err) = sweep_cli(config, out, extra);
     assert_eq!(code, Some(0), "{err}");
 }
 

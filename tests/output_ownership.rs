@@ -2,7 +2,7 @@
 //! leaves nothing behind: with real processes and real signals.
 
 mod common;
-use common::{cli, names_in, run_cli, scratch_dir, short_sweep, wait_for};
+use common::{cli, names_in, run_cli, scratch_dir, short_sweep, sweep_cli, wait_for};
 use std::path::Path;
 use std::process::{Child, Stdio};
 
@@ -45,15 +45,7 @@ fn a_second_run_into_the_same_output_is_refused_naming_the_holder() {
         "the first run started"
     );
     for extra in [&[][..], &["--force"][..]] {
-        let (code, err) = run_cli(&[
-            "sweep",
-            config.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--backend",
-            "cpu",
-            extra.first().copied().unwrap_or("--progress=off"),
-        ]);
+        let (code, err) = sweep_cli(&config, &out, extra);
         assert_eq!(code, Some(2), "second writer {extra:?}: {err}");
         assert!(
             err.contains("another crashsweep run is writing this output")
@@ -115,14 +107,7 @@ fn leftovers_of_a_killed_run_are_removed_and_reported() {
     std::fs::write(dir.join(".out.partial-999999/sub/summary.csv"), "x").unwrap();
     std::fs::create_dir_all(dir.join(".out.old-999998")).unwrap();
     let out = dir.join("out");
-    let (code, err) = run_cli(&[
-        "sweep",
-        config.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--backend",
-        "cpu",
-    ]);
+    let (code, err) = sweep_cli(&config, &out, &[]);
     assert_eq!(code, Some(0), "{err}");
     assert!(
         err.contains(".out.partial-999999, left by an interrupted run")

@@ -3,7 +3,7 @@
 //! every scenario failed says so with exit code 1.
 
 mod common;
-use common::{names_in, run_cli, scratch_dir, short_sweep};
+use common::{edit_file, names_in, run_cli, scratch_dir, short_sweep, sweep_cli};
 use std::path::Path;
 use std::time::Instant;
 
@@ -14,12 +14,7 @@ fn expect_refused(dir: &Path, text: &str, needles: &[&str]) {
     std::fs::write(&config, text).unwrap();
     let before = names_in(dir);
     let t = Instant::now();
-    let (code, err) = run_cli(&[
-        "sweep",
-        config.to_str().unwrap(),
-        "--out",
-        dir.join("out").to_str().unwrap(),
-    ]);
+    let (code, err) = sweep_cli(&config, &dir.join("out"), &[]);
     assert_eq!(code, Some(2), "{err}");
     assert!(
         t.elapsed().as_secs_f64() < 5.0,
@@ -124,17 +119,13 @@ fn draws_outside_the_range_are_rejected_counted_and_never_clipped() {
     let dir = scratch_dir("reject");
     // A normal mass wide enough that about 10 % of the draws fall below 300 kg.
     let config = short_sweep(&dir, 200, "random", "");
-    let text = std::fs::read_to_string(&config)
-        .unwrap()
-        .replace("mean = 1250.0\nsd = 80.0", "mean = 1000.0\nsd = 550.0");
-    std::fs::write(&config, text).unwrap();
+    edit_file(
+        &config,
+        "mean = 1250.0\nsd = 80.0",
+        "mean = 1000.0\nsd = 550.0",
+    );
     let out = dir.join("out");
-    let (code, err) = run_cli(&[
-        "sweep",
-        config.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let (code, err) = sweep_cli(&config, &out, &[]);
     assert_eq!(code, Some(0), "{err}");
     assert!(
         err.contains("were not integrated (status input_rejected"),
@@ -219,23 +210,14 @@ fn implausible_values_are_refused_and_an_all_failed_run_exits_1() {
     // Every scenario fails its energy check: files are written and flagged, the exit code is 1.
     // (EB cases: their energy residual is never exactly zero.)
     let config = short_sweep(&dir, 12, "random", "");
-    let text = std::fs::read_to_string(&config)
-        .unwrap()
-        .replace("values = [1, 2, 3, 4, 5, 6]", "values = [5, 6]");
-    std::fs::write(&config, text).unwrap();
-    let base = dir.join("base.toml");
-    let text = std::fs::read_to_string(&base).unwrap().replace(
+    edit_file(&config, "values = [1, 2, 3, 4, 5, 6]", "values = [5, 6]");
+    edit_file(
+        &dir.join("base.toml"),
         "energy_residual_tolerance = 0.005",
         "energy_residual_tolerance = 1e-12",
     );
-    std::fs::write(&base, text).unwrap();
     let out = dir.join("out");
-    let (code, err) = run_cli(&[
-        "sweep",
-        config.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let (code, err) = sweep_cli(&config, &out, &[]);
     assert_eq!(code, Some(1), "{err}");
     assert!(err.contains("every scenario failed (12 of 12)"), "{err}");
     let csv = std::fs::read_to_string(out.join("scenarios.csv")).unwrap();

@@ -106,35 +106,24 @@ macro_rules! end {
 }
 
 macro_rules! key {
-    ($key:literal, $unit:literal, $lo:ident $l:expr, $hi:ident $h:expr, |$c:ident| $e:expr) => {
+    (@make $key:literal, $unit:literal, $lo:ident $l:expr, $hi:ident $h:expr, $int:expr, $get:expr) => {
         KeyRange {
             key: $key,
             unit: $unit,
             lo: end!($lo $l),
             hi: end!($hi $h),
-            integer: false,
-            get: Get::One(|$c: &Config| $e as f64),
+            integer: $int,
+            get: $get,
         }
+    };
+    ($key:literal, $unit:literal, $lo:ident $l:expr, $hi:ident $h:expr, |$c:ident| $e:expr) => {
+        key!(@make $key, $unit, $lo $l, $hi $h, false, Get::One(|$c: &Config| $e as f64))
     };
     ($key:literal, $unit:literal, $lo:ident $l:expr, $hi:ident $h:expr, int |$c:ident| $e:expr) => {
-        KeyRange {
-            key: $key,
-            unit: $unit,
-            lo: end!($lo $l),
-            hi: end!($hi $h),
-            integer: true,
-            get: Get::One(|$c: &Config| $e as f64),
-        }
+        key!(@make $key, $unit, $lo $l, $hi $h, true, Get::One(|$c: &Config| $e as f64))
     };
     ($key:literal, $unit:literal, $lo:ident $l:expr, $hi:ident $h:expr, each |$c:ident| $e:expr) => {
-        KeyRange {
-            key: $key,
-            unit: $unit,
-            lo: end!($lo $l),
-            hi: end!($hi $h),
-            integer: false,
-            get: Get::Each(|$c: &Config| &$e[..]),
-        }
+        key!(@make $key, $unit, $lo $l, $hi $h, false, Get::Each(|$c: &Config| &$e[..]))
     };
 }
 
