@@ -538,3 +538,40 @@ fn paper_config() -> crashsweep::io::config::LoadedConfig {
     )
     .unwrap()
 }
+
+#[test]
+fn every_flag_of_every_command_has_a_description() {
+    for cmd in ["paper", "run", "sweep", "merge", "verify", "devices"] {
+        let o = bin().args([cmd, "-h"]).output().unwrap();
+        let text = String::from_utf8_lossy(&o.stdout).to_string();
+        let mut flags = 0;
+        for line in text.lines().filter(|l| l.trim_start().starts_with('-')) {
+            flags += 1;
+            // `  --flag <VALUE>  Description`: two spaces part the flag from its description.
+            let described = line
+                .trim()
+                .split_once("  ")
+                .is_some_and(|(_, d)| !d.trim().is_empty());
+            assert!(described, "{cmd}: `{}` has no description", line.trim());
+        }
+        assert!(flags >= 1, "{cmd}: {text}");
+    }
+}
+
+#[test]
+fn mesas_runtime_dir_warning_is_kept_off_the_terminal() {
+    let child = bin()
+        .arg("devices")
+        .env_remove("XDG_RUNTIME_DIR")
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let pid = child.id();
+    let o = child.wait_with_output().unwrap();
+    assert!(o.status.success());
+    let err = stderr(&o);
+    assert!(!err.contains("XDG_RUNTIME_DIR"), "{err}");
+    let private = std::env::temp_dir().join(format!("crashsweep-runtime-{pid}"));
+    assert!(!private.exists(), "{} left behind", private.display());
+}
