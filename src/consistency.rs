@@ -68,6 +68,10 @@ pub struct Report {
     /// Scenarios whose RK4 step counts differ (a shader loop cut short shows here).
     pub step_mismatches: usize,
     pub status_mismatches: usize,
+    /// The first scenario whose step count, and whose status, differ: (index, reference,
+    /// compared).
+    pub first_step_mismatch: Option<(usize, u32, u32)>,
+    pub first_status_mismatch: Option<(usize, u32, u32)>,
 }
 
 impl Report {
@@ -118,13 +122,40 @@ impl Report {
             ));
         }
         let allowed = ((1.0 - FLAG_AGREEMENT) * self.n as f64).floor() as usize;
-        for (what, k) in [
-            ("step counts", self.step_mismatches),
-            ("statuses", self.status_mismatches),
+        let status = |s: u32| {
+            crate::io::results::status_text(&Outputs {
+                status: s,
+                ..bytemuck::Zeroable::zeroed()
+            })
+        };
+        for (what, k, first, show) in [
+            (
+                "step counts",
+                self.step_mismatches,
+                self.first_step_mismatch,
+                &(|v: u32| v.to_string()) as &dyn Fn(u32) -> String,
+            ),
+            (
+                "statuses",
+                self.status_mismatches,
+                self.first_status_mismatch,
+                &status,
+            ),
         ] {
             if k > allowed {
+                let first = first
+                    .map(|(i, a, b)| {
+                        format!(
+                            "; first: scenario {i} ({}): reference {}, compared {}",
+                            describe(i),
+                            show(a),
+                            show(b)
+                        )
+                    })
+                    .unwrap_or_default();
                 out.push(format!(
-                    "{what} differ in {k} of {} scenarios; at most {allowed} ({:.1} %) may",
+                    "{what} differ in {k} of {} scenarios; at most {allowed} ({:.1} % of them) \
+                     may{first}",
                     self.n,
                     100.0 * (1.0 - FLAG_AGREEMENT)
                 ));
@@ -224,11 +255,18 @@ pub fn compare(columns: &[Column], reference: &[Outputs], other: &[Outputs]) -> 
     let status_mismatches = (0..n)
         .filter(|&i| reference[i].status != other[i].status)
         .count();
+    let first = |f: &dyn Fn(&Outputs) -> u32| {
+        (0..n)
+            .find(|&i| f(&reference[i]) != f(&other[i]))
+            .map(|i| (i, f(&reference[i]), f(&other[i])))
+    };
     Report {
         n,
         metrics,
         flags,
         step_mismatches,
         status_mismatches,
+        first_step_mismatch: first(&|o| o.steps),
+        first_status_mismatch: first(&|o| o.status),
     }
 }

@@ -529,6 +529,19 @@ fn a_verify_failure_names_the_tolerance_and_the_scenario() {
             && l.contains("reference 500, compared 520"),
         "{l}"
     );
+    // A status that differs is named with the scenario, in words.
+    let mut other = reference.clone();
+    other[3].status = crashsweep::model::outputs::STATUS_V0_NOT_CONVERGED;
+    let lines = compare(&cols, &reference, &other).failures(&|i| format!("inputs of {i}"));
+    assert!(
+        lines
+            .iter()
+            .any(|l| l.starts_with("statuses differ in 1 of 4")
+                && l.contains(
+                    "first: scenario 3 (inputs of 3): reference ok, compared v0_not_converged"
+                )),
+        "{lines:?}"
+    );
 }
 
 fn paper_config() -> crashsweep::io::config::LoadedConfig {
