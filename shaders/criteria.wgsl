@@ -3,9 +3,7 @@
 // dynamically indexed array inside a local struct sends the whole struct to scratch memory on
 // lavapipe (and spills on GPUs); the samples are rare, so global memory costs nothing here.
 
-const HIC_RING: u32 = 64u;
-const CLIP_RING: u32 = 16u;
-const ASI_RING: u32 = 128u;
+// HIC_RING, CLIP_RING, ASI_RING: constants.wgsl (generated).
 
 struct Criteria {
     hic_samples: u32,

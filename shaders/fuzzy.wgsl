@@ -1,7 +1,7 @@
 // Mirror of src/model/fuzzy.rs: the Mamdani under-pitch controller. The rule and set loops are
 // unrolled (lavapipe counts every loop iteration of a dispatch); the grid loop remains.
 
-const FUZZY_SETS: u32 = 5u;
+// FUZZY_SETS: constants.wgsl (generated).
 
 fn fuzzy_membership(i: u32, x: f32) -> f32 {
     let centre = -1.0 + 0.5 * f32(i);

@@ -2,7 +2,7 @@
 // the history buffer row at `base` (building them as an array value first costs the whole
 // kernel registers on lavapipe, recording or not).
 
-const HISTORY_CHANNELS: u32 = 40u;
+// HISTORY_CHANNELS: constants.wgsl (generated).
 
 fn history_channels(base: u32, t: f32, y: State, a: Aux) {
     history[base + 0u] = t;

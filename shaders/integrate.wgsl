@@ -2,10 +2,7 @@
 // discrete updates and the on-the-fly summary, as a resumable state machine (`Sim` lives in a
 // storage buffer between dispatches). `simulate` has no mirror: the host loops dispatches.
 
-const PHASE_PRECRASH: u32 = 0u;
-const PHASE_CRASH: u32 = 1u;
-const PHASE_POST: u32 = 2u;
-const PHASE_DONE: u32 = 3u;
+// PHASE_*: constants.wgsl (generated).
 
 struct Sim {
     y: State,

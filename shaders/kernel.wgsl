@@ -2,24 +2,8 @@
 // sim_new; `advance` runs at most ctl.max_steps RK4 steps and keeps the Sim in its buffer, so no
 // dispatch runs long and the host can report progress between dispatches.
 
-struct Control {
-    count: u32,
-    max_steps: u32,
-    record_count: u32,
-    record_every: u32,
-    record_rows: u32,
-    pad0: u32,
-    pad1: u32,
-    pad2: u32,
-}
-
-@group(0) @binding(0) var<storage, read> params_in: array<Params>;
-@group(0) @binding(1) var<storage, read_write> sims: array<Sim>;
-@group(0) @binding(2) var<storage, read_write> outputs: array<Outputs>;
-@group(0) @binding(3) var<storage, read_write> history: array<f32>;
-@group(0) @binding(4) var<storage, read_write> unfinished: atomic<u32>;
-@group(0) @binding(5) var<uniform> ctl: Control;
-@group(0) @binding(6) var<storage, read_write> rings: array<Rings>;
+// The Control uniform and the bindings (params_in, sims, outputs, history, unfinished, ctl,
+// rings): constants.wgsl (generated from src/gpu/batch.rs and src/gpu/bindings.rs).
 
 // The scenario's parameters, read once per dispatch; every model function reads them here.
 var<private> p: Params;
@@ -38,14 +22,8 @@ override RECORD_HISTORY: bool = false;
 // every branch under a lane mask (Mesa's gallivm never jumps over an if), so one kernel for the
 // whole schedule pays, in every step, for all the work any phase needs. The host runs the three
 // specialised passes in turn (src/gpu/batch.rs); each compiles out what its part cannot reach,
-// which integrate.rs skips by branching. PASS_ALL is the whole schedule in one kernel.
-const PASS_ALL: u32 = 0u;
-// The initial-speed solve's non-final pre-crash iterations: the vehicle alone, nothing observed.
-const PASS_SOLVE: u32 = 1u;
-// The final iteration's pre-crash phase: occupant and observation, no contact.
-const PASS_PRECRASH: u32 = 2u;
-// From contact to the end.
-const PASS_CONTACT: u32 = 3u;
+// which integrate.rs skips by branching. PASS_ALL is the whole schedule in one kernel; the
+// PASS_* values are generated into constants.wgsl.
 override PASS: u32 = 0u;
 
 // The solve's non-final iterations can occur in this pass.

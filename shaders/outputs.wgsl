@@ -1,13 +1,14 @@
-// Mirror of src/model/outputs.rs: the per-scenario summary, updated while integrating.
+// GENERATED from the Rust definitions by src/gpu/vocabulary.rs: do not edit.
+// tests/wgsl_vocabulary.rs proves this file current; `CRASHSWEEP_BLESS=1 cargo test --release --test wgsl_vocabulary` rewrites it.
 
+// status bits: a scenario with any of them set is counted as failed
 const STATUS_NAN: u32 = 1u;
 const STATUS_V0_NOT_CONVERGED: u32 = 2u;
 const STATUS_ENERGY_RESIDUAL: u32 = 4u;
 
+// The flat struct of src/model/outputs.rs, member for member.
 struct Outputs {
     status: u32,
-    // RK4 steps integrated, all pre-crash solve iterations included: the GPU's count must
-    // equal the CPU's, which proves no shader loop was cut short.
     steps: u32,
     front_wheels_reached_barrier: u32,
     rear_wheel_lifted: u32,
@@ -16,7 +17,6 @@ struct Outputs {
     v0_mps: f32,
     impact_speed_mps: f32,
     v0_error_mps: f32,
-    // Body travel from t0 to contact (pre-crash history rows are shifted by it).
     precrash_travel_m: f32,
     pitch_at_impact_rad: f32,
     max_deformation_m: f32,
@@ -31,7 +31,6 @@ struct Outputs {
     t_zero_velocity_s: f32,
     t_rails_off_s: f32,
     bumper_bottom_time_s: f32,
-    // Body speed when the cylinders bottom.
     bumper_bottom_speed_mps: f32,
     t_front_wheels_barrier_s: f32,
     max_pitch_rad: f32,
@@ -50,7 +49,6 @@ struct Outputs {
     energy_kinetic_final_j: f32,
     energy_residual_j: f32,
     energy_residual_frac: f32,
-    // --- occupant, over the occupant window --------------------------------------------------
     max_pelvis_disp_m: f32,
     peak_pelvis_decel_mps2: f32,
     max_chest_angle_rad: f32,
@@ -65,14 +63,12 @@ struct Outputs {
     peak_lap_belt_n: f32,
     peak_shoulder_belt_n: f32,
     peak_airbag_n: f32,
-    // --- occupant, over the whole run ------------------------------------------------------
     min_pelvis_disp_m: f32,
     max_abs_body_angle_rad: f32,
-    // --- criteria, risks, limits -----------------------------------------------------------
     hic15: f32,
     bric: f32,
     chest_clip3ms_g: f32,
     asi: f32,
-    risk: array<f32, 4>,
-    exceeds: array<u32, 4>,
+    risk: array<f32, RISK_SLOTS>,
+    exceeds: array<u32, RISK_SLOTS>,
 }

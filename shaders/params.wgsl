@@ -1,6 +1,5 @@
-// Mirror of src/model/params.rs: the resolved, flat parameter set of one scenario. The layout
-// test (tests/wgsl_layout.rs) holds every member's name, offset and size against the Rust struct.
-
+// GENERATED from the Rust definitions by src/gpu/vocabulary.rs: do not edit.
+// tests/wgsl_vocabulary.rs proves this file current; `CRASHSWEEP_BLESS=1 cargo test --release --test wgsl_vocabulary` rewrites it.
 const CURVE_POINTS: u32 = 8u;
 const RISK_SLOTS: u32 = 4u;
 const ABS_MODEL_SLIP: u32 = 0u;
@@ -10,8 +9,8 @@ const D1_MODE_PAPER: u32 = 1u;
 const RESTRAINT_MODE_CONSISTENT: u32 = 0u;
 const RESTRAINT_MODE_PAPER: u32 = 1u;
 
+// The flat struct of src/model/params.rs, member for member.
 struct Params {
-    // --- case and options -------------------------------------------------------------
     case_id: u32,
     abs_on: u32,
     upc_on: u32,
@@ -19,7 +18,6 @@ struct Params {
     abs_model: u32,
     d1_mode: u32,
     restraint_mode: u32,
-    // --- step schedule (ticks of tick_s) ----------------------------------------------
     v0_iterations: u32,
     precrash_ticks: u32,
     total_ticks: u32,
@@ -30,7 +28,6 @@ struct Params {
     controller_ticks: u32,
     output_ticks: u32,
     upc_grid_points: u32,
-    // Occupant window [0, occupant_window_s] as the last tick inside it.
     occupant_window_end_tick: u32,
     criteria_ticks: u32,
     hic_window_samples: u32,
@@ -38,19 +35,17 @@ struct Params {
     asi_window_samples: u32,
     risk_count: u32,
     limit_count: u32,
-    risk_kind: array<u32, 4>,
-    risk_criterion: array<u32, 4>,
-    limit_criterion: array<u32, 4>,
+    risk_kind: array<u32, RISK_SLOTS>,
+    risk_criterion: array<u32, RISK_SLOTS>,
+    limit_criterion: array<u32, RISK_SLOTS>,
     tick_s: f32,
     t0_s: f32,
     controller_period_s: f32,
-    // --- scenario ---------------------------------------------------------------------
     impact_speed_mps: f32,
     v0_guess_decel_mps2: f32,
     v0_tolerance_mps: f32,
     energy_residual_tolerance: f32,
     gravity_mps2: f32,
-    // --- body and geometry -------------------------------------------------------------
     mass_kg: f32,
     iyy_kgm2: f32,
     l_f_m: f32,
@@ -60,7 +55,6 @@ struct Params {
     e2_m: f32,
     upper_gap_m: f32,
     wheel_reach_m: f32,
-    // --- suspension ---------------------------------------------------------------------
     k_f_npm: f32,
     k_r_npm: f32,
     c_f_nspm: f32,
@@ -68,20 +62,16 @@ struct Params {
     static_load_front_n: f32,
     static_load_rear_n: f32,
     susp_travel_m: f32,
-    // --- rails: F = force0 + sum slope_i * clamp(d - defl_i, 0, defl_i+1 - defl_i),
-    // the last slope extrapolating past the last point --------------------------------
     rail_unload_npm: f32,
     rail_upper_force0_n: f32,
-    rail_upper_defl_m: array<f32, 8>,
-    rail_upper_slope_npm: array<f32, 8>,
+    rail_upper_defl_m: array<f32, CURVE_POINTS>,
+    rail_upper_slope_npm: array<f32, CURVE_POINTS>,
     rail_lower_force0_n: f32,
-    rail_lower_defl_m: array<f32, 8>,
-    rail_lower_slope_npm: array<f32, 8>,
-    // --- extendable bumper ----------------------------------------------------------------
+    rail_lower_defl_m: array<f32, CURVE_POINTS>,
+    rail_lower_slope_npm: array<f32, CURVE_POINTS>,
     bumper_stroke_m: f32,
     bumper_damping_nspm: f32,
     cross_member_mass_kg: f32,
-    // --- tyres, wheels, brakes -------------------------------------------------------------
     wheel_radius_m: f32,
     wheel_inertia_kgm2: f32,
     slip_speed_floor_mps: f32,
@@ -98,13 +88,11 @@ struct Params {
     brake_torque_max_rear_nm: f32,
     abs_kp_nms: f32,
     abs_ki_nm: f32,
-    // --- under-pitch control ----------------------------------------------------------------
     upc_pitch_ref_rad: f32,
     upc_pitch_scale_rad: f32,
     upc_rate_scale_radps: f32,
     upc_force_max_n: f32,
     upc_lag_s: f32,
-    // --- occupant: masses, lengths (l1..l6), point angles (as sin, cos), inertias --------
     occ_m1_kg: f32,
     occ_m2_kg: f32,
     occ_m3_kg: f32,
@@ -127,7 +115,6 @@ struct Params {
     hip_c_nmsprad: f32,
     neck_k_nmprad: f32,
     neck_c_nmsprad: f32,
-    // --- restraints and seat ------------------------------------------------------------
     lap_k_npm: f32,
     lap_c_nspm: f32,
     lap_slack_m: f32,
@@ -143,13 +130,11 @@ struct Params {
     back_c_nmsprad: f32,
     headrest_k_nmprad: f32,
     headrest_c_nmsprad: f32,
-    // --- criteria and risk curves ---------------------------------------------------------
     criteria_period_s: f32,
-    // The unit "g" (standard gravity) in which HIC, the clip and ASI are defined.
     gravity_unit_mps2: f32,
     asi_limit_g: f32,
     bric_omega_crit_radps: f32,
-    risk_a: array<f32, 4>,
-    risk_b: array<f32, 4>,
-    limit_value: array<f32, 4>,
+    risk_a: array<f32, RISK_SLOTS>,
+    risk_b: array<f32, RISK_SLOTS>,
+    limit_value: array<f32, RISK_SLOTS>,
 }

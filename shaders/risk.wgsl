@@ -1,15 +1,6 @@
 // Mirror of src/model/risk.rs: risk curves and limits as data.
 
-const RISK_LOGNORMAL: u32 = 0u;
-const RISK_LOGISTIC: u32 = 1u;
-const RISK_WEIBULL: u32 = 2u;
-const RISK_THRESHOLD: u32 = 3u;
-
-const CRITERION_HIC15: u32 = 0u;
-const CRITERION_BRIC: u32 = 1u;
-const CRITERION_HEAD_ANG_ACC: u32 = 2u;
-const CRITERION_CHEST_CLIP: u32 = 3u;
-const CRITERION_ASI: u32 = 4u;
+// RISK_* (curve kinds) and CRITERION_* (indices): constants.wgsl (generated).
 
 // Standard normal CDF via Numerical Recipes' erfcc (WGSL has no erf).
 fn normal_cdf(z: f32) -> f32 {
@@ -36,10 +27,10 @@ fn risk_curve(kind: u32, a: f32, b: f32, x: f32) -> f32 {
 
 fn criterion_value(o: Outputs, index: u32) -> f32 {
     switch index {
-        case 0u: { return o.hic15; }
-        case 1u: { return o.bric; }
-        case 2u: { return o.peak_head_acc_radps2; }
-        case 3u: { return o.chest_clip3ms_g; }
+        case CRITERION_HIC15: { return o.hic15; }
+        case CRITERION_BRIC: { return o.bric; }
+        case CRITERION_HEAD_ANG_ACC: { return o.peak_head_acc_radps2; }
+        case CRITERION_CHEST_CLIP: { return o.chest_clip3ms_g; }
         default: { return o.asi; }
     }
 }

@@ -1,8 +1,6 @@
 // Mirror of src/model/vehicle.rs: the vehicle's right-hand side and the energy-balance powers.
 
-const AXLE_FREE: u32 = 0u;
-const AXLE_SLIDE: u32 = 1u;
-const AXLE_WHEEL: u32 = 2u;
+// AXLE_*: constants.wgsl (generated).
 
 struct AxleOut {
     force_n: f32,

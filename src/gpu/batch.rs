@@ -2,6 +2,7 @@
 //! most `steps_per_dispatch` RK4 steps with each scenario's `Sim` kept in a storage buffer.
 //! Pipelines and buffers are created once and reused for every batch.
 
+use super::bindings::{Binding, BINDINGS};
 use super::context::{GpuContext, GpuError};
 use super::shader::{kernel_source, struct_layout, validate_wgsl};
 use crate::model::history::HISTORY_CHANNELS;
@@ -57,15 +58,23 @@ pub struct GpuRun {
     pub solve_dispatches: usize,
 }
 
-#[repr(C)]
-#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct Control {
-    count: u32,
-    max_steps: u32,
-    record_count: u32,
-    record_every: u32,
-    record_rows: u32,
-    pad: [u32; 3],
+crate::flat_struct! {
+    /// The uniform every dispatch reads (its WGSL twin is generated: src/gpu/vocabulary.rs).
+    pub struct Control {
+        /// Scenarios in the batch.
+        pub count: u32,
+        /// RK4 steps per dispatch.
+        pub max_steps: u32,
+        /// The first `record_count` scenarios record histories, every `record_every` output
+        /// tick, `record_rows` rows each.
+        pub record_count: u32,
+        pub record_every: u32,
+        pub record_rows: u32,
+        /// Padding to 16 bytes (uniform layout).
+        pub pad0: u32,
+        pub pad1: u32,
+        pub pad2: u32,
+    }
 }
 
 struct Buffers {
@@ -85,11 +94,11 @@ struct Buffers {
     bind_group: wgpu::BindGroup,
 }
 
-/// kernel.wgsl's PASS values.
-const PASS_ALL: u32 = 0;
-const PASS_SOLVE: u32 = 1;
-const PASS_PRECRASH: u32 = 2;
-const PASS_CONTACT: u32 = 3;
+/// kernel.wgsl's `override PASS` values (generated into shaders/constants.wgsl).
+pub const PASS_ALL: u32 = 0;
+pub const PASS_SOLVE: u32 = 1;
+pub const PASS_PRECRASH: u32 = 2;
+pub const PASS_CONTACT: u32 = 3;
 
 /// The kernels, specialised by pipeline constants (kernel.wgsl); `[plain, recording]` pairs.
 struct Pipelines {
@@ -153,38 +162,12 @@ impl GpuEngine {
                         label: Some("crashsweep model"),
                         source: wgpu::ShaderSource::Wgsl(src.into()),
                     });
-                let storage = |binding, read_only| wgpu::BindGroupLayoutEntry {
-                    binding,
-                    visibility: wgpu::ShaderStages::COMPUTE,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Storage { read_only },
-                        has_dynamic_offset: false,
-                        min_binding_size: None,
-                    },
-                    count: None,
-                };
+                let entries = super::bindings::layout_entries();
                 let layout =
                     ctx.device
                         .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                             label: Some("crashsweep bindings"),
-                            entries: &[
-                                storage(0, true),
-                                storage(1, false),
-                                storage(2, false),
-                                storage(3, false),
-                                storage(4, false),
-                                storage(6, false),
-                                wgpu::BindGroupLayoutEntry {
-                                    binding: 5,
-                                    visibility: wgpu::ShaderStages::COMPUTE,
-                                    ty: wgpu::BindingType::Buffer {
-                                        ty: wgpu::BufferBindingType::Uniform,
-                                        has_dynamic_offset: false,
-                                        min_binding_size: None,
-                                    },
-                                    count: None,
-                                },
-                            ],
+                            entries: &entries,
                         });
                 let pl = ctx
                     .device
@@ -305,39 +288,26 @@ impl GpuEngine {
             let readback = buf("outputs readback", out_bytes, read);
             let counter_readback = buf("counter readback", 4, read);
             let history_readback = buf("history readback", hist_bytes, read);
+            let bound = |b: Binding| match b {
+                Binding::Params => &params,
+                Binding::Sims => &sims,
+                Binding::Outputs => &outputs,
+                Binding::History => &history,
+                Binding::Unfinished => &unfinished,
+                Binding::Control => &control,
+                Binding::Rings => &rings,
+            };
+            let entries: Vec<wgpu::BindGroupEntry> = BINDINGS
+                .iter()
+                .map(|b| wgpu::BindGroupEntry {
+                    binding: b.binding as u32,
+                    resource: bound(b.binding).as_entire_binding(),
+                })
+                .collect();
             let bind_group = dev.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("crashsweep"),
                 layout: &self.layout,
-                entries: &[
-                    wgpu::BindGroupEntry {
-                        binding: 0,
-                        resource: params.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 1,
-                        resource: sims.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 2,
-                        resource: outputs.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 3,
-                        resource: history.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 4,
-                        resource: unfinished.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 5,
-                        resource: control.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 6,
-                        resource: rings.as_entire_binding(),
-                    },
-                ],
+                entries: &entries,
             });
             Buffers {
                 capacity,
@@ -481,7 +451,9 @@ impl GpuEngine {
             record_count: record as u32,
             record_every: opts.record_every.max(1),
             record_rows: rows,
-            pad: [0; 3],
+            pad0: 0,
+            pad1: 0,
+            pad2: 0,
         };
         q.write_buffer(&b.control, 0, bytemuck::bytes_of(&control));
         let groups = (n as u32).div_ceil(self.workgroup);

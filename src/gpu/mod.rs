@@ -1,7 +1,9 @@
 pub mod batch;
+pub mod bindings;
 pub mod context;
 pub mod order;
 pub mod shader;
+pub mod vocabulary;
 
 pub use batch::{GpuEngine, GpuRun, RunOptions};
 pub use context::{list_adapters, GpuContext, GpuError};

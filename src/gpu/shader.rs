@@ -6,6 +6,10 @@
 pub const SHADER_FILES: &[(&str, &str)] = &[
     ("params.wgsl", include_str!("../../shaders/params.wgsl")),
     ("outputs.wgsl", include_str!("../../shaders/outputs.wgsl")),
+    (
+        "constants.wgsl",
+        include_str!("../../shaders/constants.wgsl"),
+    ),
     ("real.wgsl", include_str!("../../shaders/real.wgsl")),
     ("state.wgsl", include_str!("../../shaders/state.wgsl")),
     ("curve.wgsl", include_str!("../../shaders/curve.wgsl")),

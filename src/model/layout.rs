@@ -1,7 +1,8 @@
 //! Flat `#[repr(C)]` structs shared byte-for-byte with the WGSL shaders.
 //!
-//! `flat_struct!` declares such a struct and records each member's name, offset and size in
-//! `FIELDS`, so a test can hold the Rust layout against naga's reflection of the WGSL one.
+//! `flat_struct!` declares such a struct and records each member's name, offset, size, type and
+//! doc in `FIELDS`: the WGSL struct is generated from them (src/gpu/vocabulary.rs), and a test
+//! holds the Rust layout against naga's reflection of the WGSL one.
 
 /// One member of a flat struct as laid out in memory.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -9,6 +10,11 @@ pub struct FieldLayout {
     pub name: &'static str,
     pub offset: usize,
     pub size: usize,
+    /// The Rust type as written (`u32`, `[f32; CURVE_POINTS]`): the WGSL twin is generated
+    /// from it (src/gpu/vocabulary.rs).
+    pub ty: &'static str,
+    /// The member's doc comment, `doc = "..."` attributes as written.
+    pub doc: &'static str,
 }
 
 #[macro_export]
@@ -34,6 +40,8 @@ macro_rules! flat_struct {
                     name: stringify!($f),
                     offset: core::mem::offset_of!($name, $f),
                     size: core::mem::size_of::<$t>(),
+                    ty: stringify!($t),
+                    doc: concat!($( stringify!($fm), "\n", )*),
                 } ),*
             ];
         }
