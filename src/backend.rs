@@ -100,7 +100,7 @@ impl Runner {
                 rayon::current_num_threads()
             ),
             Runner::Gpu(e, _) => format!(
-                "gpu f32: {} ({}, {})",
+                "gpu f32: {} ({}, {:?})",
                 e.ctx.summary.name, e.ctx.summary.backend, e.ctx.summary.device_type
             ),
         }

@@ -1,7 +1,7 @@
 //! CPU-vs-GPU consistency: per metric the largest and the 99.9th-percentile relative difference
 //! (with an absolute floor near zero), boolean agreement, and exact step counts.
 
-use crate::metrics::{Column, Kind, Value};
+use crate::metrics::{Column, Kind, Unit, Value};
 use crate::model::Outputs;
 
 /// The tolerance on continuous metrics, applied to the 99.9th percentile (the largest
@@ -17,25 +17,22 @@ pub const FLAG_AGREEMENT: f64 = 0.999;
 pub const PRECISION_DIAGNOSTICS: &[&str] = &["energy_residual_frac", "v0_error_mps"];
 
 /// The absolute floor of a metric: differences of values below it are taken relative to it.
-pub fn floor_for(name: &str, unit: &str) -> f64 {
+pub fn floor_for(name: &str, unit: Unit) -> f64 {
     match (name, unit) {
         ("hic15", _) => 5.0,
-        (_, "km/h") => 0.5,
-        (_, "deg") => 0.1,
-        (_, "m") => 0.005,
-        (_, "kN") => 1.0,
-        (_, "g") => 0.5,
-        (_, "s") => 0.002,
-        (_, "deg/s^2") => 20.0,
-        (_, "rad/s^2") => 20.0,
-        (_, "rad/s") => 0.1,
-        (_, "m/s") => 0.05,
-        // 500 J: 0.35 % of the impact energy at 55 km/h; the final kinetic energy (the car
-        // rocking to rest) is that small and sensitive.
-        (_, "J") => 500.0,
-        (_, "N") => 20.0,
-        // Risks below 1 % are compared against 1 %: at most 0.005 percentage points apart.
-        (_, "probability") => 1e-2,
+        (_, Unit::Kmh) => 0.5,
+        (_, Unit::Deg) => 0.1,
+        (_, Unit::M) => 0.005,
+        (_, Unit::Kn) => 1.0,
+        (_, Unit::G) => 0.5,
+        (_, Unit::S) => 0.002,
+        (_, Unit::Degps2) => 20.0,
+        (_, Unit::Radps2) => 20.0,
+        (_, Unit::Radps) => 0.1,
+        (_, Unit::Mps) => 0.05,
+        (_, Unit::J) => 500.0,
+        (_, Unit::N) => 20.0,
+        (_, Unit::Probability) => 1e-2,
         _ => 0.01,
     }
 }

@@ -304,7 +304,7 @@ fn devices() -> Result<(), AppError> {
     for a in adapters {
         println!("{}", a.name);
         println!(
-            "  backend {}, type {}, driver {}",
+            "  backend {}, type {:?}, driver {}",
             a.backend, a.device_type, a.driver
         );
         println!(

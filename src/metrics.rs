@@ -33,9 +33,57 @@ pub enum Kind {
     Flag,
 }
 
+/// The unit of a column, as its CSV files write it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Unit {
+    Dimensionless,
+    Bool,
+    Probability,
+    S,
+    M,
+    Mps,
+    Kmh,
+    G,
+    Deg,
+    Degps2,
+    Radps,
+    Radps2,
+    N,
+    Kn,
+    J,
+}
+
+impl Unit {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Unit::Dimensionless => "-",
+            Unit::Bool => "bool",
+            Unit::Probability => "probability",
+            Unit::S => "s",
+            Unit::M => "m",
+            Unit::Mps => "m/s",
+            Unit::Kmh => "km/h",
+            Unit::G => "g",
+            Unit::Deg => "deg",
+            Unit::Degps2 => "deg/s^2",
+            Unit::Radps => "rad/s",
+            Unit::Radps2 => "rad/s^2",
+            Unit::N => "N",
+            Unit::Kn => "kN",
+            Unit::J => "J",
+        }
+    }
+}
+
+impl std::fmt::Display for Unit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
 pub struct Metric {
     pub name: &'static str,
-    pub unit: &'static str,
+    pub unit: Unit,
     pub kind: Kind,
     pub get: fn(&Outputs) -> Value,
 }
@@ -55,10 +103,10 @@ fn flag(v: u32) -> Value {
 }
 
 macro_rules! metric {
-    ($name:literal, $unit:literal, $kind:ident, |$o:ident| $e:expr) => {
+    ($name:literal, $unit:ident, $kind:ident, |$o:ident| $e:expr) => {
         Metric {
             name: $name,
-            unit: $unit,
+            unit: Unit::$unit,
             kind: Kind::$kind,
             get: |$o: &Outputs| $e,
         }
@@ -67,156 +115,148 @@ macro_rules! metric {
 
 /// Every per-scenario metric, in `summary.csv` column order.
 pub const METRICS: &[Metric] = &[
-    metric!("v0_kmh", "km/h", Continuous, |o| Value::Num(
+    metric!("v0_kmh", Kmh, Continuous, |o| Value::Num(
         o.v0_mps as f64 * 3.6
     )),
-    metric!("impact_speed_kmh", "km/h", Continuous, |o| Value::Num(
+    metric!("impact_speed_kmh", Kmh, Continuous, |o| Value::Num(
         o.impact_speed_mps as f64 * 3.6
     )),
-    metric!("pitch_at_impact_deg", "deg", Continuous, |o| Value::Num(
+    metric!("pitch_at_impact_deg", Deg, Continuous, |o| Value::Num(
         o.pitch_at_impact_rad as f64 * DEG
     )),
-    metric!("max_deformation_m", "m", Continuous, |o| n(
+    metric!("max_deformation_m", M, Continuous, |o| n(
         o.max_deformation_m
     )),
-    metric!("t_max_deformation_s", "s", Continuous, |o| n(
+    metric!("t_max_deformation_s", S, Continuous, |o| n(
         o.t_max_deformation_s
     )),
-    metric!("max_rail_upper_defl_m", "m", Continuous, |o| n(
+    metric!("max_rail_upper_defl_m", M, Continuous, |o| n(
         o.max_rail_upper_defl_m
     )),
-    metric!("max_rail_lower_defl_m", "m", Continuous, |o| n(
+    metric!("max_rail_lower_defl_m", M, Continuous, |o| n(
         o.max_rail_lower_defl_m
     )),
-    metric!("max_bumper_stroke_m", "m", Continuous, |o| n(
+    metric!("max_bumper_stroke_m", M, Continuous, |o| n(
         o.max_bumper_stroke_m
     )),
-    metric!(
-        "peak_rail_upper_force_kn",
-        "kN",
-        Continuous,
-        |o| Value::Num(o.peak_rail_upper_force_n as f64 / 1e3)
-    ),
-    metric!(
-        "peak_rail_lower_force_kn",
-        "kN",
-        Continuous,
-        |o| Value::Num(o.peak_rail_lower_force_n as f64 / 1e3)
-    ),
-    metric!("peak_decel_g", "g", Continuous, |o| Value::Num(
+    metric!("peak_rail_upper_force_kn", Kn, Continuous, |o| Value::Num(
+        o.peak_rail_upper_force_n as f64 / 1e3
+    )),
+    metric!("peak_rail_lower_force_kn", Kn, Continuous, |o| Value::Num(
+        o.peak_rail_lower_force_n as f64 / 1e3
+    )),
+    metric!("peak_decel_g", G, Continuous, |o| Value::Num(
         o.peak_decel_mps2 as f64 / G0_MPS2
     )),
-    metric!("t_peak_decel_s", "s", Continuous, |o| n(o.t_peak_decel_s)),
-    metric!("t_zero_velocity_s", "s", Continuous, |o| time(
+    metric!("t_peak_decel_s", S, Continuous, |o| n(o.t_peak_decel_s)),
+    metric!("t_zero_velocity_s", S, Continuous, |o| time(
         o.t_zero_velocity_s
     )),
-    metric!("t_rails_off_s", "s", Continuous, |o| time(o.t_rails_off_s)),
-    metric!("bumper_bottom_time_s", "s", Continuous, |o| time(
+    metric!("t_rails_off_s", S, Continuous, |o| time(o.t_rails_off_s)),
+    metric!("bumper_bottom_time_s", S, Continuous, |o| time(
         o.bumper_bottom_time_s
     )),
-    metric!("bumper_bottom_speed_mps", "m/s", Continuous, |o| {
+    metric!("bumper_bottom_speed_mps", Mps, Continuous, |o| {
         if o.bumper_bottomed != 0 {
             n(o.bumper_bottom_speed_mps)
         } else {
             Value::Missing
         }
     }),
-    metric!("t_front_wheels_barrier_s", "s", Continuous, |o| time(
+    metric!("t_front_wheels_barrier_s", S, Continuous, |o| time(
         o.t_front_wheels_barrier_s
     )),
-    metric!("front_wheels_reached_barrier", "bool", Flag, |o| flag(
+    metric!("front_wheels_reached_barrier", Bool, Flag, |o| flag(
         o.front_wheels_reached_barrier
     )),
-    metric!("rear_wheel_lifted", "bool", Flag, |o| flag(
+    metric!("rear_wheel_lifted", Bool, Flag, |o| flag(
         o.rear_wheel_lifted
     )),
-    metric!("max_pitch_deg", "deg", Continuous, |o| Value::Num(
+    metric!("max_pitch_deg", Deg, Continuous, |o| Value::Num(
         o.max_pitch_rad as f64 * DEG
     )),
-    metric!("t_max_pitch_s", "s", Continuous, |o| n(o.t_max_pitch_s)),
-    metric!("min_pitch_deg", "deg", Continuous, |o| Value::Num(
+    metric!("t_max_pitch_s", S, Continuous, |o| n(o.t_max_pitch_s)),
+    metric!("min_pitch_deg", Deg, Continuous, |o| Value::Num(
         o.min_pitch_rad as f64 * DEG
     )),
-    metric!("peak_pitch_acc_degps2", "deg/s^2", Continuous, |o| {
+    metric!("peak_pitch_acc_degps2", Degps2, Continuous, |o| {
         Value::Num(o.peak_pitch_acc_radps2 as f64 * DEG)
     }),
-    metric!("rebound_speed_mps", "m/s", Continuous, |o| n(
+    metric!("rebound_speed_mps", Mps, Continuous, |o| n(
         o.rebound_speed_mps
     )),
-    metric!("energy_initial_j", "J", Continuous, |o| n(
-        o.energy_initial_j
-    )),
-    metric!("energy_impact_j", "J", Continuous, |o| n(o.energy_impact_j)),
-    metric!("energy_rails_j", "J", Continuous, |o| Value::Num(
+    metric!("energy_initial_j", J, Continuous, |o| n(o.energy_initial_j)),
+    metric!("energy_impact_j", J, Continuous, |o| n(o.energy_impact_j)),
+    metric!("energy_rails_j", J, Continuous, |o| Value::Num(
         o.energy_rail_upper_j as f64 + o.energy_rail_lower_j as f64
     )),
-    metric!("energy_rail_upper_j", "J", Continuous, |o| n(
+    metric!("energy_rail_upper_j", J, Continuous, |o| n(
         o.energy_rail_upper_j
     )),
-    metric!("energy_rail_lower_j", "J", Continuous, |o| n(
+    metric!("energy_rail_lower_j", J, Continuous, |o| n(
         o.energy_rail_lower_j
     )),
-    metric!("energy_bumper_j", "J", Continuous, |o| n(o.energy_bumper_j)),
-    metric!("energy_brakes_j", "J", Continuous, |o| n(o.energy_brakes_j)),
-    metric!("energy_suspension_j", "J", Continuous, |o| n(
+    metric!("energy_bumper_j", J, Continuous, |o| n(o.energy_bumper_j)),
+    metric!("energy_brakes_j", J, Continuous, |o| n(o.energy_brakes_j)),
+    metric!("energy_suspension_j", J, Continuous, |o| n(
         o.energy_suspension_j
     )),
-    metric!("energy_active_j", "J", Continuous, |o| n(o.energy_active_j)),
-    metric!("energy_kinetic_final_j", "J", Continuous, |o| n(
+    metric!("energy_active_j", J, Continuous, |o| n(o.energy_active_j)),
+    metric!("energy_kinetic_final_j", J, Continuous, |o| n(
         o.energy_kinetic_final_j
     )),
-    metric!("energy_residual_frac", "-", Continuous, |o| n(
+    metric!("energy_residual_frac", Dimensionless, Continuous, |o| n(
         o.energy_residual_frac
     )),
-    metric!("v0_error_mps", "m/s", Continuous, |o| n(o.v0_error_mps)),
-    metric!("max_pelvis_disp_m", "m", Continuous, |o| n(
+    metric!("v0_error_mps", Mps, Continuous, |o| n(o.v0_error_mps)),
+    metric!("max_pelvis_disp_m", M, Continuous, |o| n(
         o.max_pelvis_disp_m
     )),
-    metric!("peak_pelvis_decel_g", "g", Continuous, |o| Value::Num(
+    metric!("peak_pelvis_decel_g", G, Continuous, |o| Value::Num(
         o.peak_pelvis_decel_mps2 as f64 / G0_MPS2
     )),
-    metric!("max_chest_angle_deg", "deg", Continuous, |o| Value::Num(
+    metric!("max_chest_angle_deg", Deg, Continuous, |o| Value::Num(
         o.max_chest_angle_rad as f64 * DEG
     )),
-    metric!("peak_chest_acc_degps2", "deg/s^2", Continuous, |o| {
+    metric!("peak_chest_acc_degps2", Degps2, Continuous, |o| {
         Value::Num(o.peak_chest_acc_radps2 as f64 * DEG)
     }),
-    metric!("min_chest_acc_degps2", "deg/s^2", Continuous, |o| {
+    metric!("min_chest_acc_degps2", Degps2, Continuous, |o| {
         Value::Num(o.min_chest_acc_radps2 as f64 * DEG)
     }),
-    metric!("max_head_angle_deg", "deg", Continuous, |o| Value::Num(
+    metric!("max_head_angle_deg", Deg, Continuous, |o| Value::Num(
         o.max_head_angle_rad as f64 * DEG
     )),
-    metric!("peak_head_acc_radps2", "rad/s^2", Continuous, |o| n(
+    metric!("peak_head_acc_radps2", Radps2, Continuous, |o| n(
         o.peak_head_acc_radps2
     )),
-    metric!("peak_head_rel_acc_radps2", "rad/s^2", Continuous, |o| n(
+    metric!("peak_head_rel_acc_radps2", Radps2, Continuous, |o| n(
         o.peak_head_rel_acc_radps2
     )),
-    metric!("peak_head_omega_radps", "rad/s", Continuous, |o| n(
+    metric!("peak_head_omega_radps", Radps, Continuous, |o| n(
         o.peak_head_omega_radps
     )),
-    metric!("peak_head_accel_g", "g", Continuous, |o| Value::Num(
+    metric!("peak_head_accel_g", G, Continuous, |o| Value::Num(
         o.peak_head_accel_mps2 as f64 / G0_MPS2
     )),
-    metric!("peak_chest_accel_g", "g", Continuous, |o| Value::Num(
+    metric!("peak_chest_accel_g", G, Continuous, |o| Value::Num(
         o.peak_chest_accel_mps2 as f64 / G0_MPS2
     )),
-    metric!("peak_lap_belt_n", "N", Continuous, |o| n(o.peak_lap_belt_n)),
-    metric!("peak_shoulder_belt_n", "N", Continuous, |o| n(
+    metric!("peak_lap_belt_n", N, Continuous, |o| n(o.peak_lap_belt_n)),
+    metric!("peak_shoulder_belt_n", N, Continuous, |o| n(
         o.peak_shoulder_belt_n
     )),
-    metric!("peak_airbag_n", "N", Continuous, |o| n(o.peak_airbag_n)),
-    metric!("min_pelvis_disp_m", "m", Continuous, |o| n(
+    metric!("peak_airbag_n", N, Continuous, |o| n(o.peak_airbag_n)),
+    metric!("min_pelvis_disp_m", M, Continuous, |o| n(
         o.min_pelvis_disp_m
     )),
-    metric!("max_abs_body_angle_deg", "deg", Continuous, |o| Value::Num(
+    metric!("max_abs_body_angle_deg", Deg, Continuous, |o| Value::Num(
         o.max_abs_body_angle_rad as f64 * DEG
     )),
-    metric!("hic15", "-", Continuous, |o| n(o.hic15)),
-    metric!("bric", "-", Continuous, |o| n(o.bric)),
-    metric!("chest_clip3ms_g", "g", Continuous, |o| n(o.chest_clip3ms_g)),
-    metric!("asi", "-", Continuous, |o| n(o.asi)),
+    metric!("hic15", Dimensionless, Continuous, |o| n(o.hic15)),
+    metric!("bric", Dimensionless, Continuous, |o| n(o.bric)),
+    metric!("chest_clip3ms_g", G, Continuous, |o| n(o.chest_clip3ms_g)),
+    metric!("asi", Dimensionless, Continuous, |o| n(o.asi)),
 ];
 
 /// Where a column's value comes from: a fixed metric, or a configured risk / limit slot.
@@ -231,7 +271,7 @@ pub enum Source {
 #[derive(Clone)]
 pub struct Column {
     pub name: String,
-    pub unit: &'static str,
+    pub unit: Unit,
     pub kind: Kind,
     pub source: Source,
 }
@@ -261,7 +301,7 @@ pub fn columns(risk_names: &[String], limit_names: &[String]) -> Vec<Column> {
     for (i, name) in risk_names.iter().enumerate() {
         cols.push(Column {
             name: name.clone(),
-            unit: "probability",
+            unit: Unit::Probability,
             kind: Kind::Continuous,
             source: Source::Risk(i),
         });
@@ -269,7 +309,7 @@ pub fn columns(risk_names: &[String], limit_names: &[String]) -> Vec<Column> {
     for (i, name) in limit_names.iter().enumerate() {
         cols.push(Column {
             name: name.clone(),
-            unit: "bool",
+            unit: Unit::Bool,
             kind: Kind::Flag,
             source: Source::Limit(i),
         });
@@ -281,11 +321,9 @@ pub fn metric(name: &str) -> Option<&'static Metric> {
     METRICS.iter().find(|m| m.name == name)
 }
 
-/// Read one metric of an output by name (panics on an unknown name: a programming error).
-pub fn value(o: &Outputs, name: &str) -> Value {
-    as_f32((metric(name)
-        .unwrap_or_else(|| panic!("no metric `{name}`"))
-        .get)(o))
+/// Read one fixed metric of an output by name; `None` for a name that is not one.
+pub fn value(o: &Outputs, name: &str) -> Option<Value> {
+    metric(name).map(|m| as_f32((m.get)(o)))
 }
 
 /// Every per-scenario output is an f32 on every path; a unit conversion (km/h, deg, g) is

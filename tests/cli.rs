@@ -588,3 +588,49 @@ fn mesas_runtime_dir_warning_is_kept_off_the_terminal() {
     let private = std::env::temp_dir().join(format!("crashsweep-runtime-{pid}"));
     assert!(!private.exists(), "{} left behind", private.display());
 }
+
+#[test]
+fn a_risk_or_limit_named_like_a_metric_is_refused() {
+    // Regression: a risk named `hic15` made risk.csv report the mean HIC (111.6) as a
+    // probability, since risks, limits and metrics were looked up by name in one namespace.
+    let text = paper_text().replace("name = \"p_head_ais3_hic\"", "name = \"hic15\"");
+    expect_bad_config(
+        "risk-hic15",
+        &text,
+        &[],
+        &["risks[0].name", "`hic15` is the name of a summary metric"],
+    );
+    let text = paper_text().replace("name = \"exceeds_asi_1\"", "name = \"p_head_ais3_bric\"");
+    expect_bad_config(
+        "limit-risk",
+        &text,
+        &[],
+        &["limits[3].name", "also a risk curve's name"],
+    );
+}
+
+#[test]
+fn risk_csv_takes_each_risk_by_its_slot_not_its_name() {
+    use crashsweep::io::sweep_files::risk_csv;
+    use crashsweep::stats::SweepAgg;
+    let cfg = paper_config();
+    let cols = cfg.columns();
+    let mut agg = SweepAgg::new(&cols);
+    let mut o: crashsweep::model::Outputs = bytemuck::Zeroable::zeroed();
+    o.hic15 = 111.6;
+    o.risk = [0.25, 0.5, 0.75, 0.0];
+    agg.add(&cols, &o, 1);
+    // Rename the risk columns after aggregation: the lookup must not depend on names.
+    agg.continuous = agg
+        .continuous
+        .iter()
+        .map(|n| n.replace("p_head_ais3_hic", "hic15"))
+        .collect();
+    let csv = risk_csv(&agg, &cfg);
+    let row = csv
+        .lines()
+        .find(|l| l.starts_with("all,hic15,,probability,") && l.ends_with(",p_head_ais3_hic"))
+        .unwrap_or_else(|| panic!("{csv}"));
+    let mean_risk: f64 = row.split(',').nth(10).unwrap().parse().unwrap();
+    assert_eq!(mean_risk, 0.25, "{row}");
+}

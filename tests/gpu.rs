@@ -117,7 +117,7 @@ fn paper_cases_on_gpu_give_the_cpu_summary_and_histories() {
                     .iter()
                     .map(|r| r[ci].abs())
                     .fold(0.0, f64::max)
-                    .max(floor_for(name, ""));
+                    .max(floor_for(name, crashsweep::metrics::Unit::Dimensionless));
                 let mut d: Vec<f64> = h_gpu
                     .rows
                     .iter()
@@ -299,7 +299,7 @@ fn sweep_statistics_on_gpu_match_the_cpu_and_ignore_batch_size() {
                 .iter()
                 .find(|c| &c.name == name)
                 .map(|c| c.unit)
-                .unwrap_or("");
+                .unwrap_or(crashsweep::metrics::Unit::Dimensionless);
             let floor = floor_for(name, unit);
             let (x, y) = (
                 ga.metrics[i].mean().unwrap_or(0.0),

@@ -120,8 +120,8 @@ pub struct GpuEngine {
 }
 
 /// Invocations per workgroup for an adapter (see kernel.wgsl's WORKGROUP_SIZE).
-fn workgroup_for(device_type: &str) -> u32 {
-    if device_type == "Cpu" {
+fn workgroup_for(device_type: wgpu::DeviceType) -> u32 {
+    if device_type == wgpu::DeviceType::Cpu {
         16
     } else {
         64
@@ -153,7 +153,7 @@ impl GpuEngine {
                 .ok_or_else(|| GpuError::Shader(format!("no {name} struct")))
         };
         let (sim_bytes, rings_bytes) = (span("Sim")?, span("Rings")?);
-        let workgroup = workgroup_for(&ctx.summary.device_type);
+        let workgroup = workgroup_for(ctx.summary.device_type);
         let ((shader, layout, pipelines), err) =
             scoped(&ctx, wgpu::ErrorFilter::Validation, || {
                 let shader = ctx

@@ -39,7 +39,8 @@ impl std::error::Error for GpuError {}
 pub struct AdapterSummary {
     pub name: String,
     pub backend: String,
-    pub device_type: String,
+    /// Cpu for software rasterisers (lavapipe), which want other workgroup sizes.
+    pub device_type: wgpu::DeviceType,
     pub driver: String,
     pub shader_f64: bool,
     pub max_storage_buffer_binding_size: u64,
@@ -64,7 +65,7 @@ fn summarize(a: &wgpu::Adapter) -> AdapterSummary {
     AdapterSummary {
         name: i.name,
         backend: format!("{:?}", i.backend),
-        device_type: format!("{:?}", i.device_type),
+        device_type: i.device_type,
         driver: format!("{} {}", i.driver, i.driver_info).trim().to_string(),
         shader_f64: a.features().contains(wgpu::Features::SHADER_F64),
         max_storage_buffer_binding_size: l.max_storage_buffer_binding_size,

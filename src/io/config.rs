@@ -113,6 +113,20 @@ pub enum Criterion {
 }
 
 impl Criterion {
+    /// The name risk.csv gives it (the config's spelling).
+    pub fn name(self) -> &'static str {
+        CRITERION_NAMES[self.index() as usize]
+    }
+
+    pub fn unit(self) -> crate::metrics::Unit {
+        use crate::metrics::Unit;
+        match self {
+            Criterion::Hic15 | Criterion::Bric | Criterion::Asi => Unit::Dimensionless,
+            Criterion::HeadAngAccRadps2 => Unit::Radps2,
+            Criterion::ChestClip3msG => Unit::G,
+        }
+    }
+
     pub fn index(self) -> u32 {
         match self {
             Criterion::Hic15 => CRITERION_HIC15,
@@ -158,6 +172,15 @@ pub enum RiskCurve {
 }
 
 impl RiskCurve {
+    pub fn criterion(&self) -> Criterion {
+        match self {
+            RiskCurve::Lognormal { criterion, .. }
+            | RiskCurve::Logistic { criterion, .. }
+            | RiskCurve::Weibull { criterion, .. }
+            | RiskCurve::Threshold { criterion, .. } => *criterion,
+        }
+    }
+
     pub fn name(&self) -> &str {
         match self {
             RiskCurve::Lognormal { name, .. }
@@ -699,6 +722,7 @@ fn validate_occupant(k: &Check, c: &Config) -> Result<(), InputError> {
                 ),
             ));
         }
+        column_name_free(k, &key("name"), risk.name(), std::iter::empty())?;
         match *risk {
             RiskCurve::Lognormal { mu, sigma, .. } => {
                 k.finite(&key("mu"), mu)?;
@@ -728,7 +752,36 @@ fn validate_occupant(k: &Check, c: &Config) -> Result<(), InputError> {
                 format!("limit names must be unique and non-empty (`{}`)", l.name),
             ));
         }
+        column_name_free(
+            k,
+            &format!("limits[{i}].name"),
+            &l.name,
+            c.risks.iter().map(|r| r.name()),
+        )?;
         k.finite(&format!("limits[{i}].value"), l.value)?;
+    }
+    Ok(())
+}
+
+/// A risk or limit names a column of summary.csv and scenarios.csv: it may not be a metric's
+/// name, nor another risk's (`others`).
+fn column_name_free<'a>(
+    k: &Check,
+    key: &str,
+    name: &str,
+    mut others: impl Iterator<Item = &'a str>,
+) -> Result<(), InputError> {
+    if crate::metrics::metric(name).is_some() {
+        return Err(k.err(
+            key,
+            format!("`{name}` is the name of a summary metric; give the column its own name"),
+        ));
+    }
+    if others.any(|o| o == name) {
+        return Err(k.err(
+            key,
+            format!("`{name}` is also a risk curve's name; give the column its own name"),
+        ));
     }
     Ok(())
 }

@@ -15,7 +15,9 @@ const PAPER: [(f64, f64, bool, bool); 6] = [
 ];
 
 fn num(r: &CaseResult, name: &str) -> f64 {
-    value(&r.outputs, name).num().unwrap_or(f64::NAN)
+    value(&r.outputs, name)
+        .and_then(|v| v.num())
+        .unwrap_or(f64::NAN)
 }
 
 fn yn(b: bool) -> &'static str {
@@ -34,7 +36,7 @@ pub fn paper_table(results: &[CaseResult]) -> String {
         let i = (r.case_id as usize).wrapping_sub(1);
         let paper = PAPER.get(i);
         let bottom = match value(&r.outputs, "bumper_bottom_time_s") {
-            Value::Num(t) => format!("{t:.4}"),
+            Some(Value::Num(t)) => format!("{t:.4}"),
             _ => "-".into(),
         };
         let pd = paper

@@ -4,9 +4,9 @@
 use super::csv::{fmt_f64, fmt_text, fmt_value, CsvDoc};
 use super::error::AppError;
 use crate::io::config::LoadedConfig;
-use crate::metrics::Column;
+use crate::metrics::{Column, Kind, Source, Unit};
 use crate::model::Outputs;
-use crate::stats::aggregate::{GroupAgg, MetricAgg};
+use crate::stats::aggregate::{FlagAgg, GroupAgg, MetricAgg};
 use crate::stats::interval::clopper_pearson;
 use crate::stats::SweepAgg;
 use crate::sweep::run::Draw;
@@ -27,12 +27,12 @@ fn opt(v: Option<f64>) -> String {
     v.map(fmt_f64).unwrap_or_default()
 }
 
-fn unit_of<'a>(columns: &'a [Column], name: &str) -> &'a str {
+/// The columns aggregated as continuous values, in the aggregate's order.
+fn continuous(columns: &[Column]) -> Vec<&Column> {
     columns
         .iter()
-        .find(|c| c.name == name)
-        .map(|c| c.unit)
-        .unwrap_or("")
+        .filter(|c| c.kind == Kind::Continuous)
+        .collect()
 }
 
 pub fn summary_csv(agg: &SweepAgg, columns: &[Column]) -> String {
@@ -40,12 +40,14 @@ pub fn summary_csv(agg: &SweepAgg, columns: &[Column]) -> String {
     header.extend(QUANTILES.iter().map(|q| q.0));
     header.push("max");
     let mut doc = CsvDoc::new(&header);
+    let cols = continuous(columns);
+    debug_assert_eq!(cols.len(), agg.continuous.len());
     for (group, g) in &agg.groups {
-        for (name, m) in agg.continuous.iter().zip(&g.metrics) {
+        for (col, m) in cols.iter().zip(&g.metrics) {
             let mut row = vec![
                 fmt_text(group),
-                fmt_text(name),
-                fmt_text(unit_of(columns, name)),
+                fmt_text(&col.name),
+                col.unit.to_string(),
                 m.n.to_string(),
             ];
             row.push(opt(m.mean()));
@@ -64,11 +66,22 @@ pub fn summary_csv(agg: &SweepAgg, columns: &[Column]) -> String {
     doc.text
 }
 
-fn metric<'a>(agg: &SweepAgg, g: &'a GroupAgg, name: &str) -> Option<&'a MetricAgg> {
-    agg.continuous
+/// Risk curve `slot`'s aggregate: found by the column's source, never by its name (a name is
+/// only a label; a risk named like a metric once made risk.csv report the metric).
+fn risk_agg<'a>(columns: &[Column], g: &'a GroupAgg, slot: usize) -> Option<&'a MetricAgg> {
+    continuous(columns)
         .iter()
-        .position(|c| c == name)
+        .position(|c| matches!(c.source, Source::Risk(i) if i == slot))
         .map(|i| &g.metrics[i])
+}
+
+/// Limit `slot`'s exceedance counts, by the column's source.
+fn limit_agg<'a>(columns: &[Column], g: &'a GroupAgg, slot: usize) -> Option<&'a FlagAgg> {
+    columns
+        .iter()
+        .filter(|c| c.kind == Kind::Flag)
+        .position(|c| matches!(c.source, Source::Limit(i) if i == slot))
+        .map(|i| &g.flags[i])
 }
 
 /// One row per limit (exceedance, Clopper–Pearson 95 %) and per risk curve (expected risk with
@@ -90,26 +103,17 @@ pub fn risk_csv(agg: &SweepAgg, cfg: &LoadedConfig) -> String {
         "risk",
     ];
     let mut doc = CsvDoc::new(&header);
-    let crit_unit = |c: &str| match c {
-        "head_ang_acc_radps2" => "rad/s^2",
-        "chest_clip3ms_g" => "g",
-        _ => "-",
-    };
+    let columns = cfg.columns();
     for (group, g) in &agg.groups {
-        for l in &cfg.config.limits {
-            let crit = crate::model::risk::CRITERION_NAMES[l.criterion.index() as usize];
-            let f = agg
-                .flags
-                .iter()
-                .position(|n| *n == l.name)
-                .map(|i| &g.flags[i]);
+        for (slot, l) in cfg.config.limits.iter().enumerate() {
+            let f = limit_agg(&columns, g, slot);
             let (n, k) = f.map(|f| (f.n, f.k)).unwrap_or((0, 0));
             let (lo, hi) = clopper_pearson(k, n, 0.95);
             doc.row([
                 fmt_text(group),
-                crit.to_string(),
+                l.criterion.name().to_string(),
                 fmt_f64(l.value),
-                crit_unit(crit).to_string(),
+                l.criterion.unit().to_string(),
                 n.to_string(),
                 k.to_string(),
                 if n > 0 {
@@ -125,14 +129,13 @@ pub fn risk_csv(agg: &SweepAgg, cfg: &LoadedConfig) -> String {
                 fmt_text(&l.name),
             ]);
         }
-        for r in &cfg.config.risks {
-            let (crit, name) = risk_parts(r);
-            let m = metric(agg, g, name);
+        for (slot, r) in cfg.config.risks.iter().enumerate() {
+            let m = risk_agg(&columns, g, slot);
             doc.row([
                 fmt_text(group),
-                crit.to_string(),
+                r.criterion().name().to_string(),
                 String::new(),
-                "probability".to_string(),
+                Unit::Probability.to_string(),
                 m.map(|m| m.n.to_string()).unwrap_or_default(),
                 String::new(),
                 String::new(),
@@ -141,25 +144,11 @@ pub fn risk_csv(agg: &SweepAgg, cfg: &LoadedConfig) -> String {
                 String::new(),
                 opt(m.and_then(|m| m.mean())),
                 opt(m.and_then(|m| m.se())),
-                fmt_text(name),
+                fmt_text(r.name()),
             ]);
         }
     }
     doc.text
-}
-
-fn risk_parts(r: &crate::io::config::RiskCurve) -> (&'static str, &str) {
-    use crate::io::config::RiskCurve::*;
-    let crit = match r {
-        Lognormal { criterion, .. }
-        | Logistic { criterion, .. }
-        | Weibull { criterion, .. }
-        | Threshold { criterion, .. } => *criterion,
-    };
-    (
-        crate::model::risk::CRITERION_NAMES[crit.index() as usize],
-        r.name(),
-    )
 }
 
 /// Equal-width bins between each metric's min and max; each sketch bucket's count goes to the

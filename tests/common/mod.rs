@@ -30,7 +30,7 @@ pub fn run_six(cfg: &LoadedConfig, precision: Precision) -> Vec<Outputs> {
 
 pub fn num(o: &Outputs, name: &str) -> f64 {
     value(o, name)
-        .num()
+        .and_then(|v| v.num())
         .unwrap_or_else(|| panic!("{name} is missing"))
 }
 
