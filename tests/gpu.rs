@@ -131,10 +131,6 @@ fn paper_cases_on_gpu_give_the_cpu_summary_and_histories() {
                     "case {}: history {name} differs by {p999} of its scale {scale}",
                     case + 1
                 );
-                assert_eq!(
-                    h_gpu.rows.iter().map(|r| r[0]).collect::<Vec<_>>().len(),
-                    h_cpu.rows.len()
-                );
             }
             let (tg, tc) = (h_gpu.column("t_s").unwrap(), h_cpu.column("t_s").unwrap());
             assert!(

@@ -82,9 +82,23 @@ fn results_do_not_depend_on_threads_or_shard_split() {
             "{parts} shards merged equal the single run exactly"
         );
     }
-    // Scenario i's inputs depend only on (seed, i).
+    // Scenario i's inputs depend only on (seed, i): the same from a fresh load, different for
+    // another scenario or another seed, and each input the quantile of the plan's number.
     let sweep = load_sweep(&path).unwrap();
-    assert_eq!(draw(&sweep, 41), draw(&sweep, 41));
+    let again = load_sweep(&path).unwrap();
+    let d41 = draw(&sweep, 41);
+    assert_eq!(d41, draw(&again, 41));
+    assert_ne!(d41.values, draw(&sweep, 42).values);
+    let s = &sweep.file.sweep;
+    for (d, dist) in sweep.file.inputs.values().enumerate() {
+        assert_eq!(
+            d41.values[d].to_bits(),
+            dist.quantile(s.plan.unit(s.seed, s.n, 41, d)).to_bits()
+        );
+    }
+    let mut reseeded = sweep.clone();
+    reseeded.file.sweep.seed += 1;
+    assert_ne!(d41.values, draw(&reseeded, 41).values);
 }
 
 fn bin() -> Command {

@@ -45,21 +45,23 @@ fn outputs_layout_matches_rust() {
 
 #[test]
 fn every_shader_validates() {
-    // The assembled kernel validates; and every file parses on its own (a syntax error names it).
+    // The assembled kernel validates; and a syntax error in any file is reported with that
+    // file's name and line (the files are assembled into one module).
     validate_wgsl(&kernel_source()).unwrap_or_else(|e| panic!("{e}"));
     for (name, text) in SHADER_FILES {
-        naga::front::wgsl::parse_str(text)
-            .map(|_| ())
-            .or_else(|e| {
-                // Files reference each other's names; only syntax errors count here.
-                let msg = e.emit_to_string(text);
-                if msg.contains("no definition in scope") || msg.contains("unknown") {
-                    Ok(())
-                } else {
-                    Err(msg)
-                }
-            })
-            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        // The file's first line (a comment) becomes a syntax error; no line moves.
+        let first = text.lines().next().unwrap();
+        let broken = text.replacen(first, "fn broken( {", 1);
+        let src = kernel_source().replace(
+            &format!("// ---- {name} ----\n{text}"),
+            &format!("// ---- {name} ----\n{broken}"),
+        );
+        assert_ne!(src, kernel_source(), "{name}");
+        let err = validate_wgsl(&src).unwrap_err();
+        assert!(
+            err.contains(&format!("shaders/{name}:1:")),
+            "{name}: the error should point at its line 1: {err}"
+        );
     }
 }
 
