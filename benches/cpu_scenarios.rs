@@ -1,8 +1,8 @@
 //! CPU path throughput: full-model scenarios per second (rayon over all cores), f64 and f32,
 //! on the paper's six cases. Criterion reports it as elements/s = scenarios/s.
 
+use crashsweep::config::load_config;
 use crashsweep::cpu::{run_batch, Precision};
-use crashsweep::io::config::load_config;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use std::path::Path;
 use std::time::Duration;

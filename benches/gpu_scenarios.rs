@@ -8,8 +8,8 @@
 mod common;
 use common::env_list;
 use crashsweep::backend::{BackendChoice, BackendSpec, Runner};
+use crashsweep::config::load_config;
 use crashsweep::cpu::{run_batch, Precision};
-use crashsweep::io::config::load_config;
 use crashsweep::model::Params;
 use crashsweep::sweep::verify_inputs;
 use criterion::{

@@ -5,8 +5,9 @@
 //! ← the `crashsweep` binary.
 
 pub mod backend;
-pub mod consistency;
+pub mod config;
 pub mod cpu;
+pub mod error;
 pub mod gpu;
 pub mod io;
 pub mod metrics;

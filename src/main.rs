@@ -2,16 +2,16 @@
 
 use clap::{Args, Parser, Subcommand};
 use crashsweep::backend::{BackendChoice, BackendSpec, Runner};
-use crashsweep::consistency::compare;
+use crashsweep::config::{load_config, LoadedConfig};
 use crashsweep::cpu::Precision;
+use crashsweep::error::AppError;
 use crashsweep::gpu::{list_adapters, RunOptions};
-use crashsweep::io::config::{load_config, LoadedConfig};
-use crashsweep::io::error::AppError;
 use crashsweep::io::output_dir::OutputDir;
 use crashsweep::io::paper_table::paper_table;
 use crashsweep::io::progress::ProgressMode;
 use crashsweep::io::results::{write_case_results, CaseResult};
 use crashsweep::io::sweep_job::{JobOutcome, ProgressOptions};
+use crashsweep::stats::consistency::compare;
 use crashsweep::sweep::verify_inputs;
 use std::path::PathBuf;
 use std::process::ExitCode;

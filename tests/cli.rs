@@ -506,7 +506,7 @@ fn job_array_errors_name_the_variables_and_arrays_may_start_at_1() {
 
 #[test]
 fn a_verify_failure_names_the_tolerance_and_the_scenario() {
-    use crashsweep::consistency::compare;
+    use crashsweep::stats::consistency::compare;
     let cfg = paper_config();
     let cols = cfg.columns();
     let reference: Vec<crashsweep::model::Outputs> = (0..4)
@@ -544,8 +544,8 @@ fn a_verify_failure_names_the_tolerance_and_the_scenario() {
     );
 }
 
-fn paper_config() -> crashsweep::io::config::LoadedConfig {
-    crashsweep::io::config::load_config(
+fn paper_config() -> crashsweep::config::LoadedConfig {
+    crashsweep::config::load_config(
         &Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/paper.toml"),
         &[],
     )

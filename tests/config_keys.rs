@@ -1,7 +1,7 @@
 //! The valid-range table covers every numeric key of the model config, once, and
 //! docs/CONFIG_KEYS.md is generated from it (`CRASHSWEEP_BLESS=1` rewrites the file).
 
-use crashsweep::io::ranges::{markdown, range_of, KEY_RANGES};
+use crashsweep::config::ranges::{markdown, range_of, KEY_RANGES};
 use std::path::Path;
 
 fn numeric_keys(t: &toml::Table, prefix: &str, out: &mut Vec<String>) {

@@ -2,10 +2,10 @@
 //! Without an adapter every test prints SKIP and why; with CRASHSWEEP_REQUIRE_GPU=1 it fails.
 
 use crashsweep::backend::Runner;
-use crashsweep::consistency::{compare, floor_for};
 use crashsweep::cpu::Precision;
 use crashsweep::gpu::{GpuContext, GpuEngine, GpuError, RunOptions};
 use crashsweep::model::Params;
+use crashsweep::stats::consistency::{compare, floor_for};
 use crashsweep::sweep::verify_inputs;
 use std::sync::Mutex;
 
@@ -288,7 +288,7 @@ fn sweep_statistics_on_gpu_match_the_cpu_and_ignore_batch_size() {
         let (ga, ca) = (&a.groups["all"], &c.groups["all"]);
         assert_eq!(ga.failed, ca.failed);
         for (i, name) in a.continuous.iter().enumerate() {
-            if crashsweep::consistency::PRECISION_DIAGNOSTICS.contains(&name.as_str()) {
+            if crashsweep::stats::consistency::PRECISION_DIAGNOSTICS.contains(&name.as_str()) {
                 continue;
             }
             let unit = cols

@@ -10,7 +10,7 @@
 //!   (a killed process, a power cut) is removed by the next run that holds the lock, which says
 //!   so: holding the lock proves that no live run owns those names.
 
-use super::error::AppError;
+use crate::error::AppError;
 use std::fs;
 use std::io::{Read, Seek, Write};
 use std::path::{Path, PathBuf};
@@ -59,7 +59,7 @@ fn holder_text(target: &Path) -> String {
         "pid {} on {host}, since unix time {since}, writing {}: {}",
         std::process::id(),
         target.display(),
-        super::excerpt(&args.join(" "), 200)
+        crate::error::excerpt(&args.join(" "), 200)
     )
 }
 

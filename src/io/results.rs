@@ -1,10 +1,10 @@
 //! Result files of single scenarios (`paper`, `run`): `summary.csv` and `histories/caseN.csv`.
 
 use super::csv::{fmt_f32, fmt_f64, fmt_text, fmt_value, CsvDoc};
-use super::error::AppError;
 use super::output_dir::OutputDir;
 use crate::cpu::history::{History, HISTORY_COLUMNS};
 use crate::cpu::Precision;
+use crate::error::AppError;
 use crate::metrics::Column;
 use crate::model::Outputs;
 

@@ -2,8 +2,8 @@
 //! manifest.json, and a shard's partial.json (the mergeable aggregate).
 
 use super::csv::{fmt_f64, fmt_text, fmt_value, CsvDoc};
-use super::error::AppError;
-use crate::io::config::LoadedConfig;
+use crate::config::LoadedConfig;
+use crate::error::AppError;
 use crate::metrics::{Column, Kind, Source, Unit};
 use crate::model::Outputs;
 use crate::stats::aggregate::{FlagAgg, GroupAgg, MetricAgg};
@@ -301,7 +301,7 @@ pub struct Partial {
     pub scenarios_csv: bool,
     pub run: RunInfo,
     pub sweep: crate::sweep::config::SweepFile,
-    pub base: crate::io::config::Config,
+    pub base: crate::config::Config,
     pub aggregate: SweepAgg,
 }
 

@@ -1,12 +1,12 @@
 //! The `sweep` and `merge` jobs: run (a shard of) a sweep into an output directory, or combine
 //! shards into the files of a single run.
 
-use super::config::LoadedConfig;
-use super::error::AppError;
 use super::output_dir::OutputDir;
 use super::progress::Progress;
 use super::sweep_files::*;
 use crate::backend::{precision_name, Runner};
+use crate::config::LoadedConfig;
+use crate::error::AppError;
 use crate::stats::SweepAgg;
 use crate::sweep::config::LoadedSweep;
 use crate::sweep::run::{run_sweep, Shard};
@@ -37,7 +37,7 @@ pub fn shard_from_env(
             Some(v) => v.trim().parse().map(Some).map_err(|_| {
                 AppError::Refused(format!(
                     "{key}={}: not a whole number",
-                    super::excerpt(&v, 40)
+                    crate::error::excerpt(&v, 40)
                 ))
             }),
         }
@@ -246,7 +246,7 @@ struct Manifest<'a> {
     identity: String,
     version: String,
     sweep: &'a crate::sweep::config::SweepFile,
-    base: &'a crate::io::config::Config,
+    base: &'a crate::config::Config,
     /// The shard and its range, for a sweep run.
     shard: Option<(Shard, u64, u64)>,
     agg: &'a SweepAgg,

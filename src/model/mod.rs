@@ -5,6 +5,7 @@
 pub mod abs;
 pub mod criteria;
 pub mod curve;
+pub mod derive;
 pub mod fuzzy;
 pub mod history;
 pub mod integrate;

@@ -2,6 +2,7 @@
 //! per-group aggregates, and binomial intervals.
 
 pub mod aggregate;
+pub mod consistency;
 pub mod exact_sum;
 pub mod interval;
 pub mod sketch;

@@ -3,8 +3,8 @@
 
 use super::dist::Dist;
 use super::plan::{Plan, SOBOL_DIMS};
-use crate::io::config::{load_config, LoadedConfig};
-use crate::io::error::InputError;
+use crate::config::{load_config, LoadedConfig};
+use crate::error::InputError;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -78,7 +78,7 @@ pub fn load_sweep(path: &Path) -> Result<LoadedSweep, InputError> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| InputError::new(&source, "", format!("cannot read sweep config: {e}")))?;
     let file: SweepFile =
-        toml::from_str(&text).map_err(|e| crate::io::config::toml_error(&source, &text, &e))?;
+        toml::from_str(&text).map_err(|e| crate::config::toml_error(&source, &text, &e))?;
     let s = &file.sweep;
     let size = |key: &str, v: u64, lo: u64, hi: u64| {
         if v < lo || v > hi {
@@ -177,7 +177,7 @@ pub fn load_sweep(path: &Path) -> Result<LoadedSweep, InputError> {
 /// `out_of_range = "reject"` (draws outside become failed scenarios, never clipped values).
 fn check_support(source: &str, key: &str, name: &str, dist: &Dist) -> Result<(), InputError> {
     let model_key = first_class_key(name).unwrap_or(name);
-    let Some(range) = crate::io::ranges::range_of(model_key) else {
+    let Some(range) = crate::config::ranges::range_of(model_key) else {
         return Err(InputError::new(
             source,
             key,

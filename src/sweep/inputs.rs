@@ -2,8 +2,8 @@
 //! mass scales I_yy (same radius of gyration) and the static loads; CG height moves e1, e2 and
 //! the occupant points; belt stiffness keeps the 2 : 3 split and recomputes damping.
 
-use crate::io::config::{Config, LoadedConfig};
-use crate::io::error::InputError;
+use crate::config::{Config, LoadedConfig};
+use crate::error::InputError;
 use crate::model::Params;
 
 /// One scenario's varied inputs.
@@ -41,7 +41,7 @@ impl ScenarioInputs {
         ] {
             apply_first_class(&mut c.config, name, v);
         }
-        crate::io::config::validate(&c.source, &c.config)?;
+        crate::config::validate(&c.source, &c.config)?;
         c.resolve(self.case)
     }
 }
@@ -52,7 +52,11 @@ pub fn apply_first_class(c: &mut Config, name: &str, v: f64) {
         "impact_speed_kmh" => c.scenario.impact_speed_kmh = v,
         "mass_kg" => {
             // Same radius of gyration: I_yy scales with m; static loads follow at resolution.
-            c.vehicle.iyy_kgm2 *= v / c.vehicle.mass_kg;
+            c.vehicle.iyy_kgm2 = crate::model::derive::pitch_inertia_for_mass(
+                c.vehicle.iyy_kgm2,
+                c.vehicle.mass_kg,
+                v,
+            );
             c.vehicle.mass_kg = v;
         }
         // e1, e2 and the occupant points follow the CG at resolution.

@@ -6,8 +6,8 @@ use super::config::{LoadedSweep, FIRST_CLASS};
 use super::dist::Dist;
 use super::inputs::apply_first_class;
 use crate::backend::Runner;
-use crate::io::config::{validate, Config, LoadedConfig};
-use crate::io::error::InputError;
+use crate::config::{validate, Config, LoadedConfig};
+use crate::error::InputError;
 use crate::model::{Outputs, Params};
 use rayon::prelude::*;
 
@@ -152,7 +152,7 @@ pub fn preflight(sweep: &LoadedSweep) -> Result<(), InputError> {
             if dist.out_of_range().is_some() {
                 // Unbounded: only draws inside the range are integrated, so check those.
                 let key = super::config::first_class_key(names[d]).unwrap_or(names[d]);
-                if let Some(r) = crate::io::ranges::range_of(key) {
+                if let Some(r) = crate::config::ranges::range_of(key) {
                     if !r.contains(values[d]) {
                         continue;
                     }

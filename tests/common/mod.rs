@@ -1,8 +1,8 @@
 //! Shared helpers of the integration tests.
 #![allow(dead_code)]
 
+use crashsweep::config::{load_config, LoadedConfig};
 use crashsweep::cpu::{self, Precision};
-use crashsweep::io::config::{load_config, LoadedConfig};
 use crashsweep::metrics::value;
 use crashsweep::model::Outputs;
 use std::path::{Path, PathBuf};

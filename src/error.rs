@@ -20,9 +20,9 @@ impl InputError {
     ) -> Self {
         // A user's value can be huge (a 200 kB string in a config): never echo it whole.
         Self {
-            source: super::excerpt(&source.into(), 300),
-            key: super::excerpt(&key.into(), 200),
-            message: super::excerpt(&message.into(), 600),
+            source: excerpt(&source.into(), 300),
+            key: excerpt(&key.into(), 200),
+            message: excerpt(&message.into(), 600),
         }
     }
 }
@@ -79,4 +79,15 @@ impl From<std::io::Error> for AppError {
     fn from(e: std::io::Error) -> Self {
         AppError::Runtime(e.to_string())
     }
+}
+
+/// A long user-given text cut for an error message: its start, its end and its length.
+pub fn excerpt(s: &str, max_chars: usize) -> String {
+    let n = s.chars().count();
+    if n <= max_chars {
+        return s.to_string();
+    }
+    let head: String = s.chars().take(max_chars / 2).collect();
+    let tail: String = s.chars().skip(n - max_chars / 4).collect();
+    format!("{head}…{tail} ({n} characters)")
 }

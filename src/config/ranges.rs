@@ -8,7 +8,7 @@
 //! Structural rules (breakpoints increasing, steps nesting, windows fitting the ring buffers,
 //! unique names) stay in `config::validate`.
 
-use super::config::Config;
+use super::schema::Config;
 
 /// One end of a range.
 #[derive(Debug, Clone, Copy, PartialEq)]

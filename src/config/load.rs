@@ -1,0 +1,204 @@
+//! Reading a model config: TOML parsing with errors that name the file, key and line, and
+//! `--set` overrides checked against the type of the value they replace.
+
+use super::checks::validate;
+use super::schema::Config;
+use super::LoadedConfig;
+use crate::error::InputError;
+use std::path::Path;
+
+/// Read a TOML config, apply `key=value` overrides, parse and validate it.
+pub fn load_config(path: &Path, sets: &[String]) -> Result<LoadedConfig, InputError> {
+    let source = path.display().to_string();
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| InputError::new(&source, "", format!("cannot read config: {e}")))?;
+    parse_config(&source, &text, sets)
+}
+
+/// `load_config` on text already in memory (`source` names it in errors).
+pub fn parse_config(source: &str, text: &str, sets: &[String]) -> Result<LoadedConfig, InputError> {
+    let config: Config = if sets.is_empty() {
+        toml::from_str(text).map_err(|e| toml_error(source, text, &e))?
+    } else {
+        let mut table: toml::Table =
+            toml::from_str(text).map_err(|e| toml_error(source, text, &e))?;
+        for set in sets {
+            apply_set(&mut table, set)?;
+        }
+        let merged =
+            toml::to_string(&table).map_err(|e| InputError::new(source, "", e.to_string()))?;
+        toml::from_str(&merged).map_err(|e| {
+            // Line numbers of the re-serialised text mean nothing to the user: key only.
+            let at = toml_error(source, &merged, &e);
+            let msg = e.message().trim().to_string();
+            InputError::new(
+                format!("{source} (with --set overrides)"),
+                at.key,
+                crate::error::excerpt(&msg, 300),
+            )
+        })?
+    };
+    validate(source, &config)?;
+    Ok(LoadedConfig {
+        source: source.to_string(),
+        config,
+    })
+}
+
+pub fn toml_error(source: &str, text: &str, e: &toml::de::Error) -> InputError {
+    // serde names a missing field in the message ("missing field `mass_kg`") and the span points
+    // at its table; for an unknown field or a bad value the span points at the offending line.
+    let msg = e.message().trim().to_string();
+    let Some(span) = e.span() else {
+        let key = msg.split('`').nth(1).unwrap_or("").to_string();
+        return InputError::new(source, key, msg);
+    };
+    let pos = span.start.min(text.len());
+    let line_no = text[..pos].matches('\n').count() + 1;
+    let here = key_at(text, pos);
+    let key = match msg.strip_prefix("missing field `") {
+        Some(rest) => {
+            let field = rest.split('`').next().unwrap_or("");
+            if here.is_empty() {
+                field.to_string()
+            } else {
+                format!("{here}.{field}")
+            }
+        }
+        None => here,
+    };
+    InputError::new(source, key, format!("{msg} (line {line_no})"))
+}
+
+/// The dotted key at byte `pos`: a table header's path, or `table.key` for a `key = value` line.
+fn key_at(text: &str, pos: usize) -> String {
+    let line_start = text[..pos].rfind('\n').map_or(0, |i| i + 1);
+    let header = |l: &str| {
+        l.trim()
+            .trim_start_matches('[')
+            .split(']')
+            .next()
+            .unwrap_or("")
+            .trim()
+            .to_string()
+    };
+    let line = text[line_start..].lines().next().unwrap_or("").trim();
+    if line.starts_with('[') {
+        return header(line);
+    }
+    let key = line.split('=').next().unwrap_or("").trim();
+    match text[..line_start]
+        .lines()
+        .rev()
+        .map(str::trim)
+        .find(|l| l.starts_with('['))
+    {
+        Some(h) => format!("{}.{key}", header(h)),
+        None => key.to_string(),
+    }
+}
+
+/// Apply one `section.key=value` override to a parsed TOML table. The key must already exist;
+/// the value is TOML (`1300`, `true`, `[0, 0.1]`, `"ideal"`), a bare word is taken as a string.
+pub fn apply_set(table: &mut toml::Table, set: &str) -> Result<(), InputError> {
+    let Some((key, raw)) = set.split_once('=') else {
+        return Err(InputError::new("--set", set, "expected key=value"));
+    };
+    let key = key.trim();
+    let raw = raw.trim();
+    if key.is_empty() || raw.is_empty() {
+        return Err(InputError::new(
+            "--set",
+            set,
+            "expected key=value with a key and a value",
+        ));
+    }
+    let shown = crate::error::excerpt(raw, 80);
+    let value = parse_set_value(raw)
+        .ok_or_else(|| InputError::new("--set", key, format!("cannot parse value `{shown}`")))?;
+    let parts: Vec<&str> = key.split('.').collect();
+    let (last, parents) = parts.split_last().expect("split yields at least one part");
+    let mut node = table;
+    for part in parents {
+        node = match node.get_mut(*part) {
+            Some(toml::Value::Table(t)) => t,
+            _ => return Err(InputError::new("--set", key, "unknown key")),
+        };
+    }
+    match node.get_mut(*last) {
+        Some(toml::Value::Table(_)) => {
+            Err(InputError::new("--set", key, "names a table, not a value"))
+        }
+        Some(slot) => {
+            *slot = same_type(slot, value).ok_or_else(|| {
+                InputError::new(
+                    "--set",
+                    key,
+                    format!(
+                        "`{shown}` is not {} like the config's `{}`",
+                        type_name(slot),
+                        crate::error::excerpt(&slot.to_string(), 80)
+                    ),
+                )
+            })?;
+            Ok(())
+        }
+        None => Err(InputError::new("--set", key, "unknown key")),
+    }
+}
+
+/// `new` as a value of the slot's type (an integer where a float is expected becomes a float),
+/// or `None` when it cannot be one: caught here, with the `--set` named, rather than by serde
+/// at a line of the re-serialised config.
+fn same_type(slot: &toml::Value, new: toml::Value) -> Option<toml::Value> {
+    use toml::Value::*;
+    match (slot, new) {
+        (Float(_), Integer(i)) => Some(Float(i as f64)),
+        (Float(_), v @ Float(_))
+        | (Integer(_), v @ Integer(_))
+        | (String(_), v @ String(_))
+        | (Boolean(_), v @ Boolean(_)) => Some(v),
+        (Array(old), Array(items)) => {
+            let numeric = old.iter().all(|x| x.is_float() || x.is_integer());
+            if numeric {
+                items
+                    .into_iter()
+                    .map(|x| match x {
+                        Integer(i) => Some(Float(i as f64)),
+                        v @ Float(_) => Some(v),
+                        _ => None,
+                    })
+                    .collect::<Option<Vec<_>>>()
+                    .map(Array)
+            } else {
+                Some(Array(items))
+            }
+        }
+        _ => None,
+    }
+}
+
+fn type_name(v: &toml::Value) -> &'static str {
+    match v {
+        toml::Value::Float(_) | toml::Value::Integer(_) => "a number",
+        toml::Value::String(_) => "a string",
+        toml::Value::Boolean(_) => "true or false",
+        toml::Value::Array(_) => "a list",
+        _ => "a value",
+    }
+}
+
+fn parse_set_value(raw: &str) -> Option<toml::Value> {
+    let doc = format!("v = {raw}");
+    match toml::from_str::<toml::Table>(&doc) {
+        Ok(mut t) => t.remove("v"),
+        Err(_)
+            if raw
+                .chars()
+                .all(|ch| ch.is_ascii_alphanumeric() || ch == '_' || ch == '-') =>
+        {
+            Some(toml::Value::String(raw.to_string()))
+        }
+        Err(_) => None,
+    }
+}

@@ -1,0 +1,20 @@
+//! Model configs (TOML): the schema, reading with `--set` overrides, validation against the
+//! declared valid ranges, and resolution into the flat `Params` the integrators consume.
+//! One job a file: `schema`, `load`, `ranges`, `checks`, `resolve`.
+
+pub mod checks;
+pub mod load;
+pub mod ranges;
+pub mod resolve;
+pub mod schema;
+
+pub use checks::validate;
+pub use load::{apply_set, load_config, parse_config, toml_error};
+pub use schema::*;
+
+/// A config as read, with the name it is reported under.
+#[derive(Debug, Clone)]
+pub struct LoadedConfig {
+    pub source: String,
+    pub config: Config,
+}
