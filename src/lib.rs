@@ -1,8 +1,23 @@
 //! crashsweep: full-frontal vehicle-to-barrier crash scenarios (vehicle dynamics/crash model with
 //! VDCS and an extendable bumper), integrated in parallel, turned into injury-risk statistics.
 //!
-//! Layers, top-down: `model` (physics, no I/O) ← `cpu` (integrate batches) ← `io` (config, CSV)
-//! ← the `crashsweep` binary.
+//! Layers, bottom-up; each uses only its own and those below it (tests/layers.rs holds this):
+//!
+//! 1. `model`: the physics and the parameter derivations, generic over f32/f64, no I/O; the
+//!    flat `Params` and `Outputs` every path shares.
+//! 2. `error`: input errors that name file, key and problem; the CLI's error kinds.
+//! 3. `metrics`: the output catalogue (names, units, time-history channels, status names).
+//! 4. `config`: model configs (schema, loading with `--set`, valid ranges, checks, resolution
+//!    into `Params`).
+//! 5. `cpu` and `gpu`: the CPU reference path (rayon) and the WGSL twin with its batch engine;
+//!    neither uses the other.
+//! 6. `backend`: choosing and running one of them.
+//! 7. `sweep`: sweep configs, distributions, sampling plans, scenario inputs.
+//! 8. `stats`: streaming mergeable statistics, intervals, the CPU-GPU comparison.
+//! 9. `io`: file formats (CSV, the sweep files), output directories, progress, signals.
+//! 10. `jobs`: paper, run, sweep, merge, verify, devices.
+//!
+//! The `crashsweep` binary (src/main.rs) parses arguments and calls a job.
 
 pub mod backend;
 pub mod config;
@@ -10,6 +25,7 @@ pub mod cpu;
 pub mod error;
 pub mod gpu;
 pub mod io;
+pub mod jobs;
 pub mod metrics;
 pub mod model;
 pub mod stats;

@@ -2,17 +2,14 @@
 
 use clap::{Args, Parser, Subcommand};
 use crashsweep::backend::{BackendChoice, BackendSpec, Runner};
-use crashsweep::config::{load_config, LoadedConfig};
+use crashsweep::config::load_config;
 use crashsweep::cpu::Precision;
 use crashsweep::error::AppError;
-use crashsweep::gpu::{list_adapters, RunOptions};
+use crashsweep::gpu::RunOptions;
 use crashsweep::io::output_dir::OutputDir;
-use crashsweep::io::paper_table::paper_table;
 use crashsweep::io::progress::ProgressMode;
-use crashsweep::io::results::{write_case_results, CaseResult};
-use crashsweep::io::sweep_job::{JobOutcome, ProgressOptions};
-use crashsweep::stats::consistency::compare;
-use crashsweep::sweep::verify_inputs;
+use crashsweep::jobs::sweep::{JobOutcome, ProgressOptions};
+use crashsweep::jobs::{cases, merge, open_runner, sweep, verify};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -96,6 +93,12 @@ impl BackendArgs {
 }
 
 /// Where and how results are written.
+impl BackendArgs {
+    fn open(&self) -> Result<Runner, AppError> {
+        open_runner(&self.spec()?, self.precision.is_some())
+    }
+}
+
 #[derive(Args, Clone)]
 struct OutArgs {
     /// Replace an existing output directory (only one crashsweep wrote; never while another
@@ -222,65 +225,6 @@ enum Command {
     },
 }
 
-fn open_runner(args: &BackendArgs) -> Result<Runner, AppError> {
-    let (runner, notice) =
-        Runner::open(&args.spec()?).map_err(|e| AppError::Runtime(e.to_string()))?;
-    if let Some(n) = notice {
-        eprintln!("{n}");
-    }
-    if runner.is_gpu() && args.precision == Some(Precision::F64) {
-        eprintln!("notice: --precision f64 applies to the CPU path; the GPU path runs in f32");
-    }
-    eprintln!("backend: {}", runner.describe());
-    Ok(runner)
-}
-
-fn run_cases(
-    cfg: &LoadedConfig,
-    ids: &[u32],
-    runner: &mut Runner,
-) -> Result<Vec<CaseResult>, AppError> {
-    let params = ids
-        .iter()
-        .map(|&id| cfg.resolve(id))
-        .collect::<Result<Vec<_>, _>>()?;
-    let result = runner
-        .run(&params, params.len(), &mut |_| {})
-        .map_err(|e| AppError::Runtime(e.to_string()))?;
-    Ok(ids
-        .iter()
-        .zip(result.outputs)
-        .zip(result.histories)
-        .map(|((&id, outputs), history)| CaseResult {
-            case_id: id,
-            name: cfg.case(id).map(|c| c.name.clone()).unwrap_or_default(),
-            outputs,
-            history,
-        })
-        .collect())
-}
-
-fn write_and_report(
-    cfg: &LoadedConfig,
-    dir: OutputDir,
-    results: &[CaseResult],
-) -> Result<JobOutcome, AppError> {
-    write_case_results(&dir, &cfg.columns(), results)?;
-    let path = dir.commit()?;
-    let failed = results.iter().filter(|r| r.outputs.failed()).count();
-    eprintln!(
-        "wrote {} ({} case(s), {} failed)",
-        path.display(),
-        results.len(),
-        failed
-    );
-    Ok(JobOutcome {
-        path,
-        scenarios: results.len() as u64,
-        failed: failed as u64,
-    })
-}
-
 /// Exit 1 when every scenario failed: the files are there, flagged, but nothing worked.
 fn outcome(o: JobOutcome) -> Result<bool, AppError> {
     if o.all_failed() {
@@ -296,97 +240,6 @@ fn outcome(o: JobOutcome) -> Result<bool, AppError> {
     Ok(true)
 }
 
-fn devices() -> Result<(), AppError> {
-    let adapters = list_adapters();
-    if adapters.is_empty() {
-        println!("no adapters (install a Vulkan driver, e.g. `apt-get install mesa-vulkan-drivers`; WGPU_BACKEND restricts the backends)");
-    }
-    for a in adapters {
-        println!("{}", a.name);
-        println!(
-            "  backend {}, type {:?}, driver {}",
-            a.backend, a.device_type, a.driver
-        );
-        println!(
-            "  max storage binding {} MiB, max buffer {} MiB, workgroups/dim {}, invocations/workgroup {}, storage buffers/stage {}, SHADER_F64 {}",
-            a.max_storage_buffer_binding_size >> 20,
-            a.max_buffer_size >> 20,
-            a.max_compute_workgroups_per_dimension,
-            a.max_compute_invocations_per_workgroup,
-            a.max_storage_buffers_per_shader_stage,
-            if a.shader_f64 { "yes" } else { "no" }
-        );
-    }
-    Ok(())
-}
-
-fn verify(n: usize, seed: u64, cfg: &LoadedConfig, args: &BackendArgs) -> Result<bool, AppError> {
-    let cases: Vec<u32> = cfg.config.cases.iter().map(|c| c.id).collect();
-    let inputs = verify_inputs(seed, n, &cases);
-    let params = inputs
-        .iter()
-        .map(|s| s.resolve(cfg))
-        .collect::<Result<Vec<_>, _>>()?;
-    let gpu_args = args.clone().or_default(BackendChoice::Gpu);
-    if gpu_args.backend == Some(BackendChoice::Cpu) {
-        return Err(AppError::Refused(
-            "verify compares the GPU path against the CPU reference: --backend must be gpu \
-             (the default) or auto, not cpu; --precision picks the CPU reference's float type"
-                .into(),
-        ));
-    }
-    let gpu_spec = BackendArgs {
-        precision: None,
-        ..gpu_args
-    };
-    let mut gpu = open_runner(&gpu_spec)?;
-    if !gpu.is_gpu() {
-        return Err(AppError::Runtime(
-            "verify needs a GPU adapter and --backend auto found none that works (see \
-             `crashsweep devices`)"
-                .into(),
-        ));
-    }
-    let t = std::time::Instant::now();
-    let g = gpu
-        .run(&params, 0, &mut |_| {})
-        .map_err(|e| AppError::Runtime(e.to_string()))?;
-    let gpu_s = t.elapsed().as_secs_f64();
-    let mut cpu = Runner::Cpu(args.precision.unwrap_or(Precision::F64));
-    let t = std::time::Instant::now();
-    let c = cpu
-        .run(&params, 0, &mut |_| {})
-        .map_err(|e| AppError::Runtime(e.to_string()))?;
-    let cpu_s = t.elapsed().as_secs_f64();
-    let report = compare(&cfg.columns(), &c.outputs, &g.outputs);
-    print!("{}", report.table());
-    println!(
-        "reference {}: {:.1} s ({:.1} scenarios/s); {}: {:.1} s ({:.1} scenarios/s)",
-        cpu.describe(),
-        cpu_s,
-        n as f64 / cpu_s,
-        gpu.describe(),
-        gpu_s,
-        n as f64 / gpu_s
-    );
-    if report.ok() {
-        println!("verify: PASS");
-    } else {
-        let describe = |i: usize| {
-            let s = &inputs[i];
-            format!(
-                "case {}, {:.2} km/h, {:.1} kg, CG {:.3} m, belts {:.0} N/m; seed {seed}",
-                s.case, s.impact_speed_kmh, s.mass_kg, s.cg_height_m, s.belt_total_stiffness_npm
-            )
-        };
-        println!("verify: FAIL");
-        for line in report.failures(&describe) {
-            println!("  {line}");
-        }
-    }
-    Ok(report.ok())
-}
-
 fn main_inner() -> Result<bool, AppError> {
     let cli = Cli::parse();
     match cli.command {
@@ -400,11 +253,7 @@ fn main_inner() -> Result<bool, AppError> {
             let cfg = load_config(&config, &sets)?;
             backend.spec()?;
             let dir = OutputDir::prepare(&out, out_args.force)?;
-            let mut runner = open_runner(&backend)?;
-            let ids: Vec<u32> = cfg.config.cases.iter().map(|c| c.id).collect();
-            let results = run_cases(&cfg, &ids, &mut runner)?;
-            print!("{}", paper_table(&results));
-            outcome(write_and_report(&cfg, dir, &results)?)
+            outcome(cases::paper_job(&cfg, &mut backend.open()?, dir)?)
         }
         Command::Run {
             config,
@@ -418,11 +267,12 @@ fn main_inner() -> Result<bool, AppError> {
             cfg.case(case)?;
             backend.spec()?;
             let dir = OutputDir::prepare(&out, out_args.force)?;
-            let mut runner = open_runner(&backend)?;
-            let results = run_cases(&cfg, &[case], &mut runner)?;
-            outcome(write_and_report(&cfg, dir, &results)?)
+            outcome(cases::run_job(&cfg, case, &mut backend.open()?, dir)?)
         }
-        Command::Devices => devices().map(|_| true),
+        Command::Devices => {
+            print!("{}", crashsweep::jobs::devices::devices_report());
+            Ok(true)
+        }
         Command::Sweep {
             config,
             out,
@@ -431,25 +281,19 @@ fn main_inner() -> Result<bool, AppError> {
             progress,
             backend,
         } => {
-            let sweep = crashsweep::sweep::config::load_sweep(&config)?;
-            crashsweep::sweep::run::preflight(&sweep)?;
-            let shard = crashsweep::io::sweep_job::shard_from(shard.as_deref())?;
+            let plan = crashsweep::sweep::config::load_sweep(&config)?;
+            crashsweep::sweep::run::preflight(&plan)?;
+            let shard = sweep::shard_from(shard.as_deref())?;
             let progress = progress.options()?;
-            let mut args = backend.or_default(sweep.file.sweep.backend);
-            let batch = sweep.file.sweep.batch_size;
+            let mut args = backend.or_default(plan.file.sweep.backend);
+            let batch = plan.file.sweep.batch_size;
             if args.batch_size.is_none() && batch > 0 {
                 args.batch_size = Some(batch);
             }
             args.spec()?;
             let dir = OutputDir::prepare(&out, out_args.force)?;
-            let mut runner = open_runner(&args)?;
-            outcome(crashsweep::io::sweep_job::sweep_job(
-                &sweep,
-                &mut runner,
-                shard,
-                dir,
-                progress,
-            )?)
+            let mut runner = args.open()?;
+            outcome(sweep::sweep_job(&plan, &mut runner, shard, dir, progress)?)
         }
         Command::Merge {
             out,
@@ -457,9 +301,9 @@ fn main_inner() -> Result<bool, AppError> {
             out_args,
             allow_mixed,
         } => {
-            let parts = crashsweep::io::sweep_job::check_merge(&shards, allow_mixed)?;
+            let parts = merge::check_merge(&shards, allow_mixed)?;
             let dir = OutputDir::prepare(&out, out_args.force)?;
-            outcome(crashsweep::io::sweep_job::merge_job(parts, dir)?)
+            outcome(merge::merge_job(parts, dir)?)
         }
         Command::Verify {
             n,
@@ -474,36 +318,29 @@ fn main_inner() -> Result<bool, AppError> {
                 )));
             }
             let cfg = load_config(&config, &sets)?;
-            verify(n, seed, &cfg, &backend)
+            let gpu_args = backend.clone().or_default(BackendChoice::Gpu);
+            if gpu_args.backend == Some(BackendChoice::Cpu) {
+                return Err(AppError::Refused(
+                    "verify compares the GPU path against the CPU reference: --backend must be \
+                     gpu (the default) or auto, not cpu; --precision picks the CPU reference's \
+                     float type"
+                        .into(),
+                ));
+            }
+            // --precision is the reference's float type here, not the GPU's.
+            let mut gpu = BackendArgs {
+                precision: None,
+                ..gpu_args
+            }
+            .open()?;
+            let reference = backend.precision.unwrap_or(Precision::F64);
+            verify::verify_job(n, seed, &cfg, &mut gpu, reference)
         }
-    }
-}
-
-/// Mesa's Vulkan drivers print "XDG_RUNTIME_DIR is invalid or not set" on every start when it
-/// is missing (CI, containers, cron), which reads like a failure: give them a private one.
-fn private_runtime_dir() {
-    if std::env::var_os("XDG_RUNTIME_DIR").is_some_and(|d| std::path::Path::new(&d).is_dir()) {
-        return;
-    }
-    let dir = std::env::temp_dir().join(format!("crashsweep-runtime-{}", std::process::id()));
-    let made = std::fs::create_dir_all(&dir).is_ok() && {
-        #[cfg(unix)]
-        {
-            use std::os::unix::fs::PermissionsExt;
-            std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o700)).is_ok()
-        }
-        #[cfg(not(unix))]
-        true
-    };
-    if made {
-        // Before any other thread exists: nothing reads the environment concurrently.
-        std::env::set_var("XDG_RUNTIME_DIR", &dir);
-        crashsweep::io::signals::register(dir);
     }
 }
 
 fn main() -> ExitCode {
-    private_runtime_dir();
+    crashsweep::io::signals::private_runtime_dir();
     crashsweep::io::signals::install();
     let result = main_inner();
     crashsweep::io::signals::cleanup_now();

@@ -456,7 +456,7 @@ fn options_the_backend_cannot_honour_are_refused_not_changed() {
 
 #[test]
 fn job_array_errors_name_the_variables_and_arrays_may_start_at_1() {
-    use crashsweep::io::sweep_job::shard_from_env;
+    use crashsweep::jobs::sweep::shard_from_env;
     let env = |vars: &'static [(&'static str, &'static str)]| {
         move |k: &str| {
             vars.iter()

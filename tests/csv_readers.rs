@@ -5,7 +5,7 @@
 
 mod common;
 use common::{edit_file, scratch_dir, short_sweep, sweep_cli};
-use crashsweep::io::results::status_text;
+use crashsweep::metrics::status_text;
 use crashsweep::model::outputs::*;
 use crashsweep::model::Outputs;
 

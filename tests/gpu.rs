@@ -107,7 +107,10 @@ fn paper_cases_on_gpu_give_the_cpu_summary_and_histories() {
                 "case {}: history length",
                 case + 1
             );
-            for (ci, (name, _)) in crashsweep::cpu::history::HISTORY_COLUMNS.iter().enumerate() {
+            for (ci, (name, _)) in crashsweep::metrics::history::HISTORY_COLUMNS
+                .iter()
+                .enumerate()
+            {
                 // Each channel against its own scale (the largest |value| of the CPU's channel),
                 // sample by sample, at the 99.9th percentile as `verify` does: accelerations jump
                 // where a contact engages, and a contact engaging one step apart in f32 and f64

@@ -1,30 +1,14 @@
 //! The CPU reference path: scenarios integrated one per rayon task, in f32 or f64.
 
-pub mod history;
+pub mod recorder;
 
+use crate::metrics::history::History;
 use crate::model::integrate::simulate;
 use crate::model::{NoRecord, Outputs, Params};
-use history::{History, SiRecorder};
 use rayon::prelude::*;
+use recorder::SiRecorder;
 
-/// Float type of the CPU integration.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Precision {
-    F32,
-    #[default]
-    F64,
-}
-
-impl std::str::FromStr for Precision {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "f32" => Ok(Precision::F32),
-            "f64" => Ok(Precision::F64),
-            _ => Err(format!("unknown precision `{s}` (f32 or f64)")),
-        }
-    }
-}
+pub use crate::model::real::Precision;
 
 /// One scenario, summary only.
 pub fn run_scenario(p: &Params, precision: Precision) -> Outputs {

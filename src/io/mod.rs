@@ -1,4 +1,5 @@
-//! Input and output: configs, CSV files, output directories, console reports.
+//! File formats and terminal output: CSV files, the sweep files, output directories that are
+//! locked and written whole, progress, signals, the paper table.
 
 pub mod csv;
 pub mod output_dir;
@@ -7,4 +8,3 @@ pub mod progress;
 pub mod results;
 pub mod signals;
 pub mod sweep_files;
-pub mod sweep_job;

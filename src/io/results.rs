@@ -2,9 +2,10 @@
 
 use super::csv::{fmt_f32, fmt_f64, fmt_text, fmt_value, CsvDoc};
 use super::output_dir::OutputDir;
-use crate::cpu::history::{History, HISTORY_COLUMNS};
 use crate::cpu::Precision;
 use crate::error::AppError;
+use crate::metrics::history::{History, HISTORY_COLUMNS};
+use crate::metrics::status_text;
 use crate::metrics::Column;
 use crate::model::Outputs;
 
@@ -29,30 +30,6 @@ pub fn summary_csv(columns: &[Column], results: &[CaseResult]) -> String {
         doc.row(cells);
     }
     doc.text
-}
-
-/// `ok`, or the failure reasons joined by `+`.
-pub fn status_text(o: &Outputs) -> String {
-    use crate::model::outputs::*;
-    let mut parts = Vec::new();
-    // Not `nan`: pandas and DuckDB read that word as a missing value.
-    if o.status & STATUS_NAN != 0 {
-        parts.push("non_finite");
-    }
-    if o.status & STATUS_V0_NOT_CONVERGED != 0 {
-        parts.push("v0_not_converged");
-    }
-    if o.status & STATUS_ENERGY_RESIDUAL != 0 {
-        parts.push("energy_residual");
-    }
-    if o.status & STATUS_INPUT_REJECTED != 0 {
-        parts.push("input_rejected");
-    }
-    if parts.is_empty() {
-        "ok".into()
-    } else {
-        parts.join("+")
-    }
 }
 
 pub fn history_csv(h: &History) -> String {

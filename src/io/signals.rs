@@ -66,3 +66,26 @@ pub fn install() {
 
 #[cfg(not(unix))]
 pub fn install() {}
+
+/// Mesa's Vulkan drivers print "XDG_RUNTIME_DIR is invalid or not set" on every start when it
+/// is missing (CI, containers, cron), which reads like a failure: give them a private one.
+pub fn private_runtime_dir() {
+    if std::env::var_os("XDG_RUNTIME_DIR").is_some_and(|d| std::path::Path::new(&d).is_dir()) {
+        return;
+    }
+    let dir = std::env::temp_dir().join(format!("crashsweep-runtime-{}", std::process::id()));
+    let made = std::fs::create_dir_all(&dir).is_ok() && {
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o700)).is_ok()
+        }
+        #[cfg(not(unix))]
+        true
+    };
+    if made {
+        // Before any other thread exists: nothing reads the environment concurrently.
+        std::env::set_var("XDG_RUNTIME_DIR", &dir);
+        register(dir);
+    }
+}

@@ -228,7 +228,7 @@ impl<W: Write> ScenarioCsv<W> {
         } else {
             cells.extend(self.columns.iter().map(|c| fmt_value(c.get(o))));
         }
-        cells.push(crate::io::results::status_text(o));
+        cells.push(crate::metrics::status_text(o));
         writeln!(self.out, "{}", cells.join(","))
     }
 

@@ -1,6 +1,9 @@
 //! The summary metrics users see: one catalogue (name with unit, how to read it off `Outputs`)
 //! behind `summary.csv`, the paper table and, later, the statistics.
 
+pub mod history;
+
+use crate::model::outputs::*;
 use crate::model::Outputs;
 
 const DEG: f64 = 180.0 / std::f64::consts::PI;
@@ -333,5 +336,28 @@ fn as_f32(v: Value) -> Value {
     match v {
         Value::Num(x) => Value::Num(x as f32 as f64),
         other => other,
+    }
+}
+
+/// `ok`, or the failure reasons joined by `+` (never `nan`: pandas and DuckDB read that word
+/// as a missing value).
+pub fn status_text(o: &Outputs) -> String {
+    let mut parts = Vec::new();
+    if o.status & STATUS_NAN != 0 {
+        parts.push("non_finite");
+    }
+    if o.status & STATUS_V0_NOT_CONVERGED != 0 {
+        parts.push("v0_not_converged");
+    }
+    if o.status & STATUS_ENERGY_RESIDUAL != 0 {
+        parts.push("energy_residual");
+    }
+    if o.status & STATUS_INPUT_REJECTED != 0 {
+        parts.push("input_rejected");
+    }
+    if parts.is_empty() {
+        "ok".into()
+    } else {
+        parts.join("+")
     }
 }

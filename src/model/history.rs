@@ -5,7 +5,7 @@
 use super::real::Real;
 use super::state::*;
 
-/// Channel count; names and display units are in `cpu::history::HISTORY_COLUMNS`.
+/// Channel count; names and display units are in `metrics::history::HISTORY_COLUMNS`.
 pub const HISTORY_CHANNELS: usize = 40;
 
 /// The channels at time t, SI (m, m/s, m/s², rad, rad/s, rad/s², N, N·m).

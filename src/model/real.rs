@@ -156,3 +156,22 @@ pub fn angle_add<T: Real>(a: SinCos<T>, b: SinCos<T>) -> SinCos<T> {
         c: a.c * b.c - a.s * b.s,
     }
 }
+
+/// The float type a path integrates in (the CPU path runs either; the GPU path is f32).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Precision {
+    F32,
+    #[default]
+    F64,
+}
+
+impl std::str::FromStr for Precision {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "f32" => Ok(Precision::F32),
+            "f64" => Ok(Precision::F64),
+            _ => Err(format!("unknown precision `{s}` (f32 or f64)")),
+        }
+    }
+}

@@ -120,7 +120,7 @@ impl Report {
         }
         let allowed = ((1.0 - FLAG_AGREEMENT) * self.n as f64).floor() as usize;
         let status = |s: u32| {
-            crate::io::results::status_text(&Outputs {
+            crate::metrics::status_text(&Outputs {
                 status: s,
                 ..bytemuck::Zeroable::zeroed()
             })

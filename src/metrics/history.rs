@@ -1,10 +1,8 @@
-//! Time histories of one scenario as recorded by the CPU path, and the display units of every
-//! channel (shared with the GPU path's recordings).
+//! Time histories of one scenario in display units, and the name and unit factor of every
+//! channel: what both paths' recordings become (the GPU's rows and the CPU's recorder).
 
-use crate::metrics::G0_MPS2;
-use crate::model::history::{history_channels, HISTORY_CHANNELS};
-use crate::model::state::{Aux, State};
-use crate::model::{Real, Recorder};
+use super::G0_MPS2;
+use crate::model::history::HISTORY_CHANNELS;
 
 const DEG: f64 = 180.0 / std::f64::consts::PI;
 
@@ -57,7 +55,7 @@ pub const HISTORY_COLUMNS: [(&str, f64); HISTORY_CHANNELS] = [
 pub struct History {
     pub rows: Vec<[f64; HISTORY_CHANNELS]>,
     /// The float type the rows were integrated in: what they are written with.
-    pub precision: crate::cpu::Precision,
+    pub precision: crate::model::real::Precision,
 }
 
 impl History {
@@ -70,7 +68,7 @@ impl History {
     pub fn from_si_rows(
         rows: impl IntoIterator<Item = [f64; HISTORY_CHANNELS]>,
         precrash_travel_m: f64,
-        precision: crate::cpu::Precision,
+        precision: crate::model::real::Precision,
     ) -> Self {
         let rows = rows
             .into_iter()
@@ -86,18 +84,5 @@ impl History {
             })
             .collect();
         Self { rows, precision }
-    }
-}
-
-/// Collects SI rows while a scenario runs.
-#[derive(Default)]
-pub struct SiRecorder {
-    pub rows: Vec<[f64; HISTORY_CHANNELS]>,
-}
-
-impl<T: Real> Recorder<T> for SiRecorder {
-    fn record(&mut self, t_s: T, y: &State<T>, a: &Aux<T>) {
-        self.rows
-            .push(history_channels(t_s, y, a).map(|v| v.to_f64()));
     }
 }

@@ -1,0 +1,79 @@
+//! The `paper` and `run` jobs: integrate cases of a model config with their histories and
+//! write summary.csv and histories/caseN.csv.
+
+use super::sweep::JobOutcome;
+use crate::backend::Runner;
+use crate::config::LoadedConfig;
+use crate::error::AppError;
+use crate::io::output_dir::OutputDir;
+use crate::io::paper_table::paper_table;
+use crate::io::results::{write_case_results, CaseResult};
+
+fn run_cases(
+    cfg: &LoadedConfig,
+    ids: &[u32],
+    runner: &mut Runner,
+) -> Result<Vec<CaseResult>, AppError> {
+    let params = ids
+        .iter()
+        .map(|&id| cfg.resolve(id))
+        .collect::<Result<Vec<_>, _>>()?;
+    let result = runner
+        .run(&params, params.len(), &mut |_| {})
+        .map_err(|e| AppError::Runtime(e.to_string()))?;
+    Ok(ids
+        .iter()
+        .zip(result.outputs)
+        .zip(result.histories)
+        .map(|((&id, outputs), history)| CaseResult {
+            case_id: id,
+            name: cfg.case(id).map(|c| c.name.clone()).unwrap_or_default(),
+            outputs,
+            history,
+        })
+        .collect())
+}
+
+fn write_and_report(
+    cfg: &LoadedConfig,
+    dir: OutputDir,
+    results: &[CaseResult],
+) -> Result<JobOutcome, AppError> {
+    write_case_results(&dir, &cfg.columns(), results)?;
+    let path = dir.commit()?;
+    let failed = results.iter().filter(|r| r.outputs.failed()).count();
+    eprintln!(
+        "wrote {} ({} case(s), {} failed)",
+        path.display(),
+        results.len(),
+        failed
+    );
+    Ok(JobOutcome {
+        path,
+        scenarios: results.len() as u64,
+        failed: failed as u64,
+    })
+}
+
+/// Every case of the config, the table beside the paper's figures on stdout.
+pub fn paper_job(
+    cfg: &LoadedConfig,
+    runner: &mut Runner,
+    dir: OutputDir,
+) -> Result<JobOutcome, AppError> {
+    let ids: Vec<u32> = cfg.config.cases.iter().map(|c| c.id).collect();
+    let results = run_cases(cfg, &ids, runner)?;
+    print!("{}", paper_table(&results));
+    write_and_report(cfg, dir, &results)
+}
+
+/// One case.
+pub fn run_job(
+    cfg: &LoadedConfig,
+    case: u32,
+    runner: &mut Runner,
+    dir: OutputDir,
+) -> Result<JobOutcome, AppError> {
+    let results = run_cases(cfg, &[case], runner)?;
+    write_and_report(cfg, dir, &results)
+}

@@ -1,0 +1,291 @@
+//! The `merge` job: check shard directories, then combine them into the files of a single run.
+
+use super::manifest::Manifest;
+use super::sweep::{report_rejected, write_final, JobOutcome};
+use crate::config::LoadedConfig;
+use crate::error::AppError;
+use crate::io::output_dir::OutputDir;
+use crate::io::sweep_files::*;
+use crate::sweep::run::Shard;
+use std::io::{BufRead, Write};
+use std::path::{Path, PathBuf};
+
+/// Read and check every shard before anything is written: each one's checksum and invariants,
+/// then the set (same sweep and version, every index once, no mix unless allowed).
+fn read_shards(
+    shard_dirs: &[PathBuf],
+    allow_mixed: bool,
+) -> Result<Vec<(PathBuf, Partial)>, AppError> {
+    if shard_dirs.is_empty() {
+        return Err(AppError::Refused(
+            "merge: name at least one shard directory".into(),
+        ));
+    }
+    let mut parts = Vec::new();
+    for d in shard_dirs {
+        let p = read_partial(d)?;
+        check_shard(d, &p)?;
+        parts.push((d.clone(), p));
+    }
+    let (first_dir, first) = &parts[0];
+    for (d, p) in &parts[1..] {
+        if p.version != first.version {
+            return Err(AppError::Refused(format!(
+                "{}: crate version {} differs from {} in {}",
+                d.display(),
+                p.version,
+                first.version,
+                first_dir.display()
+            )));
+        }
+        if p.identity != first.identity || p.shard_count != first.shard_count || p.n != first.n {
+            return Err(AppError::Refused(format!(
+                "{}: shard of a different sweep config than {}",
+                d.display(),
+                first_dir.display()
+            )));
+        }
+        if p.scenarios_csv != first.scenarios_csv {
+            return Err(AppError::Refused(format!(
+                "{}: scenarios.csv {} but {} in {}",
+                d.display(),
+                if p.scenarios_csv {
+                    "written"
+                } else {
+                    "not written"
+                },
+                if first.scenarios_csv {
+                    "written"
+                } else {
+                    "not written"
+                },
+                first_dir.display()
+            )));
+        }
+    }
+    let mut seen: Vec<Vec<&PathBuf>> = vec![Vec::new(); first.shard_count as usize];
+    for (d, p) in &parts {
+        seen[p.shard_index as usize].push(d);
+    }
+    let dup: Vec<String> = seen
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.len() > 1)
+        .map(|(i, v)| {
+            format!(
+                "{i} ({})",
+                v.iter()
+                    .map(|d| d.display().to_string())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        })
+        .collect();
+    if !dup.is_empty() {
+        return Err(AppError::Refused(format!(
+            "merge: duplicated shards: {}",
+            dup.join("; ")
+        )));
+    }
+    let missing: Vec<String> = seen
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.is_empty())
+        .map(|(i, _)| i.to_string())
+        .collect();
+    if !missing.is_empty() {
+        return Err(AppError::Refused(format!(
+            "merge: missing shards {} of {}",
+            missing.join(", "),
+            first.shard_count
+        )));
+    }
+    parts.sort_by_key(|(_, p)| p.shard_index);
+    let kinds: Vec<String> = parts
+        .iter()
+        .map(|(_, p)| format!("{} {}", p.run.backend, p.run.precision))
+        .collect();
+    if kinds.iter().any(|k| *k != kinds[0]) {
+        let list: Vec<String> = parts
+            .iter()
+            .zip(&kinds)
+            .map(|((d, _), k)| format!("{} ({k})", d.display()))
+            .collect();
+        if !allow_mixed {
+            return Err(AppError::Refused(format!(
+                "merge: the shards ran on different backends or precisions: {}; pass \
+                 --allow-mixed to merge them anyway (the manifest records the mix)",
+                list.join(", ")
+            )));
+        }
+        eprintln!(
+            "warning: merging shards of different backends or precisions: {}",
+            list.join(", ")
+        );
+    }
+    Ok(parts)
+}
+
+/// One shard's invariants: its index, its range, its n, its counts.
+fn check_shard(d: &Path, p: &Partial) -> Result<(), AppError> {
+    let bad = |what: String| {
+        AppError::Refused(format!(
+            "{}: inconsistent partial.json: {what}",
+            d.join("partial.json").display()
+        ))
+    };
+    if p.shard_count == 0 || p.shard_index >= p.shard_count {
+        return Err(bad(format!(
+            "shard index {} is not below its count {}",
+            p.shard_index, p.shard_count
+        )));
+    }
+    if p.n != p.sweep.sweep.n {
+        return Err(bad(format!(
+            "n = {} but its sweep config says n = {}",
+            p.n, p.sweep.sweep.n
+        )));
+    }
+    let range = Shard {
+        index: p.shard_index,
+        count: p.shard_count,
+    }
+    .range(p.n);
+    if (p.first, p.end) != (range.start, range.end) {
+        return Err(bad(format!(
+            "it holds scenarios {}..{}, but shard {}/{} of n = {} is {}..{}",
+            p.first, p.end, p.shard_index, p.shard_count, p.n, range.start, range.end
+        )));
+    }
+    let base = LoadedConfig {
+        source: "merged".into(),
+        config: p.base.clone(),
+    };
+    let cases: Vec<u32> = p.base.cases.iter().map(|c| c.id).collect();
+    p.aggregate
+        .check(&base.columns(), &cases, p.end - p.first)
+        .map_err(bad)
+}
+
+/// Copy every shard's scenarios.csv, in scenario order, into one file; each must have the same
+/// header and exactly its shard's rows.
+fn concat_scenarios(dir: &OutputDir, parts: &[(PathBuf, Partial)]) -> Result<(), AppError> {
+    let out = std::fs::File::create(dir.staging_path("scenarios.csv"))?;
+    let mut out = std::io::BufWriter::new(out);
+    let mut header: Option<String> = None;
+    for (d, p) in parts {
+        let path = d.join("scenarios.csv");
+        let f = std::fs::File::open(&path)
+            .map_err(|e| AppError::Refused(format!("{}: cannot read: {e}", path.display())))?;
+        let mut lines = std::io::BufReader::new(f).lines();
+        let h = lines
+            .next()
+            .transpose()?
+            .ok_or_else(|| AppError::Refused(format!("{}: empty file", path.display())))?;
+        match &header {
+            None => {
+                writeln!(out, "{h}")?;
+                header = Some(h);
+            }
+            Some(first) if *first != h => {
+                return Err(AppError::Refused(format!(
+                    "{}: header differs from the first shard's",
+                    path.display()
+                )))
+            }
+            Some(_) => {}
+        }
+        let mut expect = p.first;
+        for line in lines {
+            let line = line?;
+            let index: Option<u64> = line.split(',').next().and_then(|c| c.parse().ok());
+            if index != Some(expect) || expect >= p.end {
+                return Err(AppError::Refused(format!(
+                    "{}: row {} should be scenario {expect} of the shard's {}..{}",
+                    path.display(),
+                    expect - p.first + 1,
+                    p.first,
+                    p.end
+                )));
+            }
+            writeln!(out, "{line}")?;
+            expect += 1;
+        }
+        if expect != p.end {
+            return Err(AppError::Refused(format!(
+                "{}: {} rows, the shard holds {} scenarios",
+                path.display(),
+                expect - p.first,
+                p.end - p.first
+            )));
+        }
+    }
+    out.into_inner().map_err(|e| e.into_error())?.sync_all()?;
+    Ok(())
+}
+
+/// Check every shard (`read_shards`): the caller does it before it takes the output's lock.
+pub fn check_merge(
+    shard_dirs: &[PathBuf],
+    allow_mixed: bool,
+) -> Result<Vec<(PathBuf, Partial)>, AppError> {
+    read_shards(shard_dirs, allow_mixed)
+}
+
+/// Combine checked shards into the files of a single run.
+pub fn merge_job(parts: Vec<(PathBuf, Partial)>, dir: OutputDir) -> Result<JobOutcome, AppError> {
+    let first = &parts[0].1;
+    let mut agg = first.aggregate.clone();
+    for (_, p) in &parts[1..] {
+        agg.merge(&p.aggregate);
+    }
+    let base = LoadedConfig {
+        source: "merged".into(),
+        config: first.base.clone(),
+    };
+    write_final(&dir, &agg, &base, first.sweep.sweep.histogram_bins)?;
+    if first.scenarios_csv {
+        concat_scenarios(&dir, &parts)?;
+    }
+    let runs: Vec<RunInfo> = parts.iter().map(|(_, p)| p.run.clone()).collect();
+    let merged_from: Vec<(PathBuf, u64)> = parts
+        .iter()
+        .map(|(d, p)| (d.clone(), p.shard_index))
+        .collect();
+    let manifest = Manifest {
+        identity: first.identity.clone(),
+        version: first.version.clone(),
+        sweep: &first.sweep,
+        base: &first.base,
+        shard: None,
+        agg: &agg,
+        runs: &runs,
+        merged_from: &merged_from,
+        complete: true,
+    };
+    dir.write("manifest.json", &to_json(&manifest.json())?)?;
+    let all = agg
+        .groups
+        .get(crate::stats::ALL)
+        .cloned()
+        .unwrap_or_default();
+    let path = dir.commit()?;
+    eprintln!(
+        "merge: {} shards, {} scenarios ({} failed) -> {}",
+        parts.len(),
+        all.scenarios,
+        all.failed,
+        path.display()
+    );
+    let rejected: u64 = runs.iter().map(|r| r.rejected).sum();
+    let examples: Vec<String> = runs
+        .iter()
+        .flat_map(|r| r.rejected_examples.clone())
+        .collect();
+    report_rejected(rejected, &examples);
+    Ok(JobOutcome {
+        path,
+        scenarios: all.scenarios,
+        failed: all.failed,
+    })
+}
