@@ -1,5 +1,7 @@
-//! Reading a model config: TOML parsing with errors that name the file, key and line, and
-//! `--set` overrides checked against the type of the value they replace.
+//! Reading a model config: TOML parsing with errors that name the file, key and line, a
+//! `base` config the file changes (so a config names only what differs, and a new parameter
+//! does not break it), and `--set` overrides checked against the type of the value they
+//! replace.
 
 use super::checks::validate;
 use super::schema::Config;
@@ -15,9 +17,22 @@ pub fn load_config(path: &Path, sets: &[String]) -> Result<LoadedConfig, InputEr
     parse_config(&source, &text, sets)
 }
 
-/// `load_config` on text already in memory (`source` names it in errors).
+/// How many `base` configs may stand under one another.
+pub const MAX_BASE_DEPTH: usize = 8;
+
+/// `load_config` on text already in memory (`source` names it in errors, and a `base` is read
+/// relative to its directory).
 pub fn parse_config(source: &str, text: &str, sets: &[String]) -> Result<LoadedConfig, InputError> {
-    let config: Config = if sets.is_empty() {
+    let has_base = toml::from_str::<toml::Table>(text)
+        .map(|t| t.contains_key("base"))
+        .unwrap_or(false);
+    let config: Config = if has_base {
+        let mut table = layered_table(source, text, &mut Vec::new())?;
+        for set in sets {
+            apply_set(&mut table, set)?;
+        }
+        from_merged(&format!("{source} (over its base)"), &table)?
+    } else if sets.is_empty() {
         toml::from_str(text).map_err(|e| toml_error(source, text, &e))?
     } else {
         let mut table: toml::Table =
@@ -43,6 +58,145 @@ pub fn parse_config(source: &str, text: &str, sets: &[String]) -> Result<LoadedC
         source: source.to_string(),
         config,
     })
+}
+
+/// A merged table into a `Config`; errors name the key (line numbers of a re-serialised text
+/// would mean nothing to the user).
+fn from_merged(source: &str, table: &toml::Table) -> Result<Config, InputError> {
+    let merged = toml::to_string(table).map_err(|e| InputError::new(source, "", e.to_string()))?;
+    toml::from_str(&merged).map_err(|e| {
+        let at = toml_error(source, &merged, &e);
+        let msg = e.message().trim().to_string();
+        InputError::new(source, at.key, crate::error::excerpt(&msg, 300))
+    })
+}
+
+/// The config's table over its `base` (itself read the same way, relative to this file's
+/// directory): tables merge key by key, any other value (numbers, lists, the `[[cases]]`,
+/// `[[risks]]` and `[[limits]]` arrays) replaces the base's whole. A key the base does not have
+/// is refused, naming this file, the key and its line.
+fn layered_table(
+    source: &str,
+    text: &str,
+    chain: &mut Vec<std::path::PathBuf>,
+) -> Result<toml::Table, InputError> {
+    let mut table: toml::Table = toml::from_str(text).map_err(|e| toml_error(source, text, &e))?;
+    let Some(base) = table.remove("base") else {
+        return Ok(table);
+    };
+    let line = line_of(text, "base")
+        .map(|l| format!(" (line {l})"))
+        .unwrap_or_default();
+    let bad = |msg: String| InputError::new(source, "base", format!("{msg}{line}"));
+    let name = base
+        .as_str()
+        .ok_or_else(|| bad("must be the base config's file name (a string)".into()))?;
+    let path = Path::new(source)
+        .parent()
+        .unwrap_or(Path::new("."))
+        .join(name);
+    let id = std::fs::canonicalize(&path).unwrap_or_else(|_| path.clone());
+    if chain.contains(&id) {
+        return Err(bad(format!(
+            "{} is already a base of this config: the bases form a loop",
+            path.display()
+        )));
+    }
+    if chain.len() >= MAX_BASE_DEPTH {
+        return Err(bad(format!("more than {MAX_BASE_DEPTH} base configs deep")));
+    }
+    chain.push(id);
+    let base_text = std::fs::read_to_string(&path).map_err(|e| {
+        bad(format!(
+            "cannot read the base config {}: {e}",
+            path.display()
+        ))
+    })?;
+    let mut merged = layered_table(&path.display().to_string(), &base_text, chain)?;
+    known_keys(source, text, &table, &merged, "")?;
+    merge_into(&mut merged, table);
+    Ok(merged)
+}
+
+/// Every key of `child` exists in `base` (tables compared key by key).
+fn known_keys(
+    source: &str,
+    text: &str,
+    child: &toml::Table,
+    base: &toml::Table,
+    prefix: &str,
+) -> Result<(), InputError> {
+    for (k, v) in child {
+        let key = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
+        match (v, base.get(k)) {
+            (_, None) => {
+                let line = line_of(text, &key)
+                    .map(|l| format!(" (line {l})"))
+                    .unwrap_or_default();
+                return Err(InputError::new(
+                    source,
+                    &key,
+                    format!("unknown field `{k}`: the base config has no such key{line}"),
+                ));
+            }
+            (toml::Value::Table(c), Some(toml::Value::Table(b))) => {
+                known_keys(source, text, c, b, &key)?
+            }
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
+fn merge_into(base: &mut toml::Table, child: toml::Table) {
+    for (k, v) in child {
+        match (base.get_mut(&k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(c)) => merge_into(b, c),
+            (_, v) => {
+                base.insert(k, v);
+            }
+        }
+    }
+}
+
+/// The line of a dotted key in a TOML text: `key = ...` under its table's header, or the
+/// header of a table that is the key.
+fn line_of(text: &str, dotted: &str) -> Option<usize> {
+    let (table, last) = match dotted.rsplit_once('.') {
+        Some((t, l)) => (t, l),
+        None => ("", dotted),
+    };
+    let mut current = String::new();
+    for (n, raw) in text.lines().enumerate() {
+        let line = raw.trim();
+        if line.starts_with('[') {
+            current = line
+                .trim_start_matches('[')
+                .split(']')
+                .next()
+                .unwrap_or("")
+                .trim()
+                .to_string();
+            if current == dotted {
+                return Some(n + 1);
+            }
+            continue;
+        }
+        let key = line
+            .split('=')
+            .next()
+            .unwrap_or("")
+            .trim()
+            .trim_matches('"');
+        if current == table && key == last && line.contains('=') {
+            return Some(n + 1);
+        }
+    }
+    None
 }
 
 pub fn toml_error(source: &str, text: &str, e: &toml::de::Error) -> InputError {

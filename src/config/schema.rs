@@ -1,7 +1,7 @@
 //! The model config's schema: the serde structs of a TOML model config. Every field is
-//! required (a missing value is an error, never a silent default): configs/paper.toml carries
-//! each default with its unit and provenance tag, and each numeric key's valid range is
-//! declared in `ranges`.
+//! required once the config is merged over its `base` (a missing value is an error, never a
+//! silent default in code): configs/paper.toml carries each default with its unit and
+//! provenance tag, and each numeric key's valid range is declared in `ranges`.
 
 use crate::model::risk::*;
 use serde::{Deserialize, Serialize};

@@ -111,9 +111,16 @@ pub fn load_sweep(path: &Path) -> Result<LoadedSweep, InputError> {
         e.message = format!("{} (base of {source})", e.message);
         e
     })?;
-    let base_text = std::fs::read_to_string(&base_path).unwrap_or_default();
-    let base_table: toml::Table =
+    let mut base_text = std::fs::read_to_string(&base_path).unwrap_or_default();
+    let mut base_table: toml::Table =
         toml::from_str(&base_text).map_err(|e| InputError::new(&base.source, "", e.to_string()))?;
+    if base_table.contains_key("base") {
+        // The model config names a base of its own: inputs are set on the merged config, and
+        // the identity covers every value, not only this file's.
+        base_table = toml::Table::try_from(&base.config)
+            .map_err(|e| InputError::new(&base.source, "", e.to_string()))?;
+        base_text.push_str(&format!("\n---\n{base_table}"));
+    }
     for (name, dist) in &file.inputs {
         let key = format!("inputs.{name}");
         dist.validate()
