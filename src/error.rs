@@ -39,13 +39,28 @@ impl fmt::Display for InputError {
 
 impl std::error::Error for InputError {}
 
-/// Everything the CLI can fail with, and the exit code each maps to.
-#[derive(Debug)]
+/// Everything the CLI can fail with, and the exit code each maps to: bad input and refusals
+/// exit 2 (nothing was written), failures while running exit 1.
+#[derive(Debug, thiserror::Error)]
 pub enum AppError {
-    Input(InputError),
-    /// Output directory exists, or other refusals to act: exit 2.
+    #[error(transparent)]
+    Input(#[from] InputError),
+    /// An output directory that exists or is held by another run, a damaged shard, an option
+    /// the backend cannot honour: exit 2.
+    #[error("{0}")]
     Refused(String),
-    /// I/O or runtime failure: exit 1.
+    /// Reading or writing a file failed.
+    #[error("{what}: {source}")]
+    Io {
+        what: String,
+        #[source]
+        source: std::io::Error,
+    },
+    /// The backend failed (the GPU's `GpuError`, kept whole as the source).
+    #[error(transparent)]
+    Backend(Box<dyn std::error::Error + Send + Sync>),
+    /// Any other failure while running.
+    #[error("{0}")]
     Runtime(String),
 }
 
@@ -53,31 +68,25 @@ impl AppError {
     pub fn exit_code(&self) -> i32 {
         match self {
             AppError::Input(_) | AppError::Refused(_) => 2,
-            AppError::Runtime(_) => 1,
+            AppError::Io { .. } | AppError::Backend(_) | AppError::Runtime(_) => 1,
         }
     }
-}
 
-impl fmt::Display for AppError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            AppError::Input(e) => write!(f, "{e}"),
-            AppError::Refused(m) | AppError::Runtime(m) => write!(f, "{m}"),
+    /// An I/O failure on `path` while doing `doing` ("cannot write", "cannot rename into place").
+    pub fn io(path: &std::path::Path, doing: &str, source: std::io::Error) -> Self {
+        AppError::Io {
+            what: format!("{}: {doing}", path.display()),
+            source,
         }
-    }
-}
-
-impl std::error::Error for AppError {}
-
-impl From<InputError> for AppError {
-    fn from(e: InputError) -> Self {
-        AppError::Input(e)
     }
 }
 
 impl From<std::io::Error> for AppError {
-    fn from(e: std::io::Error) -> Self {
-        AppError::Runtime(e.to_string())
+    fn from(source: std::io::Error) -> Self {
+        AppError::Io {
+            what: "I/O".into(),
+            source,
+        }
     }
 }
 

@@ -634,3 +634,24 @@ fn risk_csv_takes_each_risk_by_its_slot_not_its_name() {
     let mean_risk: f64 = row.split(',').nth(10).unwrap().parse().unwrap();
     assert_eq!(mean_risk, 0.25, "{row}");
 }
+
+#[test]
+fn a_backend_failure_exits_1_with_its_reason_and_leaves_nothing() {
+    let dir = scratch("backend-error");
+    let out = dir.join("out");
+    // No Metal on this platform: the GPU path cannot open.
+    let o = bin()
+        .args(["paper", "--backend", "gpu", "--out", out.to_str().unwrap()])
+        .env("WGPU_BACKEND", "metal")
+        .output()
+        .unwrap();
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("no GPU adapter"), "{err}");
+    assert!(!out.exists());
+    let left: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
+    assert!(
+        left.is_empty(),
+        "no staging directory or lock left: {left:?}"
+    );
+}

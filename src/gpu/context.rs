@@ -5,34 +5,31 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 
 /// Everything that can go wrong on the GPU path; each maps to a clear message, never a panic.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum GpuError {
+    #[error("no GPU adapter: {0}")]
     NoAdapter(String),
+    #[error("GPU device request failed: {0}")]
     Device(String),
+    #[error("GPU shader failed to compile or validate: {0}")]
     Shader(String),
+    #[error("GPU allocation refused: {0}")]
     Allocation(String),
+    #[error("GPU device lost: {0}")]
     Lost(String),
+    #[error("GPU did not answer in time: {0}")]
     Timeout(String),
+    #[error("GPU validation error: {0}")]
     Validation(String),
+    #[error("GPU batch did not finish: {0}")]
     Unfinished(String),
 }
 
-impl std::fmt::Display for GpuError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            GpuError::NoAdapter(m) => write!(f, "no GPU adapter: {m}"),
-            GpuError::Device(m) => write!(f, "GPU device request failed: {m}"),
-            GpuError::Shader(m) => write!(f, "GPU shader failed to compile or validate: {m}"),
-            GpuError::Allocation(m) => write!(f, "GPU allocation refused: {m}"),
-            GpuError::Lost(m) => write!(f, "GPU device lost: {m}"),
-            GpuError::Timeout(m) => write!(f, "GPU did not answer in time: {m}"),
-            GpuError::Validation(m) => write!(f, "GPU validation error: {m}"),
-            GpuError::Unfinished(m) => write!(f, "GPU batch did not finish: {m}"),
-        }
+impl From<GpuError> for crate::error::AppError {
+    fn from(e: GpuError) -> Self {
+        crate::error::AppError::Backend(Box::new(e))
     }
 }
-
-impl std::error::Error for GpuError {}
 
 /// One adapter as `crashsweep devices` lists it.
 #[derive(Debug, Clone)]

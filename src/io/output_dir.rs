@@ -86,9 +86,7 @@ impl OutputLock {
                 .create(true)
                 .truncate(false)
                 .open(&path)
-                .map_err(|e| {
-                    AppError::Runtime(format!("{}: cannot create the lock: {e}", path.display()))
-                })?;
+                .map_err(|e| AppError::io(&path, "cannot create the lock", e))?;
             match file.try_lock() {
                 Ok(()) => {}
                 Err(fs::TryLockError::WouldBlock) => {
@@ -106,10 +104,7 @@ impl OutputLock {
                     )));
                 }
                 Err(fs::TryLockError::Error(e)) => {
-                    return Err(AppError::Runtime(format!(
-                        "{}: cannot lock: {e}",
-                        path.display()
-                    )))
+                    return Err(AppError::io(&path, "cannot lock", e))
                 }
             }
             if !same_file(&file, &path) {
@@ -150,15 +145,13 @@ impl OutputDir {
             .parent()
             .filter(|p| !p.as_os_str().is_empty())
             .unwrap_or(Path::new("."));
-        fs::create_dir_all(parent)
-            .map_err(|e| AppError::Runtime(format!("{}: cannot create: {e}", parent.display())))?;
+        fs::create_dir_all(parent).map_err(|e| AppError::io(parent, "cannot create", e))?;
         let lock = OutputLock::take(target, parent.join(format!(".{name}.lock")))?;
         // Checked again under the lock: a run that held it may have just committed.
         check_target(target, force)?;
         remove_leftovers(parent, &name);
         let staging = parent.join(format!(".{name}.partial-{}", std::process::id()));
-        fs::create_dir_all(&staging)
-            .map_err(|e| AppError::Runtime(format!("{}: cannot create: {e}", staging.display())))?;
+        fs::create_dir_all(&staging).map_err(|e| AppError::io(&staging, "cannot create", e))?;
         super::signals::register(staging.clone());
         Ok(Self {
             target: target.to_path_buf(),
@@ -195,17 +188,12 @@ impl OutputDir {
         ));
         let replacing = self.target.exists();
         if replacing {
-            fs::rename(&self.target, &old).map_err(|e| {
-                AppError::Runtime(format!("{}: cannot move aside: {e}", self.target.display()))
-            })?;
+            fs::rename(&self.target, &old)
+                .map_err(|e| AppError::io(&self.target, "cannot move aside", e))?;
             super::signals::register(old.clone());
         }
-        fs::rename(&self.staging, &self.target).map_err(|e| {
-            AppError::Runtime(format!(
-                "{}: cannot move into place: {e}",
-                self.target.display()
-            ))
-        })?;
+        fs::rename(&self.staging, &self.target)
+            .map_err(|e| AppError::io(&self.target, "cannot move into place", e))?;
         self.committed = true;
         super::signals::unregister(&self.staging);
         if replacing {
@@ -307,8 +295,6 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), AppError> {
         f.write_all(contents)?;
         f.sync_all()
     };
-    write().map_err(|e| AppError::Runtime(format!("{}: cannot write: {e}", tmp.display())))?;
-    fs::rename(&tmp, path).map_err(|e| {
-        AppError::Runtime(format!("{}: cannot rename into place: {e}", path.display()))
-    })
+    write().map_err(|e| AppError::io(&tmp, "cannot write", e))?;
+    fs::rename(&tmp, path).map_err(|e| AppError::io(path, "cannot rename into place", e))
 }

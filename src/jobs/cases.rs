@@ -18,9 +18,7 @@ fn run_cases(
         .iter()
         .map(|&id| cfg.resolve(id))
         .collect::<Result<Vec<_>, _>>()?;
-    let result = runner
-        .run(&params, params.len(), &mut |_| {})
-        .map_err(|e| AppError::Runtime(e.to_string()))?;
+    let result = runner.run(&params, params.len(), &mut |_| {})?;
     Ok(ids
         .iter()
         .zip(result.outputs)

@@ -14,7 +14,7 @@ use crate::error::AppError;
 
 /// Open the backend the spec asks for, printing the fallback notice and what it runs on.
 pub fn open_runner(spec: &BackendSpec, precision_given: bool) -> Result<Runner, AppError> {
-    let (runner, notice) = Runner::open(spec).map_err(|e| AppError::Runtime(e.to_string()))?;
+    let (runner, notice) = Runner::open(spec)?;
     if let Some(n) = notice {
         eprintln!("{n}");
     }

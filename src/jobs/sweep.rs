@@ -145,13 +145,12 @@ pub fn sweep_job(
         &mut |d, o| {
             agg.add(&cols, o, d.case);
             if let Some(c) = csv.as_mut() {
-                c.row(d, o).map_err(|e| format!("scenarios.csv: {e}"))?;
+                c.row(d, o)?;
             }
             Ok(())
         },
         &mut |done| bar.update(done),
-    )
-    .map_err(AppError::Runtime)?;
+    )?;
     bar.finish();
     if let Some(c) = csv.take() {
         c.finish()?

@@ -31,15 +31,11 @@ pub fn verify_job(
         .map(|s| s.resolve(cfg))
         .collect::<Result<Vec<_>, _>>()?;
     let t = std::time::Instant::now();
-    let g = gpu
-        .run(&params, 0, &mut |_| {})
-        .map_err(|e| AppError::Runtime(e.to_string()))?;
+    let g = gpu.run(&params, 0, &mut |_| {})?;
     let gpu_s = t.elapsed().as_secs_f64();
     let mut cpu = Runner::Cpu(reference);
     let t = std::time::Instant::now();
-    let c = cpu
-        .run(&params, 0, &mut |_| {})
-        .map_err(|e| AppError::Runtime(e.to_string()))?;
+    let c = cpu.run(&params, 0, &mut |_| {})?;
     let cpu_s = t.elapsed().as_secs_f64();
     let report = compare(&cfg.columns(), &c.outputs, &g.outputs);
     print!("{}", report.table());

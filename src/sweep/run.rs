@@ -118,6 +118,28 @@ pub fn resolve(sweep: &LoadedSweep, d: &Draw) -> Result<Params, InputError> {
     LoadedConfig { source, config }.resolve(d.case)
 }
 
+/// What stops a running sweep.
+#[derive(Debug, thiserror::Error)]
+pub enum SweepError {
+    #[error(transparent)]
+    Backend(#[from] crate::gpu::GpuError),
+    /// The consumer of the outputs (scenarios.csv) failed to write.
+    #[error("scenarios.csv: {0}")]
+    Consume(#[source] std::io::Error),
+}
+
+impl From<SweepError> for crate::error::AppError {
+    fn from(e: SweepError) -> Self {
+        match e {
+            SweepError::Backend(g) => g.into(),
+            SweepError::Consume(source) => crate::error::AppError::Io {
+                what: "scenarios.csv".into(),
+                source,
+            },
+        }
+    }
+}
+
 /// How many rejected scenarios' reasons a run keeps for its report.
 pub const REJECTED_EXAMPLES: usize = 5;
 
@@ -187,9 +209,9 @@ pub fn run_sweep(
     sweep: &LoadedSweep,
     runner: &mut Runner,
     shard: Shard,
-    consume: &mut dyn FnMut(&Draw, &Outputs) -> Result<(), String>,
+    consume: &mut dyn FnMut(&Draw, &Outputs) -> std::io::Result<()>,
     progress: &mut dyn FnMut(f64),
-) -> Result<RunReport, String> {
+) -> Result<RunReport, SweepError> {
     let range = shard.range(sweep.file.sweep.n);
     let mut report = RunReport::default();
     let mut start = range.start;
@@ -203,9 +225,7 @@ pub fn run_sweep(
             draws.par_iter().map(|d| resolve(sweep, d)).collect();
         let params: Vec<Params> = resolved.iter().filter_map(|r| r.clone().ok()).collect();
         let done_before = (start - range.start) as f64;
-        let result = runner
-            .run(&params, 0, &mut |k| progress(done_before + k))
-            .map_err(|e| e.to_string())?;
+        let result = runner.run(&params, 0, &mut |k| progress(done_before + k))?;
         let mut integrated = result.outputs.iter();
         for (d, r) in draws.iter().zip(&resolved) {
             let o = match r {
@@ -220,7 +240,7 @@ pub fn run_sweep(
                     Outputs::rejected()
                 }
             };
-            consume(d, &o)?;
+            consume(d, &o).map_err(SweepError::Consume)?;
         }
         progress((end - range.start) as f64);
         start = end;
