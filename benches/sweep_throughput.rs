@@ -7,9 +7,9 @@
 mod common;
 use common::env_list;
 use crashsweep::backend::{BackendChoice, BackendSpec, Runner};
-use crashsweep::stats::SweepAgg;
+use crashsweep::stats::aggregate::aggregate_sweep;
 use crashsweep::sweep::config::load_sweep;
-use crashsweep::sweep::run::{run_sweep, Shard};
+use crashsweep::sweep::run::Shard;
 use criterion::{
     criterion_group, criterion_main, BenchmarkId, Criterion, SamplingMode, Throughput,
 };
@@ -64,24 +64,13 @@ fn bench(c: &mut Criterion) {
         for &n in &sizes {
             let mut sweep = load_sweep(&path).unwrap();
             sweep.file.sweep.n = n;
-            let cols = sweep.base.columns();
             g.throughput(Throughput::Elements(n));
             g.bench_function(BenchmarkId::new(runner.describe(), n), |bch| {
                 bch.iter_custom(|iters| {
                     let t = Instant::now();
                     for _ in 0..iters {
-                        let mut agg = SweepAgg::new(&cols);
-                        run_sweep(
-                            &sweep,
-                            &mut runner,
-                            Shard::WHOLE,
-                            &mut |d, o| {
-                                agg.add(&cols, o, d.case);
-                                Ok(())
-                            },
-                            &mut |_| {},
-                        )
-                        .expect("sweep");
+                        let agg =
+                            aggregate_sweep(&sweep, &mut runner, Shard::WHOLE).expect("sweep");
                         std::hint::black_box(agg);
                     }
                     t.elapsed()

@@ -19,18 +19,6 @@ pub enum BackendChoice {
     Gpu,
 }
 
-impl std::str::FromStr for BackendChoice {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "auto" => Ok(Self::Auto),
-            "cpu" => Ok(Self::Cpu),
-            "gpu" => Ok(Self::Gpu),
-            _ => Err(format!("unknown backend `{s}` (auto, cpu or gpu)")),
-        }
-    }
-}
-
 /// What the user asked for.
 #[derive(Debug, Clone)]
 pub struct BackendSpec {
@@ -96,7 +84,7 @@ impl Runner {
         match self {
             Runner::Cpu(p) => format!(
                 "cpu {} (rayon, {} threads)",
-                precision_name(*p),
+                p.name(),
                 rayon::current_num_threads()
             ),
             Runner::Gpu(e, _) => format!(
@@ -201,11 +189,4 @@ impl Runner {
 
 fn widen(r: [f32; HISTORY_CHANNELS]) -> [f64; HISTORY_CHANNELS] {
     r.map(|v| v as f64)
-}
-
-pub fn precision_name(p: Precision) -> &'static str {
-    match p {
-        Precision::F32 => "f32",
-        Precision::F64 => "f64",
-    }
 }

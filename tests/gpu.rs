@@ -251,9 +251,9 @@ fn a_broken_shader_is_a_clear_error_not_a_panic() {
 /// path's within the consistency tolerance.
 #[test]
 fn sweep_statistics_on_gpu_match_the_cpu_and_ignore_batch_size() {
-    use crashsweep::stats::SweepAgg;
+    use crashsweep::stats::aggregate::aggregate_sweep;
     use crashsweep::sweep::config::load_sweep;
-    use crashsweep::sweep::run::{run_sweep, Shard};
+    use crashsweep::sweep::run::Shard;
     with_engine("sweep on gpu", |slot| {
         let dir = std::env::temp_dir().join(format!("crashsweep-gpu-sweep-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
@@ -261,21 +261,7 @@ fn sweep_statistics_on_gpu_match_the_cpu_and_ignore_batch_size() {
         let path = short_sweep(&dir, 120, "sobol", "");
         let sweep = load_sweep(&path).unwrap();
         let cols = sweep.base.columns();
-        let run = |runner: &mut Runner| {
-            let mut agg = SweepAgg::new(&cols);
-            run_sweep(
-                &sweep,
-                runner,
-                Shard::WHOLE,
-                &mut |d, o| {
-                    agg.add(&cols, o, d.case);
-                    Ok(())
-                },
-                &mut |_| {},
-            )
-            .unwrap();
-            agg
-        };
+        let run = |runner: &mut Runner| aggregate_sweep(&sweep, runner, Shard::WHOLE).unwrap();
         let a = as_runner(slot, RunOptions::default(), run);
         let small = RunOptions {
             batch_size: Some(17),

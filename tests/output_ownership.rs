@@ -158,4 +158,16 @@ fn force_replaces_only_a_crashsweep_output_directory() {
         names_in(&dir),
         ["base.toml", "home", "out", "results", "sweep.toml"]
     );
+    // Results are written with the permissions any new file gets here (the umask's), not the
+    // owner-only ones of a temporary file.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let mode = |p: &Path| std::fs::metadata(p).unwrap().permissions().mode() & 0o777;
+        let probe = dir.join("probe");
+        std::fs::write(&probe, "").unwrap();
+        for f in ["summary.csv", "manifest.json", "scenarios.csv"] {
+            assert_eq!(mode(&out.join(f)), mode(&probe), "{f}");
+        }
+    }
 }

@@ -3,12 +3,13 @@
 
 use crashsweep::backend::Runner;
 use crashsweep::cpu::Precision;
+use crashsweep::stats::aggregate::aggregate_sweep;
 use crashsweep::stats::interval::clopper_pearson;
 use crashsweep::stats::SweepAgg;
 use crashsweep::sweep::config::load_sweep;
 use crashsweep::sweep::dist::Dist;
 use crashsweep::sweep::plan::Plan;
-use crashsweep::sweep::run::{draw, run_sweep, Shard};
+use crashsweep::sweep::run::{draw, Shard};
 use statrs::distribution::{Continuous, ContinuousCDF, LogNormal, Normal, Triangular};
 use std::path::{Path, PathBuf};
 
@@ -25,26 +26,11 @@ fn scratch(name: &str) -> PathBuf {
 
 fn aggregate(path: &Path, shard: Shard, threads: usize) -> SweepAgg {
     let sweep = load_sweep(path).unwrap();
-    let cols = sweep.base.columns();
-    let mut agg = SweepAgg::new(&cols);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .unwrap();
-    pool.install(|| {
-        run_sweep(
-            &sweep,
-            &mut Runner::Cpu(Precision::F32),
-            shard,
-            &mut |d, o| {
-                agg.add(&cols, o, d.case);
-                Ok(())
-            },
-            &mut |_| {},
-        )
-        .unwrap()
-    });
-    agg
+    pool.install(|| aggregate_sweep(&sweep, &mut Runner::Cpu(Precision::F32), shard).unwrap())
 }
 
 #[test]

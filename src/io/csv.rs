@@ -1,5 +1,5 @@
-//! CSV writing: RFC 4180 quoting, numbers that every reader types correctly and that read back
-//! exactly, empty cells for missing or non-finite values.
+//! CSV writing: RFC 4180 quoting (the `csv` crate), numbers that every reader types correctly
+//! and that read back exactly, empty cells for missing or non-finite values.
 //!
 //! - A float is always written as a float (`1.0`, `1.0e20`, never `1`), so DuckDB's and pandas'
 //!   type detection give DOUBLE, not BIGINT.
@@ -10,7 +10,6 @@
 //!   column turns it into text in DuckDB's detection.
 
 use crate::metrics::Value;
-use std::fmt::Write;
 
 /// Rust's shortest round-trip form (`{:?}`: `0.1`, `1.0`, `1e20`), with `.0` before a bare
 /// exponent so that no reader can take it for an integer.
@@ -50,37 +49,29 @@ pub fn fmt_value(v: Value) -> String {
     }
 }
 
-/// Quote a text cell if it needs it.
-pub fn fmt_text(s: &str) -> String {
-    if s.contains([',', '"', '\n', '\r']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
-    }
-}
-
-/// Builds a CSV document in memory (files are written whole, atomically, by `output_dir`).
-#[derive(Default)]
+/// A CSV document built in memory (files are written whole, atomically, by `output_dir`):
+/// the `csv` crate quotes what needs it (RFC 4180).
 pub struct CsvDoc {
-    pub text: String,
+    out: csv::Writer<Vec<u8>>,
 }
 
 impl CsvDoc {
     pub fn new(header: &[&str]) -> Self {
-        let mut d = Self::default();
-        d.row(header.iter().map(|h| fmt_text(h)));
+        let mut d = Self {
+            out: csv::WriterBuilder::new().from_writer(Vec::new()),
+        };
+        d.row(header.iter().map(|h| h.to_string()));
         d
     }
+
     pub fn row<I: IntoIterator<Item = String>>(&mut self, cells: I) {
-        let mut first = true;
-        for c in cells {
-            if !first {
-                self.text.push(',');
-            }
-            first = false;
-            let _ = write!(self.text, "{c}");
-        }
-        self.text.push('\n');
+        // Writing into a Vec cannot fail.
+        self.out.write_record(cells).expect("CSV into memory");
+    }
+
+    pub fn finish(self) -> String {
+        let bytes = self.out.into_inner().expect("CSV into memory");
+        String::from_utf8(bytes).expect("CSV of UTF-8 cells")
     }
 }
 

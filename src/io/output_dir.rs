@@ -283,18 +283,29 @@ fn remove_leftovers(parent: &Path, name: &str) {
     }
 }
 
-/// Write to `.NAME.tmp-PID`, flush it to disk, then rename over `path`.
+/// Write to a temporary file beside `path` (tempfile: a unique name, removed if anything
+/// fails), flush it to disk, then rename it over `path`.
 pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), AppError> {
-    let tmp = path.with_file_name(format!(
-        ".{}.tmp-{}",
-        path.file_name().unwrap_or_default().to_string_lossy(),
-        std::process::id()
-    ));
-    let write = || -> std::io::Result<()> {
-        let mut f = fs::File::create(&tmp)?;
-        f.write_all(contents)?;
-        f.sync_all()
-    };
-    write().map_err(|e| AppError::io(&tmp, "cannot write", e))?;
-    fs::rename(&tmp, path).map_err(|e| AppError::io(path, "cannot rename into place", e))
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let prefix = format!(
+        ".{}.tmp-",
+        path.file_name().unwrap_or_default().to_string_lossy()
+    );
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(&prefix);
+    // Results are for sharing: the umask decides, as for any file (tempfile's default is 0600).
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        builder.permissions(fs::Permissions::from_mode(0o666));
+    }
+    let mut tmp = builder
+        .tempfile_in(dir)
+        .map_err(|e| AppError::io(dir, "cannot create a temporary file", e))?;
+    tmp.write_all(contents)
+        .and_then(|_| tmp.as_file().sync_all())
+        .map_err(|e| AppError::io(tmp.path(), "cannot write", e))?;
+    tmp.persist(path)
+        .map_err(|e| AppError::io(path, "cannot rename into place", e.error))?;
+    Ok(())
 }

@@ -1,6 +1,6 @@
 //! Result files of single scenarios (`paper`, `run`): `summary.csv` and `histories/caseN.csv`.
 
-use super::csv::{fmt_f32, fmt_f64, fmt_text, fmt_value, CsvDoc};
+use super::csv::{fmt_f32, fmt_f64, fmt_value, CsvDoc};
 use super::output_dir::OutputDir;
 use crate::cpu::Precision;
 use crate::error::AppError;
@@ -23,13 +23,13 @@ pub fn summary_csv(columns: &[Column], results: &[CaseResult]) -> String {
     header.extend(["steps", "status"]);
     let mut doc = CsvDoc::new(&header);
     for r in results {
-        let mut cells = vec![r.case_id.to_string(), fmt_text(&r.name)];
+        let mut cells = vec![r.case_id.to_string(), r.name.to_string()];
         cells.extend(columns.iter().map(|m| fmt_value(m.get(&r.outputs))));
         cells.push(r.outputs.steps.to_string());
         cells.push(status_text(&r.outputs));
         doc.row(cells);
     }
-    doc.text
+    doc.finish()
 }
 
 pub fn history_csv(h: &History) -> String {
@@ -48,7 +48,7 @@ pub fn history_csv(h: &History) -> String {
             }
         }
     }
-    doc.text
+    doc.finish()
 }
 
 /// Write `summary.csv` and one history per case into the (staging) directory.

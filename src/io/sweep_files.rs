@@ -1,7 +1,7 @@
 //! The files of a sweep: summary.csv (long format), risk.csv, histograms.csv, scenarios.csv,
 //! manifest.json, and a shard's partial.json (the mergeable aggregate).
 
-use super::csv::{fmt_f64, fmt_text, fmt_value, CsvDoc};
+use super::csv::{fmt_f64, fmt_value, CsvDoc};
 use crate::config::LoadedConfig;
 use crate::error::AppError;
 use crate::metrics::{Column, Kind, Source, Unit};
@@ -45,8 +45,8 @@ pub fn summary_csv(agg: &SweepAgg, columns: &[Column]) -> String {
     for (group, g) in &agg.groups {
         for (col, m) in cols.iter().zip(&g.metrics) {
             let mut row = vec![
-                fmt_text(group),
-                fmt_text(&col.name),
+                group.to_string(),
+                col.name.to_string(),
                 col.unit.to_string(),
                 m.n.to_string(),
             ];
@@ -63,7 +63,7 @@ pub fn summary_csv(agg: &SweepAgg, columns: &[Column]) -> String {
             doc.row(row);
         }
     }
-    doc.text
+    doc.finish()
 }
 
 /// Risk curve `slot`'s aggregate: found by the column's source, never by its name (a name is
@@ -110,7 +110,7 @@ pub fn risk_csv(agg: &SweepAgg, cfg: &LoadedConfig) -> String {
             let (n, k) = f.map(|f| (f.n, f.k)).unwrap_or((0, 0));
             let (lo, hi) = clopper_pearson(k, n, 0.95);
             doc.row([
-                fmt_text(group),
+                group.to_string(),
                 l.criterion.name().to_string(),
                 fmt_f64(l.value),
                 l.criterion.unit().to_string(),
@@ -126,13 +126,13 @@ pub fn risk_csv(agg: &SweepAgg, cfg: &LoadedConfig) -> String {
                 "clopper-pearson-95".to_string(),
                 String::new(),
                 String::new(),
-                fmt_text(&l.name),
+                l.name.to_string(),
             ]);
         }
         for (slot, r) in cfg.config.risks.iter().enumerate() {
             let m = risk_agg(&columns, g, slot);
             doc.row([
-                fmt_text(group),
+                group.to_string(),
                 r.criterion().name().to_string(),
                 String::new(),
                 Unit::Probability.to_string(),
@@ -144,11 +144,11 @@ pub fn risk_csv(agg: &SweepAgg, cfg: &LoadedConfig) -> String {
                 String::new(),
                 opt(m.and_then(|m| m.mean())),
                 opt(m.and_then(|m| m.se())),
-                fmt_text(r.name()),
+                r.name().to_string(),
             ]);
         }
     }
-    doc.text
+    doc.finish()
 }
 
 /// Equal-width bins between each metric's min and max; each sketch bucket's count goes to the
@@ -173,8 +173,8 @@ pub fn histograms_csv(agg: &SweepAgg, bins: u32) -> String {
                 let a = lo + width * b as f64;
                 let z = if b + 1 == nb { hi.max(a) } else { a + width };
                 doc.row([
-                    fmt_text(group),
-                    fmt_text(name),
+                    group.to_string(),
+                    name.to_string(),
                     fmt_f64(a),
                     fmt_f64(z),
                     c.to_string(),
@@ -182,30 +182,31 @@ pub fn histograms_csv(agg: &SweepAgg, bins: u32) -> String {
             }
         }
     }
-    doc.text
+    doc.finish()
 }
 
 /// scenarios.csv, streamed row by row into a file of the staging directory.
 pub struct ScenarioCsv<W: Write> {
-    out: W,
+    out: csv::Writer<W>,
     columns: Vec<Column>,
     /// Which drawn values to write (all but the case).
     keep: Vec<bool>,
 }
 
 impl<W: Write> ScenarioCsv<W> {
-    pub fn new(mut out: W, input_names: &[String], columns: &[Column]) -> std::io::Result<Self> {
+    pub fn new(out: W, input_names: &[String], columns: &[Column]) -> std::io::Result<Self> {
+        let mut out = csv::WriterBuilder::new().from_writer(out);
         // Drawn inputs as input_<name> (the case has its own column).
         let mut header = vec!["scenario".to_string(), "case".to_string()];
         header.extend(
             input_names
                 .iter()
                 .filter(|n| *n != "case")
-                .map(|n| fmt_text(&format!("input_{n}"))),
+                .map(|n| format!("input_{n}")),
         );
-        header.extend(columns.iter().map(|c| fmt_text(&c.name)));
+        header.extend(columns.iter().map(|c| c.name.clone()));
         header.push("status".into());
-        writeln!(out, "{}", header.join(","))?;
+        out.write_record(&header)?;
         Ok(Self {
             out,
             columns: columns.to_vec(),
@@ -229,12 +230,13 @@ impl<W: Write> ScenarioCsv<W> {
             cells.extend(self.columns.iter().map(|c| fmt_value(c.get(o))));
         }
         cells.push(crate::metrics::status_text(o));
-        writeln!(self.out, "{}", cells.join(","))
+        Ok(self.out.write_record(&cells)?)
     }
 
-    pub fn finish(mut self) -> std::io::Result<W> {
-        self.out.flush()?;
-        Ok(self.out)
+    pub fn finish(self) -> std::io::Result<W> {
+        self.out
+            .into_inner()
+            .map_err(|e| std::io::Error::other(e.to_string()))
     }
 }
 

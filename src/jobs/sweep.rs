@@ -1,7 +1,7 @@
 //! The `sweep` job: run (a shard of) a sweep into an output directory.
 
 use super::manifest::Manifest;
-use crate::backend::{precision_name, Runner};
+use crate::backend::Runner;
 use crate::config::LoadedConfig;
 use crate::error::AppError;
 use crate::io::output_dir::OutputDir;
@@ -167,7 +167,7 @@ pub fn sweep_job(
     let run = RunInfo {
         backend: runner.kind().into(),
         adapter: runner.adapter(),
-        precision: precision_name(runner.precision()).into(),
+        precision: runner.precision().name().into(),
         description: runner.describe(),
         wall_time_s: wall,
         scenarios_per_s: count as f64 / wall.max(1e-9),

@@ -158,20 +158,20 @@ pub fn angle_add<T: Real>(a: SinCos<T>, b: SinCos<T>) -> SinCos<T> {
 }
 
 /// The float type a path integrates in (the CPU path runs either; the GPU path is f32).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+/// Command-line value and name (`f32`, `f64`) by clap's `ValueEnum`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
 pub enum Precision {
     F32,
     #[default]
     F64,
 }
 
-impl std::str::FromStr for Precision {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "f32" => Ok(Precision::F32),
-            "f64" => Ok(Precision::F64),
-            _ => Err(format!("unknown precision `{s}` (f32 or f64)")),
+impl Precision {
+    /// `f32` or `f64`, as manifests and reports write it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Precision::F32 => "f32",
+            Precision::F64 => "f64",
         }
     }
 }

@@ -318,3 +318,25 @@ impl SweepAgg {
         Ok(())
     }
 }
+
+/// Run a sweep (or a shard of it) into its aggregate alone: what benchmarks and tests need
+/// (the sweep job also streams scenarios.csv, so it folds the outputs itself).
+pub fn aggregate_sweep(
+    sweep: &crate::sweep::config::LoadedSweep,
+    runner: &mut crate::backend::Runner,
+    shard: crate::sweep::run::Shard,
+) -> Result<SweepAgg, crate::sweep::run::SweepError> {
+    let cols = sweep.base.columns();
+    let mut agg = SweepAgg::new(&cols);
+    crate::sweep::run::run_sweep(
+        sweep,
+        runner,
+        shard,
+        &mut |d, o| {
+            agg.add(&cols, o, d.case);
+            Ok(())
+        },
+        &mut |_| {},
+    )?;
+    Ok(agg)
+}
