@@ -1,7 +1,7 @@
 // GENERATED from the Rust definitions by src/gpu/vocabulary.rs: do not edit.
 // tests/wgsl_vocabulary.rs proves this file current; `CRASHSWEEP_BLESS=1 cargo test --release --test wgsl_vocabulary` rewrites it.
 
-// status bits: a scenario with any of them set is counted as failed
+// status bits (src/model/outputs.rs): a scenario with any of them set is counted as failed
 const STATUS_NAN: u32 = 1u;
 const STATUS_V0_NOT_CONVERGED: u32 = 2u;
 const STATUS_ENERGY_RESIDUAL: u32 = 4u;

@@ -1,7 +1,11 @@
 // GENERATED from the Rust definitions by src/gpu/vocabulary.rs: do not edit.
 // tests/wgsl_vocabulary.rs proves this file current; `CRASHSWEEP_BLESS=1 cargo test --release --test wgsl_vocabulary` rewrites it.
+
+// sizes (src/model/params.rs)
 const CURVE_POINTS: u32 = 8u;
 const RISK_SLOTS: u32 = 4u;
+
+// option values (src/model/params.rs)
 const ABS_MODEL_SLIP: u32 = 0u;
 const ABS_MODEL_IDEAL: u32 = 1u;
 const D1_MODE_FIX: u32 = 0u;

@@ -6,7 +6,9 @@ use std::path::Path;
 /// Lowest first; `cpu` and `gpu` share a rank but do not use each other.
 const LAYERS: &[(&str, u32)] = &[
     ("model", 0),
-    ("flat_struct", 0), // the model's layout macro, exported at the crate root
+    // the model's layout macros, exported at the crate root
+    ("flat_struct", 0),
+    ("shared_consts", 0),
     ("error", 1),
     ("metrics", 2),
     ("config", 3),

@@ -11,12 +11,12 @@ use super::bindings::{Access, BINDINGS};
 use crate::model::criteria::{ASI_RING, CLIP_RING, HIC_RING};
 use crate::model::fuzzy::FUZZY_SETS;
 use crate::model::history::HISTORY_CHANNELS;
-use crate::model::integrate::{PHASE_CRASH, PHASE_DONE, PHASE_POST, PHASE_PRECRASH};
+use crate::model::integrate::PHASES;
 use crate::model::layout::FieldLayout;
-use crate::model::outputs::{STATUS_ENERGY_RESIDUAL, STATUS_NAN, STATUS_V0_NOT_CONVERGED};
+use crate::model::outputs::STATUS_BITS;
 use crate::model::params::*;
 use crate::model::risk::*;
-use crate::model::vehicle::{AXLE_FREE, AXLE_SLIDE, AXLE_WHEEL};
+use crate::model::vehicle::AXLE_MODES;
 use crate::model::{Outputs, Params};
 use std::fmt::Write;
 
@@ -37,45 +37,51 @@ macro_rules! constants {
     };
 }
 
-const PARAMS_CONSTANTS: &[Constant] = constants![
-    CURVE_POINTS,
-    RISK_SLOTS,
-    ABS_MODEL_SLIP,
-    ABS_MODEL_IDEAL,
-    D1_MODE_FIX,
-    D1_MODE_PAPER,
-    RESTRAINT_MODE_CONSISTENT,
-    RESTRAINT_MODE_PAPER,
+/// The shared constants by group: the comment the group carries in WGSL and its list
+/// (`shared_consts!` in the model files), in the file each goes to.
+const PARAMS_GROUPS: &[(&str, &[(&str, u32)])] = &[
+    (
+        "sizes (src/model/params.rs)",
+        &[
+            ("CURVE_POINTS", CURVE_POINTS as u32),
+            ("RISK_SLOTS", RISK_SLOTS as u32),
+        ],
+    ),
+    ("option values (src/model/params.rs)", OPTION_VALUES),
 ];
 
-const OUTPUTS_CONSTANTS: &[Constant] = constants![
-    STATUS_NAN: "status bits: a scenario with any of them set is counted as failed",
-    STATUS_V0_NOT_CONVERGED,
-    STATUS_ENERGY_RESIDUAL,
-];
+const OUTPUTS_GROUPS: &[(&str, &[(&str, u32)])] = &[(
+    "status bits (src/model/outputs.rs): a scenario with any of them set is counted as failed",
+    STATUS_BITS,
+)];
 
-const MODEL_CONSTANTS: &[Constant] = constants![
-    PHASE_PRECRASH: "schedule phases (src/model/integrate.rs)",
-    PHASE_CRASH,
-    PHASE_POST,
-    PHASE_DONE,
-    AXLE_FREE: "how an axle meets the road (src/model/vehicle.rs)",
-    AXLE_SLIDE,
-    AXLE_WHEEL,
-    RISK_LOGNORMAL: "risk-curve kinds (src/model/risk.rs)",
-    RISK_LOGISTIC,
-    RISK_WEIBULL,
-    RISK_THRESHOLD,
-    CRITERION_HIC15: "criterion indices of risks and limits (src/model/risk.rs)",
-    CRITERION_BRIC,
-    CRITERION_HEAD_ANG_ACC,
-    CRITERION_CHEST_CLIP,
-    CRITERION_ASI,
-    HIC_RING: "criteria ring buffers, in samples (src/model/criteria.rs)",
-    CLIP_RING,
-    ASI_RING,
-    FUZZY_SETS: "fuzzy sets per UPC input (src/model/fuzzy.rs)",
-    HISTORY_CHANNELS: "time-history channels (src/model/history.rs)",
+const MODEL_GROUPS: &[(&str, &[(&str, u32)])] = &[
+    ("schedule phases (src/model/integrate.rs)", PHASES),
+    (
+        "how an axle meets the road (src/model/vehicle.rs)",
+        AXLE_MODES,
+    ),
+    ("risk-curve kinds (src/model/risk.rs)", RISK_KINDS),
+    (
+        "criterion indices of risks and limits (src/model/risk.rs)",
+        CRITERIA,
+    ),
+    (
+        "criteria ring buffers, in samples (src/model/criteria.rs)",
+        &[
+            ("HIC_RING", HIC_RING as u32),
+            ("CLIP_RING", CLIP_RING as u32),
+            ("ASI_RING", ASI_RING as u32),
+        ],
+    ),
+    (
+        "fuzzy sets per UPC input (src/model/fuzzy.rs)",
+        &[("FUZZY_SETS", FUZZY_SETS as u32)],
+    ),
+    (
+        "time-history channels (src/model/history.rs)",
+        &[("HISTORY_CHANNELS", HISTORY_CHANNELS as u32)],
+    ),
 ];
 
 const PASS_CONSTANTS: &[Constant] = constants![
@@ -89,6 +95,15 @@ const HEADER: &str =
     "// GENERATED from the Rust definitions by src/gpu/vocabulary.rs: do not edit.\n\
 // tests/wgsl_vocabulary.rs proves this file current; `CRASHSWEEP_BLESS=1 cargo test --release \
 --test wgsl_vocabulary` rewrites it.\n";
+
+fn write_groups(s: &mut String, groups: &[(&str, &[(&str, u32)])]) {
+    for (doc, list) in groups {
+        let _ = writeln!(s, "\n// {doc}");
+        for (name, value) in *list {
+            let _ = writeln!(s, "const {name}: u32 = {value}u;");
+        }
+    }
+}
 
 fn write_constants(s: &mut String, list: &[Constant]) {
     for c in list {
@@ -150,10 +165,10 @@ fn bindings(s: &mut String) {
 /// (file name under shaders/, contents) of every generated file.
 pub fn generated_files() -> Vec<(&'static str, String)> {
     let mut params = String::from(HEADER);
-    write_constants(&mut params, PARAMS_CONSTANTS);
+    write_groups(&mut params, PARAMS_GROUPS);
     write_struct(&mut params, "Params", "src/model/params.rs", Params::FIELDS);
     let mut outputs = String::from(HEADER);
-    write_constants(&mut outputs, OUTPUTS_CONSTANTS);
+    write_groups(&mut outputs, OUTPUTS_GROUPS);
     write_struct(
         &mut outputs,
         "Outputs",
@@ -161,7 +176,7 @@ pub fn generated_files() -> Vec<(&'static str, String)> {
         Outputs::FIELDS,
     );
     let mut constants = String::from(HEADER);
-    write_constants(&mut constants, MODEL_CONSTANTS);
+    write_groups(&mut constants, MODEL_GROUPS);
     constants.push_str(
         "\n// Which part of the schedule a pipeline runs (`override PASS`, src/gpu/batch.rs).",
     );

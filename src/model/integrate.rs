@@ -17,10 +17,15 @@ use super::state::*;
 use super::suspension::suspension_forces;
 use super::vehicle::{axle_regime, kinetic_energy, AXLE_WHEEL};
 
-pub const PHASE_PRECRASH: u32 = 0;
-pub const PHASE_CRASH: u32 = 1;
-pub const PHASE_POST: u32 = 2;
-pub const PHASE_DONE: u32 = 3;
+crate::shared_consts! {
+    /// Schedule phases.
+    pub PHASES {
+        PHASE_PRECRASH = 0,
+        PHASE_CRASH = 1,
+        PHASE_POST = 2,
+        PHASE_DONE = 3,
+    }
+}
 
 /// Everything one scenario carries between steps.
 #[derive(Clone, Copy, Debug)]

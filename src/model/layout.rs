@@ -47,3 +47,18 @@ macro_rules! flat_struct {
         }
     };
 }
+
+/// `u32` constants the WGSL twin shares, and their list by name: each constant is declared
+/// once, and src/gpu/vocabulary.rs generates its WGSL twin from the list.
+#[macro_export]
+#[doc(hidden)]
+macro_rules! shared_consts {
+    (
+        $(#[$m:meta])*
+        pub $list:ident { $( $(#[$cm:meta])* $name:ident = $v:expr ),* $(,)? }
+    ) => {
+        $( $(#[$cm])* pub const $name: u32 = $v; )*
+        $(#[$m])*
+        pub const $list: &[(&str, u32)] = &[ $( (stringify!($name), $v) ),* ];
+    };
+}

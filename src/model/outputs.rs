@@ -6,10 +6,15 @@
 use super::params::RISK_SLOTS;
 use crate::flat_struct;
 
-/// `status` bits: a scenario with any of them set is counted as failed, never aggregated.
-pub const STATUS_NAN: u32 = 1;
-pub const STATUS_V0_NOT_CONVERGED: u32 = 2;
-pub const STATUS_ENERGY_RESIDUAL: u32 = 4;
+// `status` bits: a scenario with any of them set is counted as failed, never aggregated.
+crate::shared_consts! {
+    /// The status bits an integrator sets.
+    pub STATUS_BITS {
+        STATUS_NAN = 1,
+        STATUS_V0_NOT_CONVERGED = 2,
+        STATUS_ENERGY_RESIDUAL = 4,
+    }
+}
 /// Set by the host, never by an integrator: the scenario's drawn inputs were refused (outside a
 /// key's valid range under `out_of_range = "reject"`), so it was not integrated.
 pub const STATUS_INPUT_REJECTED: u32 = 8;

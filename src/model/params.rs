@@ -9,12 +9,17 @@ use crate::flat_struct;
 /// Breakpoints per rail loading curve (shorter tables are padded with zero-length segments).
 pub const CURVE_POINTS: usize = 8;
 
-pub const ABS_MODEL_SLIP: u32 = 0;
-pub const ABS_MODEL_IDEAL: u32 = 1;
-pub const D1_MODE_FIX: u32 = 0;
-pub const D1_MODE_PAPER: u32 = 1;
-pub const RESTRAINT_MODE_CONSISTENT: u32 = 0;
-pub const RESTRAINT_MODE_PAPER: u32 = 1;
+crate::shared_consts! {
+    /// The options' values in `Params`.
+    pub OPTION_VALUES {
+        ABS_MODEL_SLIP = 0,
+        ABS_MODEL_IDEAL = 1,
+        D1_MODE_FIX = 0,
+        D1_MODE_PAPER = 1,
+        RESTRAINT_MODE_CONSISTENT = 0,
+        RESTRAINT_MODE_PAPER = 1,
+    }
+}
 /// Risk-curve and limit slots (see `risk`).
 pub const RISK_SLOTS: usize = 4;
 

@@ -5,16 +5,30 @@ use super::outputs::Outputs;
 use super::params::{Params, RISK_SLOTS};
 use super::real::*;
 
-pub const RISK_LOGNORMAL: u32 = 0; // Φ((ln x − a) / b)
-pub const RISK_LOGISTIC: u32 = 1; // 1 / (1 + exp(a − b x))
-pub const RISK_WEIBULL: u32 = 2; // 1 − exp(−(x / a)^b)
-pub const RISK_THRESHOLD: u32 = 3; // x > a
+crate::shared_consts! {
+    /// Risk-curve kinds.
+    pub RISK_KINDS {
+        /// Φ((ln x − a) / b)
+        RISK_LOGNORMAL = 0,
+        /// 1 / (1 + exp(a − b x))
+        RISK_LOGISTIC = 1,
+        /// 1 − exp(−(x / a)^b)
+        RISK_WEIBULL = 2,
+        /// x > a
+        RISK_THRESHOLD = 3,
+    }
+}
 
-pub const CRITERION_HIC15: u32 = 0;
-pub const CRITERION_BRIC: u32 = 1;
-pub const CRITERION_HEAD_ANG_ACC: u32 = 2;
-pub const CRITERION_CHEST_CLIP: u32 = 3;
-pub const CRITERION_ASI: u32 = 4;
+crate::shared_consts! {
+    /// Criterion indices of risks and limits.
+    pub CRITERIA {
+        CRITERION_HIC15 = 0,
+        CRITERION_BRIC = 1,
+        CRITERION_HEAD_ANG_ACC = 2,
+        CRITERION_CHEST_CLIP = 3,
+        CRITERION_ASI = 4,
+    }
+}
 
 /// Config names of the criteria, by index.
 pub const CRITERION_NAMES: [&str; 5] = [

@@ -8,10 +8,18 @@ use super::state::*;
 use super::suspension::suspension_forces;
 use super::tyre::*;
 
-/// How an axle's tyre force arises.
-pub const AXLE_FREE: u32 = 0; // free rolling, or wheels crushed against the barrier: no force
-pub const AXLE_SLIDE: u32 = 1; // ideal ABS (μ_abs), or locked at low speed (μ_slide)
-pub const AXLE_WHEEL: u32 = 2; // wheel spin state, Burckhardt slip, ABS torque
+// How an axle's tyre force arises.
+crate::shared_consts! {
+    /// How an axle meets the road.
+    pub AXLE_MODES {
+        /// Free rolling, or wheels crushed against the barrier: no force.
+        AXLE_FREE = 0,
+        /// Ideal ABS (μ_abs), or locked at low speed (μ_slide).
+        AXLE_SLIDE = 1,
+        /// Wheel spin state, Burckhardt slip, ABS torque.
+        AXLE_WHEEL = 2,
+    }
+}
 
 /// One axle's tyre force, wheel and brake rates and the power its tyre and brake dissipate.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
