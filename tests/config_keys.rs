@@ -33,7 +33,7 @@ fn every_numeric_key_has_exactly_one_range() {
     for k in &keys {
         assert!(range_of(k).is_some(), "{k} has no declared valid range");
     }
-    for r in KEY_RANGES {
+    for r in KEY_RANGES.iter() {
         assert!(
             keys.iter().any(|k| k == r.key),
             "{} is not a config key",

@@ -12,6 +12,7 @@ const LAYERS: &[(&str, u32)] = &[
     ("error", 1),
     ("metrics", 2),
     ("config", 3),
+    ("config_section", 3), // the config schema's macro, exported at the crate root
     ("cpu", 4),
     ("gpu", 4),
     ("backend", 5),

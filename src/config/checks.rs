@@ -80,7 +80,7 @@ impl Check<'_> {
 
 /// Every key within its declared range (`ranges::KEY_RANGES`), whole numbers where it must.
 fn check_ranges(k: &Check, c: &Config) -> Result<(), InputError> {
-    for r in super::ranges::KEY_RANGES {
+    for r in super::ranges::KEY_RANGES.iter() {
         for v in r.values(c) {
             if !r.contains(v) {
                 return Err(k.err(

@@ -35,65 +35,73 @@ pub enum RestraintMode {
     Paper,
 }
 
+crate::config_section! {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Occupant {
+pub struct Occupant in occupant {
     pub restraint_mode: RestraintMode,
-    pub cg_height_nominal_m: f64,
-    pub pelvis_mass_kg: f64,
-    pub torso_mass_kg: f64,
-    pub head_mass_kg: f64,
-    pub torso_length_m: f64,
-    pub head_length_m: f64,
-    pub pelvis_offset_m: f64,
-    pub pelvis_angle_deg: f64,
-    pub shoulder_belt_contact_m: f64,
-    pub dring_offset_m: f64,
-    pub dring_angle_deg: f64,
-    pub airbag_offset_m: f64,
-    pub airbag_angle_deg: f64,
-    pub pelvis_inertia_kgm2: f64,
-    pub torso_inertia_kgm2: f64,
-    pub head_inertia_kgm2: f64,
-    pub hip_stiffness_nmprad: f64,
-    pub neck_stiffness_nmprad: f64,
-    pub joint_zeta: f64,
+    pub cg_height_nominal_m: f64 [ge 0.2, le 1.5, "m"],
+    pub pelvis_mass_kg: f64 [ge 1.0, le 100.0, "kg"],
+    pub torso_mass_kg: f64 [ge 1.0, le 150.0, "kg"],
+    pub head_mass_kg: f64 [ge 1.0, le 20.0, "kg"],
+    pub torso_length_m: f64 [gt 0.0, le 1.5, "m"],
+    pub head_length_m: f64 [gt 0.0, le 0.6, "m"],
+    pub pelvis_offset_m: f64 [gt 0.0, le 2.0, "m"],
+    pub pelvis_angle_deg: f64 [ge -180.0, le 180.0, "deg"],
+    pub shoulder_belt_contact_m: f64 [gt 0.0, le 1.5, "m"],
+    pub dring_offset_m: f64 [gt 0.0, le 3.0, "m"],
+    pub dring_angle_deg: f64 [ge -180.0, le 180.0, "deg"],
+    pub airbag_offset_m: f64 [gt 0.0, le 3.0, "m"],
+    pub airbag_angle_deg: f64 [ge -180.0, le 180.0, "deg"],
+    pub pelvis_inertia_kgm2: f64 [gt 0.0, le 10.0, "kg m^2"],
+    pub torso_inertia_kgm2: f64 [gt 0.0, le 20.0, "kg m^2"],
+    pub head_inertia_kgm2: f64 [gt 0.0, le 1.0, "kg m^2"],
+    pub hip_stiffness_nmprad: f64 [ge 0.0, le 1e5, "N m/rad"],
+    pub neck_stiffness_nmprad: f64 [ge 0.0, le 1e5, "N m/rad"],
+    pub joint_zeta: f64 [ge 0.0, le 10.0, "-"],
+}
 }
 
+crate::config_section! {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Restraints {
-    pub belt_total_stiffness_npm: f64,
-    pub belt_shoulder_share: f64,
-    pub belt_zeta: f64,
-    pub lap_slack_m: f64,
-    pub shoulder_slack_m: f64,
-    pub airbag_stiffness_npm: f64,
-    pub airbag_zeta: f64,
-    pub airbag_slack_m: f64,
+pub struct Restraints in restraints {
+    pub belt_total_stiffness_npm: f64 [ge 0.0, le 1e7, "N/m"],
+    pub belt_shoulder_share: f64 [gt 0.0, lt 1.0, "-"],
+    pub belt_zeta: f64 [ge 0.0, le 10.0, "-"],
+    pub lap_slack_m: f64 [ge 0.0, le 0.5, "m"],
+    pub shoulder_slack_m: f64 [ge 0.0, le 0.5, "m"],
+    pub airbag_stiffness_npm: f64 [ge 0.0, le 1e7, "N/m"],
+    pub airbag_zeta: f64 [ge 0.0, le 10.0, "-"],
+    pub airbag_slack_m: f64 [ge 0.0, le 1.0, "m"],
+}
 }
 
+crate::config_section! {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Seat {
-    pub pan_stiffness_npm: f64,
-    pub pan_zeta: f64,
-    pub back_stiffness_nmprad: f64,
-    pub back_zeta: f64,
-    pub headrest_stiffness_nmprad: f64,
-    pub headrest_zeta: f64,
+pub struct Seat in seat {
+    pub pan_stiffness_npm: f64 [ge 0.0, le 1e8, "N/m"],
+    pub pan_zeta: f64 [ge 0.0, le 10.0, "-"],
+    pub back_stiffness_nmprad: f64 [ge 0.0, le 1e7, "N m/rad"],
+    pub back_zeta: f64 [ge 0.0, le 10.0, "-"],
+    pub headrest_stiffness_nmprad: f64 [ge 0.0, le 1e7, "N m/rad"],
+    pub headrest_zeta: f64 [ge 0.0, le 10.0, "-"],
+}
 }
 
+crate::config_section! {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct CriteriaConfig {
-    pub occupant_window_s: f64,
-    pub sample_period_s: f64,
-    pub hic_window_s: f64,
-    pub clip_window_s: f64,
-    pub asi_window_s: f64,
-    pub asi_limit_g: f64,
-    pub bric_omega_crit_radps: f64,
+pub struct CriteriaConfig in criteria {
+    pub occupant_window_s: f64 [gt 0.0, le 5.0, "s"],
+    pub sample_period_s: f64 [gt 0.0, le 0.01, "s"],
+    pub hic_window_s: f64 [gt 0.0, le 0.1, "s"],
+    pub clip_window_s: f64 [gt 0.0, le 0.1, "s"],
+    pub asi_window_s: f64 [gt 0.0, le 1.0, "s"],
+    pub asi_limit_g: f64 [gt 0.0, le 100.0, "g"],
+    pub bric_omega_crit_radps: f64 [gt 0.0, le 1000.0, "rad/s"],
+}
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -216,27 +224,31 @@ pub struct Limit {
     pub value: f64,
 }
 
+crate::config_section! {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Schedule {
-    pub t0_s: f64,
-    pub t_end_s: f64,
-    pub dt_precrash_s: f64,
-    pub dt_crash_s: f64,
-    pub dt_post_s: f64,
-    pub fine_hold_s: f64,
-    pub controller_period_s: f64,
-    pub output_period_s: f64,
-    pub v0_solve_iterations: u32,
-    pub v0_guess_decel_mps2: f64,
-    pub v0_tolerance_mps: f64,
-    pub energy_residual_tolerance: f64,
+pub struct Schedule in schedule {
+    pub t0_s: f64 [ge -10.0, lt 0.0, "s"],
+    pub t_end_s: f64 [gt 0.0, le 10.0, "s"],
+    pub dt_precrash_s: f64 [gt 0.0, le 1e-2, "s"],
+    pub dt_crash_s: f64 [ge 1e-7, le 1e-3, "s"],
+    pub dt_post_s: f64 [gt 0.0, le 1e-2, "s"],
+    pub fine_hold_s: f64 [ge 0.0, le 1.0, "s"],
+    pub controller_period_s: f64 [gt 0.0, le 0.1, "s"],
+    pub output_period_s: f64 [gt 0.0, le 0.1, "s"],
+    pub v0_solve_iterations: u32 [int ge 1.0, le 20.0, "-"],
+    pub v0_guess_decel_mps2: f64 [ge 0.0, le 30.0, "m/s^2"],
+    pub v0_tolerance_mps: f64 [gt 0.0, le 1.0, "m/s"],
+    pub energy_residual_tolerance: f64 [gt 0.0, le 1.0, "-"],
+}
 }
 
+crate::config_section! {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Scenario {
-    pub impact_speed_kmh: f64,
+pub struct Scenario in scenario {
+    pub impact_speed_kmh: f64 [gt 0.0, le 200.0, "km/h"],
+}
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -271,29 +283,33 @@ pub struct CaseDef {
     pub eb: bool,
 }
 
+crate::config_section! {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Vehicle {
-    pub mass_kg: f64,
-    pub iyy_kgm2: f64,
-    pub l_f_m: f64,
-    pub l_r_m: f64,
-    pub cg_height_m: f64,
-    pub upper_rail_height_m: f64,
-    pub lower_rail_height_m: f64,
-    pub upper_rail_gap_m: f64,
-    pub wheel_reach_m: f64,
-    pub gravity_mps2: f64,
+pub struct Vehicle in vehicle {
+    pub mass_kg: f64 [ge 300.0, le 5000.0, "kg"],
+    pub iyy_kgm2: f64 [ge 100.0, le 20000.0, "kg m^2"],
+    pub l_f_m: f64 [ge 0.3, le 3.0, "m"],
+    pub l_r_m: f64 [ge 0.3, le 3.0, "m"],
+    pub cg_height_m: f64 [ge 0.2, le 1.5, "m"],
+    pub upper_rail_height_m: f64 [ge 0.0, le 1.5, "m"],
+    pub lower_rail_height_m: f64 [ge 0.0, le 1.5, "m"],
+    pub upper_rail_gap_m: f64 [ge 0.0, le 0.5, "m"],
+    pub wheel_reach_m: f64 [gt 0.0, le 2.0, "m"],
+    pub gravity_mps2: f64 [ge 9.7, le 9.9, "m/s^2"],
+}
 }
 
+crate::config_section! {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Suspension {
-    pub k_front_npm: f64,
-    pub k_rear_npm: f64,
-    pub c_front_nspm: f64,
-    pub c_rear_nspm: f64,
-    pub travel_limit_m: f64,
+pub struct Suspension in suspension {
+    pub k_front_npm: f64 [ge 0.0, le 1e6, "N/m"],
+    pub k_rear_npm: f64 [ge 0.0, le 1e6, "N/m"],
+    pub c_front_nspm: f64 [ge 0.0, le 1e5, "N s/m"],
+    pub c_rear_nspm: f64 [ge 0.0, le 1e5, "N s/m"],
+    pub travel_limit_m: f64 [gt 0.0, le 0.5, "m"],
+}
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -303,56 +319,96 @@ pub struct RailCurve {
     pub force_kn: Vec<f64>,
 }
 
+/// The valid ranges of both rails' breakpoint tables, element by element (forces up to 1 GN:
+/// an effectively rigid rail is a legitimate idealisation, the analytic oracles use one).
+pub fn rail_curve_ranges() -> Vec<super::ranges::KeyRange> {
+    use super::ranges::{End, Get, KeyRange};
+    let table = |key, unit, hi, get| KeyRange {
+        key,
+        unit,
+        lo: End::Incl(0.0),
+        hi: End::Incl(hi),
+        integer: false,
+        get: Get::Each(get),
+    };
+    vec![
+        table("rails.upper.deflection_m", "m", 3.0, |c| {
+            &c.rails.upper.deflection_m[..]
+        }),
+        table("rails.upper.force_kn", "kN", 1e6, |c| {
+            &c.rails.upper.force_kn[..]
+        }),
+        table("rails.lower.deflection_m", "m", 3.0, |c| {
+            &c.rails.lower.deflection_m[..]
+        }),
+        table("rails.lower.force_kn", "kN", 1e6, |c| {
+            &c.rails.lower.force_kn[..]
+        }),
+    ]
+}
+
+crate::config_section! {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Rails {
-    pub unload_stiffness_npm: f64,
-    pub rebound_time_s: f64,
-    pub force_scale: f64,
+pub struct Rails in rails {
+    pub unload_stiffness_npm: f64 [ge 1e4, le 1e9, "N/m"],
+    pub rebound_time_s: f64 [ge 0.0, le 0.5, "s"],
+    pub force_scale: f64 [gt 0.0, le 10.0, "-"],
     pub upper: RailCurve,
     pub lower: RailCurve,
 }
-
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Bumper {
-    pub stroke_m: f64,
-    pub damping_nspm: f64,
-    pub cross_member_mass_kg: f64,
 }
 
+crate::config_section! {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Tyre {
-    pub radius_m: f64,
-    pub wheel_inertia_kgm2: f64,
-    pub slip_speed_floor_mps: f64,
-    pub burckhardt_c1: f64,
-    pub burckhardt_c2: f64,
-    pub burckhardt_c3: f64,
-    pub low_speed_mps: f64,
-    pub slide_speed_mps: f64,
+pub struct Bumper in bumper {
+    pub stroke_m: f64 [gt 0.0, le 1.0, "m"],
+    pub damping_nspm: f64 [ge 0.0, le 1e7, "N s/m"],
+    pub cross_member_mass_kg: f64 [gt 0.0, le 200.0, "kg"],
+}
 }
 
+crate::config_section! {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Abs {
-    pub target_slip: f64,
-    pub actuator_lag_s: f64,
-    pub torque_max_front_nm: f64,
-    pub torque_max_rear_nm: f64,
-    pub kp_nms_per_rad: f64,
-    pub ki_nm_per_rad: f64,
-    pub ideal_mu: f64,
+pub struct Tyre in tyre {
+    pub radius_m: f64 [ge 0.15, le 0.6, "m"],
+    pub wheel_inertia_kgm2: f64 [gt 0.0, le 50.0, "kg m^2"],
+    pub slip_speed_floor_mps: f64 [gt 0.0, le 5.0, "m/s"],
+    pub burckhardt_c1: f64 [gt 0.0, le 2.0, "-"],
+    pub burckhardt_c2: f64 [gt 0.0, le 200.0, "-"],
+    pub burckhardt_c3: f64 [ge 0.0, le 2.0, "-"],
+    pub low_speed_mps: f64 [ge 0.0, le 10.0, "m/s"],
+    pub slide_speed_mps: f64 [gt 0.0, le 2.0, "m/s"],
+}
 }
 
+crate::config_section! {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Upc {
-    pub pitch_ref_deg: f64,
-    pub pitch_scale_deg: f64,
-    pub rate_scale_degps: f64,
-    pub force_max_n: f64,
-    pub actuator_lag_s: f64,
-    pub grid_points: u32,
+pub struct Abs in abs {
+    pub target_slip: f64 [gt 0.0, lt 1.0, "-"],
+    pub actuator_lag_s: f64 [gt 0.0, le 1.0, "s"],
+    pub torque_max_front_nm: f64 [ge 0.0, le 1e5, "N m"],
+    pub torque_max_rear_nm: f64 [ge 0.0, le 1e5, "N m"],
+    pub kp_nms_per_rad: f64 [ge 0.0, le 1e5, "N m s/rad"],
+    pub ki_nm_per_rad: f64 [ge 0.0, le 1e6, "N m/rad"],
+    pub ideal_mu: f64 [ge 0.0, le 2.0, "-"],
+}
+}
+
+crate::config_section! {
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Upc in upc {
+    pub pitch_ref_deg: f64 [ge -30.0, le 30.0, "deg"],
+    pub pitch_scale_deg: f64 [gt 0.0, le 45.0, "deg"],
+    pub rate_scale_degps: f64 [gt 0.0, le 1000.0, "deg/s"],
+    pub force_max_n: f64 [ge 0.0, le 1e5, "N"],
+    pub actuator_lag_s: f64 [gt 0.0, le 1.0, "s"],
+    // The fuzzy grid loop runs once per controller sample: lavapipe ends shader loops after
+    // 65,535 iterations per dispatch, which 1,001 points keep clear of at 250 steps a dispatch.
+    pub grid_points: u32 [int ge 3.0, le 1001.0, "-"],
+}
 }
