@@ -17,9 +17,9 @@ struct Criteria {
 }
 
 struct Rings {
-    hic_cum: array<f32, 64>,
-    clip_ring: array<f32, 16>,
-    asi_cum: array<f32, 128>,
+    hic_cum: array<f32, HIC_RING>,
+    clip_ring: array<f32, CLIP_RING>,
+    asi_cum: array<f32, ASI_RING>,
 }
 
 fn criteria_new() -> Criteria {
@@ -27,11 +27,17 @@ fn criteria_new() -> Criteria {
     return cr;
 }
 
+// The trapezoid running integral one sample on: `prev` plus the mean of the last and this
+// sample over `dt`, from 0 at the first sample (HIC and ASI keep it in their rings).
+fn running_integral(prev: f32, last: f32, x: f32, dt: f32, first: bool) -> f32 {
+    return select(prev + 0.5 * (last + x) * dt, 0.0, first);
+}
+
 fn hic_sample(cr: ptr<function, Criteria>, head_g: f32) {
     let dt = p.criteria_period_s;
     let n = (*cr).hic_samples;
     let prev = rings[scenario].hic_cum[(n + HIC_RING - 1u) % HIC_RING];
-    let cum = select(prev + 0.5 * ((*cr).hic_last_g + head_g) * dt, 0.0, n == 0u);
+    let cum = running_integral(prev, (*cr).hic_last_g, head_g, dt, n == 0u);
     rings[scenario].hic_cum[n % HIC_RING] = cum;
     for (var k = 1u; k <= p.hic_window_samples; k++) {
         if (k <= n) {
@@ -63,7 +69,7 @@ fn asi_sample(cr: ptr<function, Criteria>, decel_g: f32) {
     let dt = p.criteria_period_s;
     let n = (*cr).asi_samples;
     let prev = rings[scenario].asi_cum[(n + ASI_RING - 1u) % ASI_RING];
-    let cum = select(prev + 0.5 * ((*cr).asi_last_g + decel_g) * dt, 0.0, n == 0u);
+    let cum = running_integral(prev, (*cr).asi_last_g, decel_g, dt, n == 0u);
     rings[scenario].asi_cum[n % ASI_RING] = cum;
     let w = p.asi_window_samples;
     if (n >= w) {

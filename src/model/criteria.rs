@@ -52,6 +52,13 @@ impl<T: Real> Default for Criteria<T> {
     }
 }
 
+/// The trapezoid running integral one sample on: `prev` plus the mean of the last and this
+/// sample over `dt`, from 0 at the first sample (HIC and ASI keep it in their rings).
+#[inline]
+pub fn running_integral<T: Real>(prev: T, last: T, x: T, dt: T, first: bool) -> T {
+    select(prev + c::<T>(0.5) * (last + x) * dt, T::zero(), first)
+}
+
 /// HIC: max over windows of at most `hic_window_samples` intervals ending at this sample of
 /// (t2 − t1) [∫a dt / (t2 − t1)]^2.5, with ∫a dt by the trapezoid rule on the sample grid.
 #[inline]
@@ -59,11 +66,7 @@ pub fn hic_sample<T: Real>(p: &Params, cr: &mut Criteria<T>, head_g: T) {
     let dt = c::<T>(p.criteria_period_s);
     let n = cr.hic_samples;
     let prev = cr.hic_cum[((n + HIC_RING as u32 - 1) % HIC_RING as u32) as usize];
-    let cum = select(
-        prev + c::<T>(0.5) * (cr.hic_last_g + head_g) * dt,
-        T::zero(),
-        n == 0,
-    );
+    let cum = running_integral(prev, cr.hic_last_g, head_g, dt, n == 0);
     cr.hic_cum[(n % HIC_RING as u32) as usize] = cum;
     for k in 1..=p.hic_window_samples {
         if k <= n {
@@ -101,11 +104,7 @@ pub fn asi_sample<T: Real>(p: &Params, cr: &mut Criteria<T>, decel_g: T) {
     let dt = c::<T>(p.criteria_period_s);
     let n = cr.asi_samples;
     let prev = cr.asi_cum[((n + ASI_RING as u32 - 1) % ASI_RING as u32) as usize];
-    let cum = select(
-        prev + c::<T>(0.5) * (cr.asi_last_g + decel_g) * dt,
-        T::zero(),
-        n == 0,
-    );
+    let cum = running_integral(prev, cr.asi_last_g, decel_g, dt, n == 0);
     cr.asi_cum[(n % ASI_RING as u32) as usize] = cum;
     let w = p.asi_window_samples;
     if n >= w {
