@@ -1,6 +1,6 @@
 //! The resolved, flat parameter set of one scenario, shared by the CPU and the GPU paths.
 //!
-//! Every value here comes from a config (`io::config` resolves TOML into it); nothing physical is
+//! Every value here comes from a config (`config::resolve` resolves TOML into it); nothing physical is
 //! a literal in the model code. SI units throughout; integer schedule values are in ticks of
 //! `tick_s` (the crash-phase step), so both paths walk exactly the same step sequence.
 
