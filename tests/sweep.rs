@@ -482,3 +482,48 @@ fn shard_index_comes_from_the_job_array_when_not_given() {
     assert_eq!(o.status.code(), Some(2), "the shard count must be given");
     assert!(String::from_utf8_lossy(&o.stderr).contains("CRASHSWEEP_SHARDS"));
 }
+
+#[test]
+fn sobol_has_1024_dimensions_each_stratified_and_the_first_16_unchanged() {
+    use crashsweep::sweep::joe_kuo::JOE_KUO;
+    use crashsweep::sweep::plan::{sobol_bits, SOBOL_DIMS};
+    assert_eq!(SOBOL_DIMS, 1024);
+    // The hand-written table the plan used before (dimensions 2..16): sweeps with up to 16
+    // inputs draw exactly what they drew.
+    let before: [(u32, u32, [u32; 6]); 15] = [
+        (1, 0, [1, 0, 0, 0, 0, 0]),
+        (2, 1, [1, 3, 0, 0, 0, 0]),
+        (3, 1, [1, 3, 1, 0, 0, 0]),
+        (3, 2, [1, 1, 1, 0, 0, 0]),
+        (4, 1, [1, 1, 3, 3, 0, 0]),
+        (4, 4, [1, 3, 5, 13, 0, 0]),
+        (5, 2, [1, 1, 5, 5, 17, 0]),
+        (5, 4, [1, 1, 5, 5, 5, 0]),
+        (5, 7, [1, 1, 7, 11, 19, 0]),
+        (5, 11, [1, 1, 5, 1, 1, 0]),
+        (5, 13, [1, 1, 1, 3, 11, 0]),
+        (5, 14, [1, 3, 5, 5, 31, 0]),
+        (6, 1, [1, 3, 3, 9, 7, 49]),
+        (6, 13, [1, 1, 1, 15, 21, 21]),
+        (6, 16, [1, 3, 1, 13, 27, 49]),
+    ];
+    for (k, (s, a, m)) in before.iter().enumerate() {
+        assert_eq!(
+            (JOE_KUO[k].0, JOE_KUO[k].1),
+            (*s, *a),
+            "dimension {}",
+            k + 2
+        );
+        assert_eq!(&JOE_KUO[k].2[..6], &m[..], "dimension {}", k + 2);
+    }
+    // Every dimension's first 2^m points are a (0, m, 1)-net: one point per 1/2^m stratum.
+    let n = 4096u32;
+    for dim in [16, 17, 63, 127, 255, 511, 777, 1023] {
+        let mut strata: Vec<u32> = (0..n).map(|i| sobol_bits(i, dim) >> 20).collect();
+        strata.sort();
+        assert_eq!(strata, (0..n).collect::<Vec<_>>(), "dimension {dim}");
+    }
+    // Distinct dimensions are distinct sequences.
+    let seq = |d| (1..64).map(|i| sobol_bits(i, d)).collect::<Vec<_>>();
+    assert_ne!(seq(500), seq(501));
+}

@@ -3,6 +3,7 @@
 pub mod config;
 pub mod dist;
 pub mod inputs;
+pub mod joe_kuo;
 pub mod plan;
 pub mod rng;
 pub mod run;

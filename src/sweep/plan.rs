@@ -1,6 +1,7 @@
 //! Sampling plans: the uniform number of scenario i in input dimension d, a pure function of
 //! (seed, N, i, d), so any batch size, thread count or shard split draws the same scenarios.
 
+use super::joe_kuo::JOE_KUO;
 use super::rng::uniform01;
 use serde::{Deserialize, Serialize};
 
@@ -16,26 +17,9 @@ pub enum Plan {
     Sobol,
 }
 
-/// Sobol dimensions available (Joe–Kuo new-joe-kuo-6.21201, dimensions 2–16 after van der Corput).
-pub const SOBOL_DIMS: usize = 16;
-
-const JOE_KUO: [(u32, u32, [u32; 6]); SOBOL_DIMS - 1] = [
-    (1, 0, [1, 0, 0, 0, 0, 0]),
-    (2, 1, [1, 3, 0, 0, 0, 0]),
-    (3, 1, [1, 3, 1, 0, 0, 0]),
-    (3, 2, [1, 1, 1, 0, 0, 0]),
-    (4, 1, [1, 1, 3, 3, 0, 0]),
-    (4, 4, [1, 3, 5, 13, 0, 0]),
-    (5, 2, [1, 1, 5, 5, 17, 0]),
-    (5, 4, [1, 1, 5, 5, 5, 0]),
-    (5, 7, [1, 1, 7, 11, 19, 0]),
-    (5, 11, [1, 1, 5, 1, 1, 0]),
-    (5, 13, [1, 1, 1, 3, 11, 0]),
-    (5, 14, [1, 3, 5, 5, 31, 0]),
-    (6, 1, [1, 3, 3, 9, 7, 49]),
-    (6, 13, [1, 1, 1, 15, 21, 21]),
-    (6, 16, [1, 3, 1, 13, 27, 49]),
-];
+/// Sobol dimensions available: van der Corput's, then Joe and Kuo's 2..=1,024
+/// (`joe_kuo.rs`): a Saltelli design of 2D dimensions takes up to 512 inputs.
+pub const SOBOL_DIMS: usize = 1024;
 
 fn direction_numbers(dim: usize) -> [u32; 32] {
     let mut v = [0u32; 32];
