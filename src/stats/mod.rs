@@ -6,5 +6,6 @@ pub mod consistency;
 pub mod exact_sum;
 pub mod interval;
 pub mod sketch;
+pub mod sobol_indices;
 
 pub use aggregate::{SweepAgg, ALL};
