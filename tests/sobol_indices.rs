@@ -90,58 +90,87 @@ fn shards_merge_into_the_single_run_bit_for_bit() {
     }
 }
 
-fn ishigami(x: &[f64]) -> f64 {
-    let (a, b) = (7.0, 0.1);
-    x[0].sin() + a * x[1].sin().powi(2) + b * x[2].powi(4) * x[0].sin()
-}
-
 #[test]
-fn ishigami_indices_are_within_0_01_of_the_analytic_values() {
+fn ishigami_second_order_indices_are_within_0_01_of_the_analytic_values() {
+    use crashsweep::sweep::saltelli::{analytic, SaltelliRow};
     let (n, d) = (1u64 << 14, 3usize);
-    let pi = std::f64::consts::PI;
-    let x = |i: u64, dim: usize| -pi + 2.0 * pi * Plan::Sobol.unit(5, n, i, dim);
+    let f = analytic::ishigami;
     let mut s = SaltelliSums::new(d, true);
     for i in 0..n {
-        let a: Vec<f64> = (0..d).map(|j| x(i, j)).collect();
-        let b: Vec<f64> = (0..d).map(|j| x(i, d + j)).collect();
-        let with = |base: &[f64], from: &[f64], j: usize| {
-            let mut r = base.to_vec();
-            r[j] = from[j];
-            ishigami(&r)
-        };
-        let ab: Vec<f64> = (0..d).map(|j| with(&a, &b, j)).collect();
-        let ba: Vec<f64> = (0..d).map(|j| with(&b, &a, j)).collect();
-        s.add_row(ishigami(&a), ishigami(&b), &ab, Some(&ba));
+        let r = SaltelliRow::new(Plan::Sobol, 5, n, i, d);
+        let ab: Vec<f64> = (0..d).map(|j| f(&r.ab(j))).collect();
+        let ba: Vec<f64> = (0..d).map(|j| f(&r.ba(j))).collect();
+        s.add_row(f(&r.a), f(&r.b), &ab, Some(&ba));
     }
-    let got = s.indices();
-    let (a, b) = (7.0f64, 0.1f64);
-    let v = a * a / 8.0 + b * pi.powi(4) / 5.0 + b * b * pi.powi(8) / 18.0 + 0.5;
-    let v1 = 0.5 * (1.0 + b * pi.powi(4) / 5.0).powi(2);
-    let v2 = a * a / 8.0;
-    let v13 = 8.0 * b * b * pi.powi(8) / 225.0;
-    let s1 = [v1 / v, v2 / v, 0.0];
-    let st = [(v1 + v13) / v, v2 / v, v13 / v];
-    for j in 0..d {
-        assert!(
-            (got.s1[j] - s1[j]).abs() < 0.01,
-            "S1[{j}] {} vs {}",
-            got.s1[j],
-            s1[j]
-        );
-        assert!(
-            (got.st[j] - st[j]).abs() < 0.01,
-            "ST[{j}] {} vs {}",
-            got.st[j],
-            st[j]
-        );
-    }
-    // Second order: only x1 and x3 interact.
-    let s2 = got.s2.unwrap();
-    for (j, k, want) in [(0, 1, 0.0), (0, 2, v13 / v), (1, 2, 0.0)] {
+    // Only x1 and x3 interact: S2_13 is x3's total effect, the other pairs are 0.
+    let (_, st) = analytic::ishigami_indices();
+    let s2 = s.indices().s2.unwrap();
+    for (j, k, want) in [(0, 1, 0.0), (0, 2, st[2]), (1, 2, 0.0)] {
         assert!(
             (s2[j][k] - want).abs() < 0.01,
             "S2[{j}][{k}] {} vs {want}",
             s2[j][k]
         );
     }
+}
+
+/// The indices of `f` from a Saltelli design of `n` base rows over `d` inputs.
+fn analyse(
+    f: &dyn Fn(&[f64]) -> f64,
+    n: u64,
+    d: usize,
+) -> crashsweep::stats::sobol_indices::SobolIndices {
+    use crashsweep::sweep::saltelli::SaltelliRow;
+    let mut s = SaltelliSums::new(d, false);
+    for i in 0..n {
+        let r = SaltelliRow::new(Plan::Sobol, 11, n, i, d);
+        let ab: Vec<f64> = (0..d).map(|j| f(&r.ab(j))).collect();
+        s.add_row(f(&r.a), f(&r.b), &ab, None);
+    }
+    s.indices()
+}
+
+#[test]
+fn the_design_recovers_ishigami_and_the_g_function_at_n_2_14() {
+    use crashsweep::sweep::saltelli::analytic::*;
+    let n = 1u64 << 14;
+    let got = analyse(&ishigami, n, 3);
+    let (s1, st) = ishigami_indices();
+    for j in 0..3 {
+        assert!(
+            (got.s1[j] - s1[j]).abs() < 0.01,
+            "Ishigami S1[{j}] {} vs {}",
+            got.s1[j],
+            s1[j]
+        );
+        assert!(
+            (got.st[j] - st[j]).abs() < 0.01,
+            "Ishigami ST[{j}] {} vs {}",
+            got.st[j],
+            st[j]
+        );
+    }
+    let a = [0.0, 1.0, 4.5, 9.0, 99.0, 99.0, 99.0, 99.0];
+    let got = analyse(&|u: &[f64]| g_function(u, &a), n, a.len());
+    let (s1, st) = g_function_indices(&a);
+    for j in 0..a.len() {
+        assert!(
+            (got.s1[j] - s1[j]).abs() < 0.01,
+            "G S1[{j}] {} vs {}",
+            got.s1[j],
+            s1[j]
+        );
+        assert!(
+            (got.st[j] - st[j]).abs() < 0.01,
+            "G ST[{j}] {} vs {}",
+            got.st[j],
+            st[j]
+        );
+    }
+    // The factors rank by a: the smaller a_j, the larger its total effect.
+    assert!(
+        got.st.windows(2).take(4).all(|w| w[0] > w[1]),
+        "{:?}",
+        got.st
+    );
 }

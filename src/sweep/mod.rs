@@ -7,6 +7,7 @@ pub mod joe_kuo;
 pub mod plan;
 pub mod rng;
 pub mod run;
+pub mod saltelli;
 
 pub use inputs::ScenarioInputs;
 
