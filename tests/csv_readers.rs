@@ -4,7 +4,7 @@
 //! the test prints SKIP, and fails when `CRASHSWEEP_REQUIRE_READERS=1` (CI).
 
 mod common;
-use common::{edit_file, scratch_dir, short_sweep, sweep_cli};
+use common::{edit_file, scratch_dir, sweep_cli, sweep_with_rejected_draws};
 use crashsweep::metrics::status_text;
 use crashsweep::model::outputs::*;
 use crashsweep::model::Outputs;
@@ -50,12 +50,7 @@ fn pandas_and_duckdb_read_the_sweep_files_as_typed_and_recompute_the_statistics(
     let dir = scratch_dir("readers");
     // Draws below 300 kg are rejected; a tight energy check fails the EB cases: the files hold
     // ok, input_rejected and energy_residual rows.
-    let config = short_sweep(&dir, 240, "random", "");
-    edit_file(
-        &config,
-        "mean = 1250.0\nsd = 80.0",
-        "mean = 1000.0\nsd = 550.0",
-    );
+    let config = sweep_with_rejected_draws(&dir, 240);
     edit_file(
         &dir.join("base.toml"),
         "energy_residual_tolerance = 0.005",

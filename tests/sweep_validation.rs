@@ -3,7 +3,9 @@
 //! every scenario failed says so with exit code 1.
 
 mod common;
-use common::{edit_file, names_in, run_cli, scratch_dir, short_sweep, sweep_cli};
+use common::{
+    edit_file, names_in, run_cli, scratch_dir, short_sweep, sweep_cli, sweep_with_rejected_draws,
+};
 use std::path::Path;
 use std::time::Instant;
 
@@ -118,12 +120,7 @@ fn every_size_has_a_stated_maximum() {
 fn draws_outside_the_range_are_rejected_counted_and_never_clipped() {
     let dir = scratch_dir("reject");
     // A normal mass wide enough that about 10 % of the draws fall below 300 kg.
-    let config = short_sweep(&dir, 200, "random", "");
-    edit_file(
-        &config,
-        "mean = 1250.0\nsd = 80.0",
-        "mean = 1000.0\nsd = 550.0",
-    );
+    let config = sweep_with_rejected_draws(&dir, 200);
     let out = dir.join("out");
     let (code, err) = sweep_cli(&config, &out, &[]);
     assert_eq!(code, Some(0), "{err}");

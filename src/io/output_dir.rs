@@ -21,7 +21,8 @@ const OUTPUT_MARKERS: [&str; 3] = ["manifest.json", "summary.csv", "partial.json
 pub struct OutputDir {
     target: PathBuf,
     staging: PathBuf,
-    lock: OutputLock,
+    /// Held for the directory's lifetime: dropping it releases the output's lock.
+    _lock: OutputLock,
     committed: bool,
 }
 
@@ -156,7 +157,7 @@ impl OutputDir {
         Ok(Self {
             target: target.to_path_buf(),
             staging,
-            lock,
+            _lock: lock,
             committed: false,
         })
     }
@@ -206,7 +207,6 @@ impl OutputDir {
                 self.target.display()
             )));
         }
-        let _ = &self.lock;
         Ok(self.target.clone())
     }
 }

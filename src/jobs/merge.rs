@@ -10,9 +10,10 @@ use crate::sweep::run::Shard;
 use std::io::{BufRead, Write};
 use std::path::{Path, PathBuf};
 
-/// Read and check every shard before anything is written: each one's checksum and invariants,
+/// Read and check every shard before anything is written (the caller takes the output's lock
+/// after this): each one's checksum and invariants,
 /// then the set (same sweep and version, every index once, no mix unless allowed).
-fn read_shards(
+pub fn check_merge(
     shard_dirs: &[PathBuf],
     allow_mixed: bool,
 ) -> Result<Vec<(PathBuf, Partial)>, AppError> {
@@ -222,14 +223,6 @@ fn concat_scenarios(dir: &OutputDir, parts: &[(PathBuf, Partial)]) -> Result<(),
     }
     out.into_inner().map_err(|e| e.into_error())?.sync_all()?;
     Ok(())
-}
-
-/// Check every shard (`read_shards`): the caller does it before it takes the output's lock.
-pub fn check_merge(
-    shard_dirs: &[PathBuf],
-    allow_mixed: bool,
-) -> Result<Vec<(PathBuf, Partial)>, AppError> {
-    read_shards(shard_dirs, allow_mixed)
 }
 
 /// Combine checked shards into the files of a single run.

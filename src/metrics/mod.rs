@@ -342,17 +342,22 @@ fn as_f32(v: Value) -> Value {
 /// `ok`, or the failure reasons joined by `+` (never `nan`: pandas and DuckDB read that word
 /// as a missing value).
 pub fn status_text(o: &Outputs) -> String {
+    status_name(o.status)
+}
+
+/// `status_text` of a bare status word.
+pub fn status_name(status: u32) -> String {
     let mut parts = Vec::new();
-    if o.status & STATUS_NAN != 0 {
+    if status & STATUS_NAN != 0 {
         parts.push("non_finite");
     }
-    if o.status & STATUS_V0_NOT_CONVERGED != 0 {
+    if status & STATUS_V0_NOT_CONVERGED != 0 {
         parts.push("v0_not_converged");
     }
-    if o.status & STATUS_ENERGY_RESIDUAL != 0 {
+    if status & STATUS_ENERGY_RESIDUAL != 0 {
         parts.push("energy_residual");
     }
-    if o.status & STATUS_INPUT_REJECTED != 0 {
+    if status & STATUS_INPUT_REJECTED != 0 {
         parts.push("input_rejected");
     }
     if parts.is_empty() {

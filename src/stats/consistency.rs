@@ -119,12 +119,7 @@ impl Report {
             ));
         }
         let allowed = ((1.0 - FLAG_AGREEMENT) * self.n as f64).floor() as usize;
-        let status = |s: u32| {
-            crate::metrics::status_text(&Outputs {
-                status: s,
-                ..bytemuck::Zeroable::zeroed()
-            })
-        };
+        let status = crate::metrics::status_name;
         for (what, k, first, show) in [
             (
                 "step counts",

@@ -30,6 +30,11 @@ pub fn first_class_key(name: &str) -> Option<&'static str> {
     }
 }
 
+/// The valid range of an input: its config key's (a first-class input's is the key it sets).
+pub fn input_range(name: &str) -> Option<&'static crate::config::ranges::KeyRange> {
+    crate::config::ranges::range_of(first_class_key(name).unwrap_or(name))
+}
+
 /// Largest sizes a sweep config may ask for, checked before anything runs.
 pub const MAX_N: u64 = 1_000_000_000;
 pub const MAX_HISTOGRAM_BINS: u32 = 10_000;
@@ -184,7 +189,7 @@ pub fn load_sweep(path: &Path) -> Result<LoadedSweep, InputError> {
 /// `out_of_range = "reject"` (draws outside become failed scenarios, never clipped values).
 fn check_support(source: &str, key: &str, name: &str, dist: &Dist) -> Result<(), InputError> {
     let model_key = first_class_key(name).unwrap_or(name);
-    let Some(range) = crate::config::ranges::range_of(model_key) else {
+    let Some(range) = input_range(name) else {
         return Err(InputError::new(
             source,
             key,

@@ -173,8 +173,7 @@ pub fn preflight(sweep: &LoadedSweep) -> Result<(), InputError> {
             values[d] = dist.quantile(u);
             if dist.out_of_range().is_some() {
                 // Unbounded: only draws inside the range are integrated, so check those.
-                let key = super::config::first_class_key(names[d]).unwrap_or(names[d]);
-                if let Some(r) = crate::config::ranges::range_of(key) {
+                if let Some(r) = super::config::input_range(names[d]) {
                     if !r.contains(values[d]) {
                         continue;
                     }
@@ -223,7 +222,10 @@ pub fn run_sweep(
             .collect();
         let resolved: Vec<Result<Params, InputError>> =
             draws.par_iter().map(|d| resolve(sweep, d)).collect();
-        let params: Vec<Params> = resolved.iter().filter_map(|r| r.clone().ok()).collect();
+        let params: Vec<Params> = resolved
+            .iter()
+            .filter_map(|r| r.as_ref().ok().copied())
+            .collect();
         let done_before = (start - range.start) as f64;
         let result = runner.run(&params, 0, &mut |k| progress(done_before + k))?;
         let mut integrated = result.outputs.iter();

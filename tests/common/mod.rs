@@ -134,6 +134,18 @@ pub fn wait_for(secs: f64, mut cond: impl FnMut() -> bool) -> bool {
     cond()
 }
 
+/// `short_sweep` with a normal mass wide enough (mean 1000 kg, sd 550 kg, rejected outside its
+/// range) that about 10 % of the draws fall below 300 kg and are rejected.
+pub fn sweep_with_rejected_draws(dir: &Path, n: u64) -> PathBuf {
+    let config = short_sweep(dir, n, "random", "");
+    edit_file(
+        &config,
+        "mean = 1250.0\nsd = 80.0",
+        "mean = 1000.0\nsd = 550.0",
+    );
+    config
+}
+
 /// Replace `from` by `to` in a file (which must contain it).
 pub fn edit_file(path: &Path, from: &str, to: &str) {
     let text = std::fs::read_to_string(path).unwrap();
