@@ -45,8 +45,36 @@ fn the_estimators_are_salibs_formulas() {
     let (n, d) = (37, 4);
     let o = fixed(n, d);
     let got = sums(&o, 0..n, d).indices();
-    // SALib: V = np.var(np.r_[A, B]); S1 = mean(B (AB_j - A)) / V; ST = 0.5 mean((A - AB_j)^2)
-    // / V; S2 = mean(BA_j AB_k - A B) / V - S1_j - S1_k.
+    // SALib 1.x: Y = (Y - Y.mean()) / Y.std() over every run of the design; then
+    // V = np.var(np.r_[A, B]); S1 = mean(B (AB_j - A)) / V; ST = 0.5 mean((A - AB_j)^2) / V;
+    // S2 = mean(BA_j AB_k - A B) / V - S1_j - S1_k.
+    let every: Vec<f64> = (0..n)
+        .flat_map(|i| {
+            let mut r = vec![o.a[i], o.b[i]];
+            r.extend(&o.ab[i]);
+            r.extend(&o.ba[i]);
+            r
+        })
+        .collect();
+    let (mu, sd) = {
+        let m = mean(every.iter().copied());
+        (m, mean(every.iter().map(|x| (x - m).powi(2))).sqrt())
+    };
+    let z = |x: f64| (x - mu) / sd;
+    let o = Outputs {
+        a: o.a.iter().map(|x| z(*x)).collect(),
+        b: o.b.iter().map(|x| z(*x)).collect(),
+        ab: o
+            .ab
+            .iter()
+            .map(|r| r.iter().map(|x| z(*x)).collect())
+            .collect(),
+        ba: o
+            .ba
+            .iter()
+            .map(|r| r.iter().map(|x| z(*x)).collect())
+            .collect(),
+    };
     let all: Vec<f64> = o.a.iter().chain(&o.b).copied().collect();
     let m = mean(all.iter().copied());
     let v = mean(all.iter().map(|x| (x - m).powi(2)));

@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
 /// Name of the group holding every scenario.
-pub const ALL: &str = "all";
+pub const ALL: &str = crate::sweep::ALL_GROUP;
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct MetricAgg {

@@ -120,6 +120,18 @@ impl ExactSum {
         );
     }
 
+    /// Add the integer `m` × 2^`lsb` exactly (`lsb` ≥ −1074, as for any sum of doubles).
+    pub fn add_scaled_int(&mut self, m: i128, lsb: i32) {
+        if m == 0 {
+            return;
+        }
+        let bit = (lsb + 1074) as usize;
+        let mag = m.unsigned_abs();
+        let limbs = if m > 0 { &mut self.pos } else { &mut self.neg };
+        add_shifted(limbs, mag as u64, bit);
+        add_shifted(limbs, (mag >> 64) as u64, bit + 64);
+    }
+
     pub fn merge(&mut self, other: &ExactSum) {
         add_limbs(&mut self.pos, &other.pos);
         add_limbs(&mut self.neg, &other.neg);

@@ -2,10 +2,15 @@
 //! per-group aggregates, and binomial intervals.
 
 pub mod aggregate;
+pub mod bootstrap;
+pub mod compact_sum;
 pub mod consistency;
+pub mod design_failures;
 pub mod exact_sum;
 pub mod interval;
+pub mod morris_effects;
 pub mod sketch;
+pub mod sobol_analysis;
 pub mod sobol_indices;
 
 pub use aggregate::{SweepAgg, ALL};

@@ -84,6 +84,18 @@ pub fn load_sweep(path: &Path) -> Result<LoadedSweep, InputError> {
         .map_err(|e| InputError::new(&source, "", format!("cannot read sweep config: {e}")))?;
     let file: SweepFile =
         toml::from_str(&text).map_err(|e| crate::config::toml_error(&source, &text, &e))?;
+    check_sweep(path, source, text, file)
+}
+
+/// Check a parsed sweep file (read from `path`, whose text is `text`) and load its base
+/// config: what `load_sweep` does after parsing, shared with the sensitivity configs, whose
+/// designs run as sweeps of the same inputs.
+pub fn check_sweep(
+    path: &Path,
+    source: String,
+    text: String,
+    file: SweepFile,
+) -> Result<LoadedSweep, InputError> {
     let s = &file.sweep;
     let size = |key: &str, v: u64, lo: u64, hi: u64| {
         if v < lo || v > hi {

@@ -2,14 +2,21 @@
 
 pub mod config;
 pub mod dist;
+pub mod grid;
 pub mod inputs;
 pub mod joe_kuo;
+pub mod morris;
 pub mod plan;
 pub mod rng;
 pub mod run;
 pub mod saltelli;
+pub mod sensitivity_config;
+pub mod sensitivity_run;
 
 pub use inputs::ScenarioInputs;
+
+/// The group holding every scenario (sweep statistics) or the one analysis of a design.
+pub const ALL_GROUP: &str = "all";
 
 /// MODEL.md section 7's default ranges, uniform, all six cases: the scenarios `verify` draws.
 pub fn verify_inputs(seed: u64, n: usize, cases: &[u32]) -> Vec<ScenarioInputs> {

@@ -1,0 +1,203 @@
+//! An exact, order-independent sum like `ExactSum` in 32 bytes: while the terms' bits span
+//! fewer than 127 (as the bootstrap's block sums of one output do), the sum is one 128-bit
+//! integer times a power of two; a term that does not fit promotes it to the full long
+//! accumulator. Either way the value is the exact sum rounded once, so a sum built in any order
+//! or merged from any split has the same value to the bit, whichever form each part ended in.
+
+use super::exact_sum::ExactSum;
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(into = "Repr", try_from = "Repr")]
+pub enum CompactSum {
+    /// `m` × 2^`lsb`.
+    Small {
+        m: i128,
+        lsb: i32,
+    },
+    Big(Box<ExactSum>),
+}
+
+/// As JSON: the small form as the text `M*2^L` (JSON numbers cannot carry 128 bits), the
+/// long accumulator as itself.
+#[derive(Serialize, Deserialize)]
+#[serde(untagged)]
+enum Repr {
+    Small(String),
+    Big(Box<ExactSum>),
+}
+
+impl From<CompactSum> for Repr {
+    fn from(c: CompactSum) -> Self {
+        match c {
+            CompactSum::Small { m, lsb } => Repr::Small(format!("{m}*2^{lsb}")),
+            CompactSum::Big(b) => Repr::Big(b),
+        }
+    }
+}
+
+impl TryFrom<Repr> for CompactSum {
+    type Error = String;
+    fn try_from(r: Repr) -> Result<Self, String> {
+        match r {
+            Repr::Big(b) => Ok(CompactSum::Big(b)),
+            Repr::Small(s) => {
+                let bad = || format!("`{s}` is not an exact sum M*2^L");
+                let (m, l) = s.split_once("*2^").ok_or_else(bad)?;
+                Ok(CompactSum::Small {
+                    m: m.parse().map_err(|_| bad())?,
+                    lsb: l.parse().map_err(|_| bad())?,
+                })
+            }
+        }
+    }
+}
+
+impl Default for CompactSum {
+    fn default() -> Self {
+        CompactSum::Small { m: 0, lsb: 0 }
+    }
+}
+
+/// x = m × 2^e with |m| < 2^53 and e ≥ −1074.
+fn decompose(x: f64) -> (i128, i32) {
+    let bits = x.to_bits();
+    let exp = ((bits >> 52) & 0x7ff) as i32;
+    let frac = (bits & ((1u64 << 52) - 1)) as i128;
+    let (m, e) = if exp == 0 {
+        (frac, -1074)
+    } else {
+        (frac | (1i128 << 52), exp - 1075)
+    };
+    (if x < 0.0 { -m } else { m }, e)
+}
+
+/// m1 × 2^l1 + m2 × 2^l2 as one 128-bit integer times a power of two, if it fits.
+fn add_small(m1: i128, l1: i32, m2: i128, l2: i32) -> Option<(i128, i32)> {
+    if m1 == 0 {
+        return Some((m2, l2));
+    }
+    if m2 == 0 {
+        return Some((m1, l1));
+    }
+    let (hi_m, hi_l, lo_m, lo_l) = if l1 >= l2 {
+        (m1, l1, m2, l2)
+    } else {
+        (m2, l2, m1, l1)
+    };
+    // Shift the one with the higher lsb left onto the lower lsb, if it stays in range.
+    let sh = (hi_l - lo_l) as u32;
+    if hi_m.unsigned_abs().leading_zeros() <= sh {
+        return None;
+    }
+    (hi_m << sh).checked_add(lo_m).map(|m| (m, lo_l))
+}
+
+impl CompactSum {
+    pub fn add(&mut self, x: f64) {
+        if x == 0.0 || !x.is_finite() {
+            return;
+        }
+        let (m, e) = decompose(x);
+        self.add_parts(m, e);
+    }
+
+    fn add_parts(&mut self, m2: i128, l2: i32) {
+        match self {
+            CompactSum::Small { m, lsb } => match add_small(*m, *lsb, m2, l2) {
+                Some((m3, l3)) => {
+                    *m = m3;
+                    *lsb = l3;
+                }
+                None => {
+                    let mut big = self.to_exact();
+                    big.add_scaled_int(m2, l2);
+                    *self = CompactSum::Big(Box::new(big));
+                }
+            },
+            CompactSum::Big(b) => b.add_scaled_int(m2, l2),
+        }
+    }
+
+    pub fn merge(&mut self, other: &CompactSum) {
+        match other {
+            CompactSum::Small { m, lsb } => self.add_parts(*m, *lsb),
+            CompactSum::Big(o) => {
+                let mut big = self.to_exact();
+                big.merge(o);
+                *self = CompactSum::Big(Box::new(big));
+            }
+        }
+    }
+
+    /// The same sum as a long accumulator.
+    pub fn to_exact(&self) -> ExactSum {
+        match self {
+            CompactSum::Small { m, lsb } => {
+                let mut e = ExactSum::default();
+                e.add_scaled_int(*m, *lsb);
+                e
+            }
+            CompactSum::Big(b) => (**b).clone(),
+        }
+    }
+
+    /// The exact sum rounded once (through the long accumulator, so both forms agree).
+    pub fn value(&self) -> f64 {
+        match self {
+            CompactSum::Small { m: 0, .. } => 0.0,
+            _ => self.to_exact().value(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    fn u(i: u64) -> f64 {
+        crate::sweep::rng::uniform01(11, i, 0)
+    }
+
+    #[test]
+    fn equals_the_long_accumulator_in_any_order_and_split() {
+        // Terms of wildly different magnitudes force promotion in some parts and not others.
+        let xs: Vec<f64> = (0..2000u64)
+            .map(|i| {
+                let v = u(i) - 0.5;
+                match i % 7 {
+                    0 => v * 1e30,
+                    1 => v * 1e-30,
+                    2 => v * 1e-300,
+                    _ => v * 1e3,
+                }
+            })
+            .collect();
+        let mut exact = ExactSum::default();
+        xs.iter().for_each(|x| exact.add(*x));
+        let mut whole = CompactSum::default();
+        xs.iter().for_each(|x| whole.add(*x));
+        assert_eq!(whole.value().to_bits(), exact.value().to_bits());
+        for split in [1, 3, 700, 1999] {
+            let (a, b) = xs.split_at(split);
+            let mut pa = CompactSum::default();
+            a.iter().rev().for_each(|x| pa.add(*x));
+            let mut pb = CompactSum::default();
+            b.iter().for_each(|x| pb.add(*x));
+            pb.merge(&pa);
+            assert_eq!(
+                pb.value().to_bits(),
+                exact.value().to_bits(),
+                "split {split}"
+            );
+        }
+        // Narrow terms stay small.
+        let mut narrow = CompactSum::default();
+        (0..1000u64).for_each(|i| narrow.add(u(i) * 100.0));
+        assert!(matches!(narrow, CompactSum::Small { .. }));
+        for c in [narrow, whole] {
+            let json = serde_json::to_string(&c).unwrap();
+            let back: CompactSum = serde_json::from_str(&json).unwrap();
+            assert_eq!(back, c);
+        }
+    }
+}

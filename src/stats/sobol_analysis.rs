@@ -1,0 +1,188 @@
+//! One group's Sobol analysis of every output at once: the point estimate's exact sums kept
+//! per dyadic band of base rows (so the indices at N = 2^k come out too, for convergence), and
+//! the Poisson bootstrap's weighted sums for the intervals. Rows with a failed run are dropped
+//! whole; an output without a finite value in one of a row's runs (a time that never came)
+//! leaves that row out of that output only, so each output has its own N_effective.
+
+use super::bootstrap::{sd_finite, z_for, BootstrapSums};
+use super::design_failures::{DesignFailures, RunValues};
+use super::sobol_indices::{SaltelliSums, SobolIndices, TermLayout};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// Band of base row `row`: 0 for row 0, k for rows [2^(k−1), 2^k).
+fn band(row: u64) -> usize {
+    (64 - row.leading_zeros()) as usize
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SobolGroup {
+    pub name: String,
+    pub layout: TermLayout,
+    pub outputs: usize,
+    /// Base rows seen, kept or not.
+    pub rows: u64,
+    pub dropped: DesignFailures,
+    /// `bands[output][k]`.
+    bands: Vec<Vec<SaltelliSums>>,
+    boot: BootstrapSums,
+}
+
+/// One output's indices with their intervals (half-widths, as SALib's `_conf`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SobolResult {
+    pub n_effective: u64,
+    pub indices: SobolIndices,
+    pub s1_conf: Vec<f64>,
+    pub st_conf: Vec<f64>,
+    pub s2_conf: Option<Vec<Vec<f64>>>,
+}
+
+impl SobolGroup {
+    pub fn new(
+        name: &str,
+        layout: TermLayout,
+        outputs: usize,
+        seed: u64,
+        resamples: usize,
+    ) -> Self {
+        Self {
+            name: name.into(),
+            layout,
+            outputs,
+            rows: 0,
+            dropped: DesignFailures::default(),
+            bands: vec![Vec::new(); outputs],
+            boot: BootstrapSums::new(seed, resamples, outputs * layout.len()),
+        }
+    }
+
+    /// Runs per base row: A, AB_1..AB_D, (BA_1..BA_D,) B: SALib's order.
+    pub fn runs_per_row(&self) -> usize {
+        self.layout.runs()
+    }
+
+    /// Base row `row`'s runs in SALib's order. Rows must come in increasing order.
+    pub fn add_row(&mut self, row: u64, runs: &[RunValues]) {
+        assert_eq!(runs.len(), self.runs_per_row());
+        self.rows += 1;
+        if self.dropped.check(runs) {
+            return;
+        }
+        let (d, t) = (self.layout.d, self.layout.len());
+        let mut terms = vec![0.0; self.outputs * t];
+        let k = band(row);
+        for o in 0..self.outputs {
+            let f = |r: usize| runs[r].values[o];
+            if !(0..runs.len()).all(|r| f(r).is_finite()) {
+                continue;
+            }
+            let fab: Vec<f64> = (0..d).map(|j| f(1 + j)).collect();
+            let fba: Option<Vec<f64>> = self
+                .layout
+                .second_order
+                .then(|| (0..d).map(|j| f(1 + d + j)).collect());
+            let out = &mut terms[o * t..(o + 1) * t];
+            self.layout
+                .row_terms(f(0), f(runs.len() - 1), &fab, fba.as_deref(), out);
+            let bands = &mut self.bands[o];
+            while bands.len() <= k {
+                bands.push(SaltelliSums::new(d, self.layout.second_order));
+            }
+            bands[k].add_terms(out);
+        }
+        self.boot.add_row(row, &terms);
+    }
+
+    /// End of the shard's rows.
+    pub fn finish(&mut self) {
+        self.boot.flush();
+    }
+
+    pub fn merge(&mut self, o: &SobolGroup) {
+        assert_eq!(
+            (&self.name, self.layout, self.outputs),
+            (&o.name, o.layout, o.outputs)
+        );
+        self.rows += o.rows;
+        self.dropped.merge(&o.dropped);
+        for (mine, theirs) in self.bands.iter_mut().zip(&o.bands) {
+            for (k, b) in theirs.iter().enumerate() {
+                if mine.len() <= k {
+                    mine.push(SaltelliSums::new(self.layout.d, self.layout.second_order));
+                }
+                mine[k].merge(b);
+            }
+        }
+        self.boot.merge(&o.boot);
+    }
+
+    /// Output `o`'s sums over the base rows below 2^k (all rows for `None`).
+    fn prefix(&self, o: usize, k: Option<usize>) -> SaltelliSums {
+        let mut s = SaltelliSums::new(self.layout.d, self.layout.second_order);
+        for b in self.bands[o].iter().take(k.map_or(usize::MAX, |k| k + 1)) {
+            s.merge(b);
+        }
+        s
+    }
+
+    /// Every output's indices and intervals at `level`.
+    pub fn results(&self, level: f64) -> Vec<SobolResult> {
+        let z = z_for(level);
+        let t = self.layout.len();
+        (0..self.outputs)
+            .into_par_iter()
+            .map(|o| {
+                let point = self.prefix(o, None);
+                let c = self.layout.centre(&point.sums());
+                let boots: Vec<SobolIndices> = (0..self.boot.resamples)
+                    .map(|r| {
+                        self.layout
+                            .estimate(&self.boot.resample(r, o * t..(o + 1) * t), c)
+                    })
+                    .collect();
+                let conf = |f: &dyn Fn(&SobolIndices) -> f64| z * sd_finite(boots.iter().map(f));
+                let d = self.layout.d;
+                SobolResult {
+                    n_effective: point.rows,
+                    indices: point.indices(),
+                    s1_conf: (0..d).map(|j| conf(&|s| s.s1[j])).collect(),
+                    st_conf: (0..d).map(|j| conf(&|s| s.st[j])).collect(),
+                    s2_conf: self.layout.second_order.then(|| {
+                        (0..d)
+                            .map(|j| {
+                                (0..d)
+                                    .map(|k| {
+                                        if k > j {
+                                            conf(&|s| s.s2.as_ref().expect("second order")[j][k])
+                                        } else {
+                                            f64::NAN
+                                        }
+                                    })
+                                    .collect()
+                            })
+                            .collect()
+                    }),
+                }
+            })
+            .collect()
+    }
+
+    /// The point estimates over the first 2^k base rows, for every k with 2^k ≤ `n`:
+    /// (2^k, per output (N_effective, indices)).
+    pub fn convergence(&self, n: u64) -> Vec<(u64, Vec<(u64, SobolIndices)>)> {
+        (0..64)
+            .map(|k| (k, 1u64 << k))
+            .take_while(|(_, rows)| *rows <= n)
+            .map(|(k, rows)| {
+                let per_output = (0..self.outputs)
+                    .map(|o| {
+                        let s = self.prefix(o, Some(k));
+                        (s.rows, s.indices())
+                    })
+                    .collect();
+                (rows, per_output)
+            })
+            .collect()
+    }
+}

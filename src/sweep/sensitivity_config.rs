@@ -1,0 +1,717 @@
+//! Sensitivity configs (TOML): the inputs of a sweep config (`[inputs.NAME]`, any sweep
+//! distribution, first-class or dotted key) plus a `[sensitivity]` table naming the method and
+//! its settings, `[grid.NAME]` axes for grids and `[nominal]` values for the rest. Every rule
+//! is checked here, before anything runs, naming the key.
+
+use super::config::{check_sweep, LoadedSweep, SweepFile, SweepSection, MAX_INPUTS, MAX_N};
+use super::dist::Dist;
+use super::plan::Plan;
+use crate::backend::BackendChoice;
+use crate::error::InputError;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// How the sensitivities are computed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Method {
+    /// Saltelli's design, S1/ST(/S2) with bootstrap intervals.
+    Sobol,
+    /// Morris elementary effects.
+    Morris,
+    /// A full-factorial grid over one or two inputs.
+    Grid,
+}
+
+/// What is analysed: the crash model, or an analytic test function of the literature (to
+/// check the estimators against known indices).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AnalysedModel {
+    Crash,
+    /// Ishigami, a = 7, b = 0.1, inputs x1..x3 uniform on [−π, π].
+    Ishigami,
+    /// Sobol's G-function, a = (0, 1, 4.5, 9, 99, 99, 99, 99), inputs x1..x8 uniform on [0, 1].
+    GFunction,
+}
+
+/// The G-function's coefficients (the issue's, Saltelli et al. 2010's test case).
+pub const G_FUNCTION_A: [f64; 8] = [0.0, 1.0, 4.5, 9.0, 99.0, 99.0, 99.0, 99.0];
+
+impl AnalysedModel {
+    /// The analytic models' own inputs (none for the crash model: its come from `[inputs]`).
+    pub fn analytic_inputs(&self) -> usize {
+        match self {
+            AnalysedModel::Crash => 0,
+            AnalysedModel::Ishigami => 3,
+            AnalysedModel::GFunction => G_FUNCTION_A.len(),
+        }
+    }
+}
+
+/// Defaults and limits of the settings.
+pub const DEFAULT_RESAMPLES: u32 = 1000;
+pub const MAX_RESAMPLES: u32 = 10_000;
+pub const DEFAULT_CONFIDENCE_LEVEL: f64 = 0.95;
+pub const DEFAULT_LEVELS: u32 = 4;
+pub const MAX_TRAJECTORIES: u64 = 100_000;
+pub const MAX_CANDIDATES: u64 = 1000;
+pub const MAX_GRID_POINTS: u64 = 1_000_000;
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensitivitySection {
+    /// The model config, relative to this file (the crash model only).
+    pub base: Option<String>,
+    pub seed: u64,
+    /// sobol | morris | grid (checked here, so the error names the key).
+    pub method: String,
+    /// crash (default) | ishigami | g_function.
+    pub model: Option<String>,
+    pub backend: Option<BackendChoice>,
+    pub batch_size: Option<u64>,
+    /// One analysis per VDCS case (the case fixed in each), instead of the case as a factor.
+    pub by_case: Option<bool>,
+    /// Which cases `by_case` and grids run (default: every case of the base config).
+    pub cases: Option<Vec<u32>>,
+    /// design.csv: one row per run, in SALib's order.
+    pub design_csv: Option<bool>,
+    // Sobol.
+    /// Base rows N (a power of two).
+    pub n: Option<u64>,
+    pub second_order: Option<bool>,
+    // Sobol and Morris.
+    pub resamples: Option<u32>,
+    pub confidence_level: Option<f64>,
+    // Morris.
+    pub trajectories: Option<u64>,
+    pub levels: Option<u32>,
+    /// Optimal trajectory selection: draw this many candidates, keep the `trajectories` most
+    /// spread (0 or absent: no selection).
+    pub optimal_from: Option<u64>,
+}
+
+/// One grid axis: `values`, or `lo`, `hi` and `points` (evenly spaced, both ends included).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GridAxis {
+    pub values: Option<Vec<f64>>,
+    pub lo: Option<f64>,
+    pub hi: Option<f64>,
+    pub points: Option<u64>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensitivityFile {
+    pub sensitivity: SensitivitySection,
+    #[serde(default)]
+    pub inputs: BTreeMap<String, Dist>,
+    #[serde(default)]
+    pub grid: BTreeMap<String, GridAxis>,
+    #[serde(default)]
+    pub nominal: BTreeMap<String, f64>,
+}
+
+/// A varied input: a Sobol or Morris factor.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Factor {
+    pub name: String,
+    pub dist: Dist,
+}
+
+/// One analysis: `all` with the case a factor (or fixed), or one per case with `by_case`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Group {
+    pub name: String,
+    /// The case every run of the group uses; `None` when the case comes from the inputs.
+    pub case: Option<u32>,
+}
+
+/// The method's settings, defaults applied.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Settings {
+    Sobol {
+        n: u64,
+        second_order: bool,
+        resamples: u32,
+        confidence_level: f64,
+    },
+    Morris {
+        trajectories: u64,
+        levels: u32,
+        optimal_from: Option<u64>,
+        resamples: u32,
+        confidence_level: f64,
+    },
+    Grid {
+        axes: Vec<(String, Vec<f64>)>,
+        cases: Vec<u32>,
+    },
+}
+
+/// A checked sensitivity config.
+#[derive(Debug, Clone)]
+pub struct LoadedSensitivity {
+    pub source: String,
+    pub file: SensitivityFile,
+    pub method: Method,
+    pub model: AnalysedModel,
+    pub settings: Settings,
+    /// Sobol and Morris factors, in name order (the analytic models': x1, x2, ...).
+    pub factors: Vec<Factor>,
+    pub groups: Vec<Group>,
+    /// The crash model's inputs as a sweep (how a run's inputs resolve into parameters).
+    pub sweep: Option<LoadedSweep>,
+    pub seed: u64,
+    pub design_csv: bool,
+    pub backend: BackendChoice,
+    pub batch_size: u64,
+    text: String,
+}
+
+fn parse_enum<T: serde::de::DeserializeOwned>(
+    source: &str,
+    key: &str,
+    v: &str,
+    allowed: &str,
+) -> Result<T, InputError> {
+    T::deserialize(serde::de::value::StrDeserializer::<serde::de::value::Error>::new(v)).map_err(
+        |_| {
+            InputError::new(
+                source,
+                key,
+                format!(
+                    "unknown value `{}`: expected one of {allowed}",
+                    crate::error::excerpt(v, 40)
+                ),
+            )
+        },
+    )
+}
+
+pub fn load_sensitivity(path: &Path) -> Result<LoadedSensitivity, InputError> {
+    let source = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        InputError::new(&source, "", format!("cannot read sensitivity config: {e}"))
+    })?;
+    let file: SensitivityFile =
+        toml::from_str(&text).map_err(|e| crate::config::toml_error(&source, &text, &e))?;
+    let s = &file.sensitivity;
+    let err = |key: &str, msg: String| InputError::new(&source, key, msg);
+    let method: Method = parse_enum(
+        &source,
+        "sensitivity.method",
+        &s.method,
+        "sobol, morris, grid",
+    )?;
+    let model: AnalysedModel = match &s.model {
+        None => AnalysedModel::Crash,
+        Some(m) => parse_enum(
+            &source,
+            "sensitivity.model",
+            m,
+            "crash, ishigami, g_function",
+        )?,
+    };
+    // Settings that belong to another method are refused rather than ignored.
+    let only = |key: &str, present: bool, methods: &[Method]| -> Result<(), InputError> {
+        if present && !methods.contains(&method) {
+            let names: Vec<String> = methods
+                .iter()
+                .map(|m| format!("\"{}\"", format!("{m:?}").to_lowercase()))
+                .collect();
+            return Err(err(
+                &format!("sensitivity.{key}"),
+                format!(
+                    "only for method = {} (this config's method is \"{}\")",
+                    names.join(" or "),
+                    s.method
+                ),
+            ));
+        }
+        Ok(())
+    };
+    use Method::*;
+    only("n", s.n.is_some(), &[Sobol])?;
+    only("second_order", s.second_order.is_some(), &[Sobol])?;
+    only("resamples", s.resamples.is_some(), &[Sobol, Morris])?;
+    only(
+        "confidence_level",
+        s.confidence_level.is_some(),
+        &[Sobol, Morris],
+    )?;
+    only("trajectories", s.trajectories.is_some(), &[Morris])?;
+    only("levels", s.levels.is_some(), &[Morris])?;
+    only("optimal_from", s.optimal_from.is_some(), &[Morris])?;
+    if method != Grid && !file.grid.is_empty() {
+        return Err(err(
+            "grid",
+            "grid axes are only for method = \"grid\"".into(),
+        ));
+    }
+    if method != Grid && !file.nominal.is_empty() {
+        return Err(err(
+            "nominal",
+            "[nominal] is for method = \"grid\"; for sobol and morris fix an input with \
+             dist = \"fixed\""
+                .into(),
+        ));
+    }
+    let resamples = s.resamples.unwrap_or(DEFAULT_RESAMPLES);
+    if !(1..=MAX_RESAMPLES).contains(&resamples) {
+        return Err(err(
+            "sensitivity.resamples",
+            format!("must be between 1 and {MAX_RESAMPLES} (got {resamples})"),
+        ));
+    }
+    let confidence_level = s.confidence_level.unwrap_or(DEFAULT_CONFIDENCE_LEVEL);
+    if !(confidence_level > 0.0 && confidence_level < 1.0) {
+        return Err(err(
+            "sensitivity.confidence_level",
+            format!("must be strictly between 0 and 1 (got {confidence_level})"),
+        ));
+    }
+    let batch_size = s.batch_size.unwrap_or(0);
+    if batch_size > super::config::MAX_BATCH_SIZE {
+        return Err(err(
+            "sensitivity.batch_size",
+            format!(
+                "must be between 0 and {} (got {batch_size})",
+                super::config::MAX_BATCH_SIZE
+            ),
+        ));
+    }
+    let by_case = s.by_case.unwrap_or(false);
+
+    // The analytic models bring their own inputs.
+    if model != AnalysedModel::Crash {
+        if method == Grid {
+            return Err(err(
+                "sensitivity.method",
+                "grids run the crash model; the analytic models are for checking the sobol \
+                 and morris estimators"
+                    .into(),
+            ));
+        }
+        for (key, present) in [
+            ("inputs", !file.inputs.is_empty()),
+            ("sensitivity.by_case", s.by_case.is_some()),
+            ("sensitivity.cases", s.cases.is_some()),
+        ] {
+            if present {
+                return Err(err(
+                    key,
+                    format!(
+                        "model = \"{}\" has its own inputs x1..x{} (uniform; remove this key)",
+                        s.model.as_deref().unwrap_or(""),
+                        model.analytic_inputs()
+                    ),
+                ));
+            }
+        }
+    }
+    let sweep = if model == AnalysedModel::Crash {
+        let base = s.base.clone().ok_or_else(|| {
+            err(
+                "sensitivity.base",
+                "missing: the model config the crash runs start from, e.g. base = \"paper.toml\""
+                    .into(),
+            )
+        })?;
+        let mut inputs = file.inputs.clone();
+        if method == Grid {
+            if !file.inputs.is_empty() {
+                return Err(err(
+                    "inputs",
+                    "a grid varies its [grid.NAME] axes and holds the rest at the base config's \
+                     values or [nominal]; distributions are for sobol and morris"
+                        .into(),
+                ));
+            }
+            for (table, present) in [
+                ("grid.case", file.grid.contains_key("case")),
+                ("nominal.case", file.nominal.contains_key("case")),
+            ] {
+                if present {
+                    return Err(err(
+                        table,
+                        "a grid runs every case listed in sensitivity.cases (default: all the \
+                         base config's cases); the case is not an axis or a nominal value"
+                            .into(),
+                    ));
+                }
+            }
+            for (name, axis) in &file.grid {
+                inputs.insert(
+                    name.clone(),
+                    Dist::Discrete {
+                        values: axis_values(&source, name, axis)?,
+                        weights: None,
+                    },
+                );
+            }
+            for (name, v) in &file.nominal {
+                if file.grid.contains_key(name) {
+                    return Err(err(
+                        &format!("nominal.{name}"),
+                        "is a grid axis: an input is either varied or nominal".into(),
+                    ));
+                }
+                inputs.insert(name.clone(), Dist::Fixed { value: *v });
+            }
+        }
+        let sweep_file = SweepFile {
+            sweep: SweepSection {
+                base,
+                n: s.n.unwrap_or(1).clamp(1, MAX_N),
+                seed: s.seed,
+                plan: Plan::Sobol,
+                backend: s.backend.unwrap_or(BackendChoice::Auto),
+                batch_size,
+                scenarios_csv: false,
+                histogram_bins: 1,
+            },
+            inputs,
+        };
+        let loaded =
+            check_sweep(path, source.clone(), text.clone(), sweep_file).map_err(|mut e| {
+                // The sweep checks name inputs.X; a grid's are grid.X or nominal.X here.
+                if let Some(rest) = e.key.strip_prefix("inputs.") {
+                    let name = rest.split('.').next().unwrap_or(rest);
+                    if file.grid.contains_key(name) {
+                        e.key = format!("grid.{rest}");
+                    } else if file.nominal.contains_key(name) {
+                        e.key = format!("nominal.{name}");
+                    }
+                }
+                e
+            })?;
+        Some(loaded)
+    } else {
+        None
+    };
+    let case_ids: Vec<u32> = sweep
+        .as_ref()
+        .map(|w| w.base.config.cases.iter().map(|c| c.id).collect())
+        .unwrap_or_default();
+    let cases = match &s.cases {
+        None => case_ids.clone(),
+        Some(list) => {
+            if list.is_empty() {
+                return Err(err(
+                    "sensitivity.cases",
+                    "is empty: list at least one case".into(),
+                ));
+            }
+            if let Some(c) = list.iter().find(|c| !case_ids.contains(c)) {
+                return Err(err(
+                    "sensitivity.cases",
+                    format!("case {c} is not one of the base config's cases {case_ids:?}"),
+                ));
+            }
+            list.clone()
+        }
+    };
+
+    let factors: Vec<Factor> = if model == AnalysedModel::Crash {
+        file.inputs
+            .iter()
+            .filter(|(_, d)| !matches!(d, Dist::Fixed { .. }))
+            .map(|(name, dist)| Factor {
+                name: name.clone(),
+                dist: dist.clone(),
+            })
+            .collect()
+    } else {
+        let (lo, hi) = match model {
+            AnalysedModel::Ishigami => (-std::f64::consts::PI, std::f64::consts::PI),
+            _ => (0.0, 1.0),
+        };
+        (1..=model.analytic_inputs())
+            .map(|k| Factor {
+                name: format!("x{k}"),
+                dist: Dist::Uniform { lo, hi },
+            })
+            .collect()
+    };
+    let d = factors.len();
+    if method != Grid && d == 0 {
+        return Err(err(
+            "inputs",
+            "no varied input (D = 0): give at least one [inputs.NAME] with a distribution other \
+             than fixed"
+                .into(),
+        ));
+    }
+    if d > MAX_INPUTS {
+        return Err(err(
+            "inputs",
+            format!("at most {MAX_INPUTS} varied inputs (got {d})"),
+        ));
+    }
+    let case_input = file.inputs.contains_key("case");
+    let groups: Vec<Group> = if model != AnalysedModel::Crash || method == Grid {
+        vec![Group {
+            name: super::ALL_GROUP.into(),
+            case: None,
+        }]
+    } else if by_case {
+        if case_input {
+            return Err(err(
+                "sensitivity.by_case",
+                "the case is an input ([inputs.case]) and fixed per analysis (by_case = true) \
+                 at once: choose one"
+                    .into(),
+            ));
+        }
+        cases
+            .iter()
+            .map(|c| Group {
+                name: format!("case{c}"),
+                case: Some(*c),
+            })
+            .collect()
+    } else {
+        if !case_input {
+            return Err(err(
+                "sensitivity.by_case",
+                "the case is neither an input nor fixed per analysis: add [inputs.case] \
+                 (dist = \"discrete\" to analyse it as a factor, or \"fixed\") or set \
+                 by_case = true (one analysis per case)"
+                    .into(),
+            ));
+        }
+        if s.cases.is_some() {
+            return Err(err(
+                "sensitivity.cases",
+                "only with by_case = true or a grid (here the cases come from [inputs.case])"
+                    .into(),
+            ));
+        }
+        vec![Group {
+            name: super::ALL_GROUP.into(),
+            case: None,
+        }]
+    };
+
+    let settings = match method {
+        Sobol => {
+            let n = s.n.ok_or_else(|| {
+                err(
+                    "sensitivity.n",
+                    "missing: the number of base rows N, a power of two (e.g. 1024)".into(),
+                )
+            })?;
+            if n < 2 || !n.is_power_of_two() {
+                return Err(err(
+                    "sensitivity.n",
+                    format!(
+                        "must be a power of two of at least 2 (got {n}): Saltelli's design on a \
+                         Sobol sequence keeps its balance only at N = 2^k"
+                    ),
+                ));
+            }
+            let second_order = s.second_order.unwrap_or(false);
+            if second_order && d < 2 {
+                return Err(err(
+                    "sensitivity.second_order",
+                    format!("second-order indices need at least two varied inputs (D = {d})"),
+                ));
+            }
+            let runs = n as u128
+                * (2 + d as u128 * if second_order { 2 } else { 1 })
+                * groups.len() as u128;
+            if runs > MAX_N as u128 {
+                return Err(err(
+                    "sensitivity.n",
+                    format!("the design would run {runs} scenarios, more than {MAX_N}"),
+                ));
+            }
+            Settings::Sobol {
+                n,
+                second_order,
+                resamples,
+                confidence_level,
+            }
+        }
+        Morris => {
+            let trajectories = s.trajectories.ok_or_else(|| {
+                err(
+                    "sensitivity.trajectories",
+                    "missing: the number of trajectories r (e.g. 20)".into(),
+                )
+            })?;
+            if !(2..=MAX_TRAJECTORIES).contains(&trajectories) {
+                return Err(err(
+                    "sensitivity.trajectories",
+                    format!("must be between 2 and {MAX_TRAJECTORIES} (got {trajectories})"),
+                ));
+            }
+            let levels = s.levels.unwrap_or(DEFAULT_LEVELS);
+            if !(2..=1000).contains(&levels) || !levels.is_multiple_of(2) {
+                return Err(err(
+                    "sensitivity.levels",
+                    format!(
+                        "must be an even number between 2 and 1000 (got {levels}): with p even \
+                         every level is visited equally often"
+                    ),
+                ));
+            }
+            let optimal_from = s.optimal_from.filter(|m| *m > 0);
+            if let Some(m) = optimal_from {
+                if m < trajectories || m > MAX_CANDIDATES {
+                    return Err(err(
+                        "sensitivity.optimal_from",
+                        format!(
+                            "candidates for optimal selection must be between trajectories \
+                             ({trajectories}) and {MAX_CANDIDATES} (got {m})"
+                        ),
+                    ));
+                }
+            }
+            Settings::Morris {
+                trajectories,
+                levels,
+                optimal_from,
+                resamples,
+                confidence_level,
+            }
+        }
+        Grid => {
+            if file.grid.is_empty() || file.grid.len() > 2 {
+                return Err(err(
+                    "grid",
+                    format!(
+                        "a grid varies one or two inputs, each a [grid.NAME] table (got {})",
+                        file.grid.len()
+                    ),
+                ));
+            }
+            let axes: Vec<(String, Vec<f64>)> = file
+                .grid
+                .iter()
+                .map(|(name, a)| Ok((name.clone(), axis_values(&source, name, a)?)))
+                .collect::<Result<_, InputError>>()?;
+            let points: u64 =
+                axes.iter().map(|(_, v)| v.len() as u64).product::<u64>() * cases.len() as u64;
+            if points > MAX_GRID_POINTS {
+                return Err(err(
+                    "grid",
+                    format!("{points} runs (points × cases), more than {MAX_GRID_POINTS}"),
+                ));
+            }
+            Settings::Grid { axes, cases }
+        }
+    };
+    if let Some(w) = &sweep {
+        super::run::preflight(w)?;
+    }
+    Ok(LoadedSensitivity {
+        source,
+        method,
+        model,
+        settings,
+        factors,
+        groups,
+        seed: s.seed,
+        design_csv: file.sensitivity.design_csv.unwrap_or(false),
+        backend: s.backend.unwrap_or(BackendChoice::Auto),
+        batch_size,
+        sweep,
+        file,
+        text,
+    })
+}
+
+/// A grid axis's values, checked.
+fn axis_values(source: &str, name: &str, a: &GridAxis) -> Result<Vec<f64>, InputError> {
+    let key = format!("grid.{name}");
+    let err = |k: &str, m: &str| InputError::new(source, format!("{key}{k}"), m.to_string());
+    match (&a.values, a.lo, a.hi, a.points) {
+        (Some(v), None, None, None) => {
+            if v.is_empty() {
+                return Err(err(
+                    ".values",
+                    "is empty: a grid axis needs at least one point",
+                ));
+            }
+            if v.iter().any(|x| !x.is_finite()) {
+                return Err(err(".values", "must be finite numbers"));
+            }
+            Ok(v.clone())
+        }
+        (None, Some(lo), Some(hi), Some(points)) => {
+            if points == 0 {
+                return Err(err(".points", "is 0: a grid axis needs at least one point"));
+            }
+            if points > MAX_GRID_POINTS {
+                return Err(err(".points", "too many points"));
+            }
+            if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+                return Err(err("", "needs finite lo <= hi"));
+            }
+            if points == 1 && lo != hi {
+                return Err(err(
+                    ".points",
+                    "is 1 but lo != hi: give values = [x] for one point",
+                ));
+            }
+            Ok((0..points)
+                .map(|k| {
+                    if points == 1 {
+                        lo
+                    } else {
+                        lo + (hi - lo) * k as f64 / (points - 1) as f64
+                    }
+                })
+                .collect())
+        }
+        _ => Err(err(
+            "",
+            "give either values = [...] or lo, hi and points (evenly spaced, ends included)",
+        )),
+    }
+}
+
+impl LoadedSensitivity {
+    /// Shards of other configs or versions must not merge.
+    pub fn identity(&self) -> String {
+        match &self.sweep {
+            Some(s) => s.identity(),
+            None => format!(
+                "{:016x}",
+                super::config::fnv1a64(
+                    format!("{}{}", self.text, env!("CARGO_PKG_VERSION")).as_bytes()
+                )
+            ),
+        }
+    }
+
+    /// Runs per design unit (a Sobol base row, a Morris trajectory, a grid point) per group.
+    pub fn runs_per_unit(&self) -> u64 {
+        let d = self.factors.len() as u64;
+        match &self.settings {
+            Settings::Sobol { second_order, .. } => 2 + d * if *second_order { 2 } else { 1 },
+            Settings::Morris { .. } => d + 1,
+            Settings::Grid { .. } => 1,
+        }
+    }
+
+    /// Design units: base rows, trajectories, or grid points × cases.
+    pub fn units(&self) -> u64 {
+        match &self.settings {
+            Settings::Sobol { n, .. } => *n,
+            Settings::Morris { trajectories, .. } => *trajectories,
+            Settings::Grid { axes, cases } => {
+                axes.iter().map(|(_, v)| v.len() as u64).product::<u64>() * cases.len() as u64
+            }
+        }
+    }
+
+    /// Every run of the design, all groups.
+    pub fn total_runs(&self) -> u64 {
+        self.units() * self.runs_per_unit() * self.groups.len() as u64
+    }
+}
