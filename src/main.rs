@@ -9,7 +9,7 @@ use crashsweep::gpu::RunOptions;
 use crashsweep::io::output_dir::OutputDir;
 use crashsweep::io::progress::ProgressMode;
 use crashsweep::jobs::sweep::{JobOutcome, ProgressOptions};
-use crashsweep::jobs::{cases, merge, open_runner, sweep, verify};
+use crashsweep::jobs::{cases, merge, open_runner, sensitivity, sensitivity_merge, sweep, verify};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -27,7 +27,9 @@ const MAX_STEPS_PER_DISPATCH: u32 = 10_000;
                   model with VDCS and an extendable bumper, 3-body occupant, injury criteria) \
                   and Monte Carlo sweeps of them into injury-risk statistics, on the GPU or the \
                   CPU.\n\nStart with `crashsweep paper` (the paper's six cases) or `crashsweep \
-                  sweep configs/sweep_default.toml --out out/sweep`.\n\nExit codes: 0 done; 1 \
+                  sweep configs/sweep_default.toml --out out/sweep`; for what drives the \
+                  risks, `crashsweep sensitivity configs/sensitivity_default.toml --out \
+                  out/sensitivity`.\n\nExit codes: 0 done; 1 \
                   the run failed (a backend error, or every scenario failed: files still \
                   written and flagged); 2 bad input or a refusal (nothing written); 130/143 \
                   interrupted (nothing left behind).",
@@ -191,6 +193,37 @@ enum Command {
         #[command(flatten)]
         backend: BackendArgs,
     },
+    /// Global sensitivity analysis (Sobol indices, Morris screening, or a grid) of every
+    /// metric, risk and limit indicator, or one shard of it; writes sobol.csv, sobol2.csv,
+    /// convergence.csv, morris.csv or grid.csv, design.csv if asked, and manifest.json.
+    #[command(
+        long_about = "Global sensitivity analysis through the batch engine: which inputs move \
+                      HIC15, BrIC, the chest clip, the risks and the exceedance probabilities, \
+                      and by how much.\n\nThe config is a sweep config's [inputs.NAME] (any \
+                      sweep distribution, first-class input or dotted model key) plus a \
+                      [sensitivity] table: method = \"sobol\" (Saltelli design, S1 and ST, S2 \
+                      with second_order = true, bootstrap intervals), \"morris\" (elementary \
+                      effects mu, mu*, sigma) or \"grid\" ([grid.NAME] axes). Start with \
+                      configs/sensitivity_default.toml; the README explains every file and how \
+                      to read convergence.csv.\n\nShards (--shard I/N) merge with `crashsweep \
+                      merge` into the same indices as one run, bit for bit."
+    )]
+    Sensitivity {
+        /// The sensitivity config (TOML), e.g. configs/sensitivity_default.toml.
+        config: PathBuf,
+        /// Output directory (written whole, or not at all; locked while the run lasts).
+        #[arg(long)]
+        out: PathBuf,
+        /// Shard I of N, 0 <= I < N (default: from the job array's environment, as for sweep).
+        #[arg(long, value_name = "I/N")]
+        shard: Option<String>,
+        #[command(flatten)]
+        out_args: OutArgs,
+        #[command(flatten)]
+        progress: ProgressArgs,
+        #[command(flatten)]
+        backend: BackendArgs,
+    },
     /// Combine shard directories into the files of a single run (statistics, scenarios.csv,
     /// a manifest of every shard's backend and timing).
     Merge {
@@ -295,12 +328,48 @@ fn main_inner() -> Result<bool, AppError> {
             let mut runner = args.open()?;
             outcome(sweep::sweep_job(&plan, &mut runner, shard, dir, progress)?)
         }
+        Command::Sensitivity {
+            config,
+            out,
+            shard,
+            out_args,
+            progress,
+            backend,
+        } => {
+            let an = crashsweep::sweep::sensitivity_config::load_sensitivity(&config)?;
+            let shard = sweep::shard_from(shard.as_deref())?;
+            sensitivity::unit_range(&an, shard)?;
+            let progress = progress.options()?;
+            let mut args = backend.or_default(an.backend);
+            if args.batch_size.is_none() && an.batch_size > 0 {
+                args.batch_size = Some(an.batch_size);
+            }
+            args.spec()?;
+            let dir = OutputDir::prepare(&out, out_args.force)?;
+            // The analytic test models are evaluated directly: no backend to open.
+            let mut runner = match an.sweep {
+                Some(_) => Some(args.open()?),
+                None => None,
+            };
+            outcome(sensitivity::sensitivity_job(
+                &an,
+                runner.as_mut(),
+                shard,
+                dir,
+                progress,
+            )?)
+        }
         Command::Merge {
             out,
             shards,
             out_args,
             allow_mixed,
         } => {
+            if sensitivity_merge::is_sensitivity(&shards)? {
+                let parts = sensitivity_merge::check_sensitivity_merge(&shards, allow_mixed)?;
+                let dir = OutputDir::prepare(&out, out_args.force)?;
+                return outcome(sensitivity_merge::merge_sensitivity_job(parts, dir)?);
+            }
             let parts = merge::check_merge(&shards, allow_mixed)?;
             let dir = OutputDir::prepare(&out, out_args.force)?;
             outcome(merge::merge_job(parts, dir)?)

@@ -4,7 +4,10 @@
 //! the test prints SKIP, and fails when `CRASHSWEEP_REQUIRE_READERS=1` (CI).
 
 mod common;
-use common::{edit_file, scratch_dir, sweep_cli, sweep_with_rejected_draws};
+use common::{
+    edit_file, run_cli, scratch_dir, sensitivity_with_rejected_runs, sweep_cli,
+    sweep_with_rejected_draws,
+};
 use crashsweep::metrics::status_text;
 use crashsweep::model::outputs::*;
 use crashsweep::model::Outputs;
@@ -73,4 +76,65 @@ fn pandas_and_duckdb_read_the_sweep_files_as_typed_and_recompute_the_statistics(
     );
     assert!(o.status.success(), "{said}");
     eprintln!("{said}");
+}
+
+fn python_with_salib() -> Option<String> {
+    let py = python()?;
+    let ok = std::process::Command::new(&py)
+        .args(["-c", "import SALib"])
+        .output()
+        .map(|o| o.status.success())
+        .unwrap_or(false);
+    ok.then_some(py)
+}
+
+/// design.csv is what SALib needs: its `sobol.analyze` on a group's output column, in the
+/// file's row order (failed base rows dropped), gives sobol.csv's and sobol2.csv's indices.
+#[test]
+fn salib_recomputes_the_sobol_indices_from_design_csv() {
+    let Some(py) = python_with_salib() else {
+        let why = "no Python with pandas, duckdb and SALib (set CRASHSWEEP_PYTHON)";
+        if std::env::var("CRASHSWEEP_REQUIRE_READERS").as_deref() == Ok("1") {
+            panic!("CRASHSWEEP_REQUIRE_READERS=1 but {why}");
+        }
+        eprintln!("SKIP salib_recomputes_the_sobol_indices_from_design_csv: {why}");
+        return;
+    };
+    let dir = scratch_dir("readers-salib");
+    let ishigami = dir.join("ishigami.toml");
+    std::fs::write(
+        &ishigami,
+        "[sensitivity]\nseed = 2\nmethod = \"sobol\"\nmodel = \"ishigami\"\nn = 256\n\
+         second_order = true\nresamples = 50\ndesign_csv = true\n",
+    )
+    .unwrap();
+    let crash = sensitivity_with_rejected_runs(&dir, 64);
+    for (cfg, extra) in [(&ishigami, vec![]), (&crash, vec!["--precision", "f32"])] {
+        let out = dir.join(cfg.file_stem().unwrap());
+        let mut args = vec![
+            "sensitivity",
+            cfg.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--progress",
+            "off",
+        ];
+        args.extend(extra);
+        let (code, err) = run_cli(&args);
+        assert_eq!(code, Some(0), "{err}");
+        let script =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/readers/check_salib.py");
+        let o = std::process::Command::new(&py)
+            .arg(script)
+            .arg(&out)
+            .output()
+            .unwrap();
+        let said = format!(
+            "{}{}",
+            String::from_utf8_lossy(&o.stdout),
+            String::from_utf8_lossy(&o.stderr)
+        );
+        assert!(o.status.success(), "{said}");
+        eprintln!("{said}");
+    }
 }

@@ -6,5 +6,6 @@ pub mod output_dir;
 pub mod paper_table;
 pub mod progress;
 pub mod results;
+pub mod sensitivity_files;
 pub mod signals;
 pub mod sweep_files;

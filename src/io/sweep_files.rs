@@ -320,8 +320,8 @@ pub fn checksum(text: &str) -> String {
     )
 }
 
-/// File format tag of partial.json.
-const PARTIAL_FORMAT: &str = "crashsweep-partial-2";
+/// File format tag of a sweep shard's partial.json.
+pub const PARTIAL_FORMAT: &str = "crashsweep-partial-2";
 
 #[derive(Deserialize)]
 struct PartialFile<'a> {
@@ -333,14 +333,35 @@ struct PartialFile<'a> {
 
 /// partial.json: the format tag, the checksum, then the body it covers.
 pub fn partial_json(p: &Partial) -> Result<String, AppError> {
-    let body = to_json(p)?;
+    envelope_json(PARTIAL_FORMAT, p)
+}
+
+/// Any shard file: `format`, the checksum of the body's exact text, the body.
+pub fn envelope_json<T: Serialize>(format: &str, body: &T) -> Result<String, AppError> {
+    let body = to_json(body)?;
     Ok(format!(
-        "{{\n\"format\": \"{PARTIAL_FORMAT}\",\n\"checksum\": \"{}\",\n\"body\": {body}\n}}\n",
+        "{{\n\"format\": \"{format}\",\n\"checksum\": \"{}\",\n\"body\": {body}\n}}\n",
         checksum(&body)
     ))
 }
 
 pub fn read_partial(dir: &std::path::Path) -> Result<Partial, AppError> {
+    read_envelope(dir, PARTIAL_FORMAT)
+}
+
+/// The format tag of a shard directory's partial.json (which job wrote it).
+pub fn partial_format(dir: &std::path::Path) -> Result<String, AppError> {
+    let (path, text) = read_partial_text(dir)?;
+    let file: PartialFile = serde_json::from_str(&text).map_err(|e| {
+        AppError::Refused(format!(
+            "{}: not a crashsweep partial aggregate: {e}",
+            path.display()
+        ))
+    })?;
+    Ok(file.format)
+}
+
+fn read_partial_text(dir: &std::path::Path) -> Result<(std::path::PathBuf, String), AppError> {
     let path = dir.join("partial.json");
     let text = std::fs::read_to_string(&path).map_err(|e| {
         AppError::Refused(format!(
@@ -348,12 +369,21 @@ pub fn read_partial(dir: &std::path::Path) -> Result<Partial, AppError> {
             path.display()
         ))
     })?;
+    Ok((path, text))
+}
+
+/// Read a shard file written by `envelope_json` with tag `format`, checking tag and checksum.
+pub fn read_envelope<T: serde::de::DeserializeOwned>(
+    dir: &std::path::Path,
+    format: &str,
+) -> Result<T, AppError> {
+    let (path, text) = read_partial_text(dir)?;
     let bad = |what: String| AppError::Refused(format!("{}: {what}", path.display()));
     let file: PartialFile = serde_json::from_str(&text)
         .map_err(|e| bad(format!("not a crashsweep partial aggregate: {e}")))?;
-    if file.format != PARTIAL_FORMAT {
+    if file.format != format {
         return Err(bad(format!(
-            "format `{}`, expected `{PARTIAL_FORMAT}` (written by another crashsweep version)",
+            "format `{}`, expected `{format}` (written by another crashsweep version or job)",
             file.format
         )));
     }

@@ -64,9 +64,22 @@ pub fn check_merge(
             )));
         }
     }
-    let mut seen: Vec<Vec<&PathBuf>> = vec![Vec::new(); first.shard_count as usize];
-    for (d, p) in &parts {
-        seen[p.shard_index as usize].push(d);
+    let indexed: Vec<(&PathBuf, u64)> = parts.iter().map(|(d, p)| (d, p.shard_index)).collect();
+    check_shard_set(&indexed, first.shard_count)?;
+    parts.sort_by_key(|(_, p)| p.shard_index);
+    let kinds: Vec<(&PathBuf, String)> = parts
+        .iter()
+        .map(|(d, p)| (d, format!("{} {}", p.run.backend, p.run.precision)))
+        .collect();
+    check_mix(&kinds, allow_mixed)?;
+    Ok(parts)
+}
+
+/// Every shard index of `count` exactly once.
+pub(super) fn check_shard_set(parts: &[(&PathBuf, u64)], count: u64) -> Result<(), AppError> {
+    let mut seen: Vec<Vec<&PathBuf>> = vec![Vec::new(); count as usize];
+    for (d, i) in parts {
+        seen[*i as usize].push(d);
     }
     let dup: Vec<String> = seen
         .iter()
@@ -96,35 +109,34 @@ pub fn check_merge(
         .collect();
     if !missing.is_empty() {
         return Err(AppError::Refused(format!(
-            "merge: missing shards {} of {}",
+            "merge: missing shards {} of {count}",
             missing.join(", "),
-            first.shard_count
         )));
     }
-    parts.sort_by_key(|(_, p)| p.shard_index);
-    let kinds: Vec<String> = parts
-        .iter()
-        .map(|(_, p)| format!("{} {}", p.run.backend, p.run.precision))
-        .collect();
-    if kinds.iter().any(|k| *k != kinds[0]) {
-        let list: Vec<String> = parts
-            .iter()
-            .zip(&kinds)
-            .map(|((d, _), k)| format!("{} ({k})", d.display()))
-            .collect();
-        if !allow_mixed {
-            return Err(AppError::Refused(format!(
-                "merge: the shards ran on different backends or precisions: {}; pass \
-                 --allow-mixed to merge them anyway (the manifest records the mix)",
-                list.join(", ")
-            )));
-        }
-        eprintln!(
-            "warning: merging shards of different backends or precisions: {}",
-            list.join(", ")
-        );
+    Ok(())
+}
+
+/// Shards of one backend and precision, unless a mix is allowed (then warned about).
+pub(super) fn check_mix(kinds: &[(&PathBuf, String)], allow_mixed: bool) -> Result<(), AppError> {
+    if kinds.iter().all(|(_, k)| *k == kinds[0].1) {
+        return Ok(());
     }
-    Ok(parts)
+    let list: Vec<String> = kinds
+        .iter()
+        .map(|(d, k)| format!("{} ({k})", d.display()))
+        .collect();
+    if !allow_mixed {
+        return Err(AppError::Refused(format!(
+            "merge: the shards ran on different backends or precisions: {}; pass \
+             --allow-mixed to merge them anyway (the manifest records the mix)",
+            list.join(", ")
+        )));
+    }
+    eprintln!(
+        "warning: merging shards of different backends or precisions: {}",
+        list.join(", ")
+    );
+    Ok(())
 }
 
 /// One shard's invariants: its index, its range, its n, its counts.

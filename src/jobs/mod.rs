@@ -1,11 +1,13 @@
 //! The jobs the command line runs, each over the library's layers: `paper` and `run` (cases),
-//! `sweep`, `merge`, `verify`, `devices`. Each checks its input, takes its output directory,
+//! `sweep`, `sensitivity`, `merge`, `verify`, `devices`. Each checks its input, takes its output directory,
 //! opens its backend, runs and writes; `main.rs` only parses arguments and calls one.
 
 pub mod cases;
 pub mod devices;
 pub mod manifest;
 pub mod merge;
+pub mod sensitivity;
+pub mod sensitivity_merge;
 pub mod sweep;
 pub mod verify;
 

@@ -39,8 +39,8 @@ pub fn rel_diff(a: f64, b: f64, floor: f64) -> f64 {
     (a - b).abs() / a.abs().max(b.abs()).max(floor)
 }
 
-/// A sweep over a short run (0.2 s pre-crash, to 0.3 s) so tests integrate hundreds of scenarios.
-pub fn short_sweep(dir: &Path, n: u64, plan: &str, extra: &str) -> PathBuf {
+/// The paper config cut to a short run (0.2 s pre-crash, to 0.3 s), as `DIR/base.toml`.
+pub fn short_base(dir: &Path) {
     let paper =
         std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/paper.toml"))
             .unwrap();
@@ -49,6 +49,49 @@ pub fn short_sweep(dir: &Path, n: u64, plan: &str, extra: &str) -> PathBuf {
         .replace("t_end_s = 1.5 ", "t_end_s = 0.3 ");
     assert_ne!(base, paper);
     std::fs::write(dir.join("base.toml"), base).unwrap();
+}
+
+/// A crash-model Sobol design over a short run (`short_base`) of 2 inputs, the case fixed: the
+/// mass normal and wide, its draws outside the valid range rejected, so some runs fail.
+pub fn sensitivity_with_rejected_runs(dir: &Path, n: u64) -> PathBuf {
+    short_base(dir);
+    let path = dir.join("crash.toml");
+    std::fs::write(
+        &path,
+        format!(
+            r#"[sensitivity]
+base = "base.toml"
+seed = 21
+method = "sobol"
+n = {n}
+resamples = 100
+backend = "cpu"
+design_csv = true
+
+[inputs.case]
+dist = "fixed"
+value = 4
+
+[inputs.impact_speed_kmh]
+dist = "uniform"
+lo = 40.0
+hi = 64.0
+
+[inputs.mass_kg]
+dist = "normal"
+mean = 1000.0
+sd = 550.0
+out_of_range = "reject"
+"#
+        ),
+    )
+    .unwrap();
+    path
+}
+
+/// A sweep over a short run (0.2 s pre-crash, to 0.3 s) so tests integrate hundreds of scenarios.
+pub fn short_sweep(dir: &Path, n: u64, plan: &str, extra: &str) -> PathBuf {
+    short_base(dir);
     let text = format!(
         r#"[sweep]
 base = "base.toml"

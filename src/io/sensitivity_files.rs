@@ -1,0 +1,298 @@
+//! The sensitivity files, tidy (one row per group, output and parameter) with SALib's column
+//! names: sobol.csv, sobol2.csv, convergence.csv, morris.csv, grid.csv, and design.csv
+//! streamed run by run.
+
+use super::csv::{fmt_f64, CsvDoc};
+use crate::stats::morris_effects::MorrisStat;
+use crate::stats::sobol_analysis::{SobolGroup, SobolResult};
+use crate::sweep::sensitivity_run::{DesignRun, Evaluated};
+use std::io::Write;
+
+/// sobol.csv: `group, output, parameter, S1, S1_conf, ST, ST_conf, n_effective`.
+pub fn sobol_csv(
+    groups: &[(String, Vec<SobolResult>)],
+    outputs: &[String],
+    params: &[String],
+) -> String {
+    let mut doc = CsvDoc::new(&[
+        "group",
+        "output",
+        "parameter",
+        "S1",
+        "S1_conf",
+        "ST",
+        "ST_conf",
+        "n_effective",
+    ]);
+    for (g, results) in groups {
+        for (o, r) in outputs.iter().zip(results) {
+            for (j, p) in params.iter().enumerate() {
+                doc.row([
+                    g.clone(),
+                    o.clone(),
+                    p.clone(),
+                    fmt_f64(r.indices.s1[j]),
+                    fmt_f64(r.s1_conf[j]),
+                    fmt_f64(r.indices.st[j]),
+                    fmt_f64(r.st_conf[j]),
+                    r.n_effective.to_string(),
+                ]);
+            }
+        }
+    }
+    doc.finish()
+}
+
+/// sobol2.csv: `group, output, parameter_1, parameter_2, S2, S2_conf` for every pair.
+pub fn sobol2_csv(
+    groups: &[(String, Vec<SobolResult>)],
+    outputs: &[String],
+    params: &[String],
+) -> String {
+    let mut doc = CsvDoc::new(&[
+        "group",
+        "output",
+        "parameter_1",
+        "parameter_2",
+        "S2",
+        "S2_conf",
+        "n_effective",
+    ]);
+    for (g, results) in groups {
+        for (o, r) in outputs.iter().zip(results) {
+            let (Some(s2), Some(conf)) = (&r.indices.s2, &r.s2_conf) else {
+                continue;
+            };
+            for j in 0..params.len() {
+                for k in j + 1..params.len() {
+                    doc.row([
+                        g.clone(),
+                        o.clone(),
+                        params[j].clone(),
+                        params[k].clone(),
+                        fmt_f64(s2[j][k]),
+                        fmt_f64(conf[j][k]),
+                        r.n_effective.to_string(),
+                    ]);
+                }
+            }
+        }
+    }
+    doc.finish()
+}
+
+/// convergence.csv: `group, output, parameter, n, n_effective, S1, ST`: the point estimates
+/// over the first n = 2^k base rows.
+pub fn convergence_csv(
+    groups: &[SobolGroup],
+    n: u64,
+    outputs: &[String],
+    params: &[String],
+) -> String {
+    let mut doc = CsvDoc::new(&[
+        "group",
+        "output",
+        "parameter",
+        "n",
+        "n_effective",
+        "S1",
+        "ST",
+    ]);
+    for g in groups {
+        let conv = g.convergence(n);
+        for (o, name) in outputs.iter().enumerate() {
+            for (j, p) in params.iter().enumerate() {
+                for (rows, per_output) in &conv {
+                    let (n_eff, ix) = &per_output[o];
+                    doc.row([
+                        g.name.clone(),
+                        name.clone(),
+                        p.clone(),
+                        rows.to_string(),
+                        n_eff.to_string(),
+                        fmt_f64(ix.s1[j]),
+                        fmt_f64(ix.st[j]),
+                    ]);
+                }
+            }
+        }
+    }
+    doc.finish()
+}
+
+/// morris.csv: `group, output, parameter, mu, mu_star, sigma, mu_star_conf, n_effective`.
+pub fn morris_csv(
+    groups: &[(String, Vec<Vec<MorrisStat>>)],
+    outputs: &[String],
+    params: &[String],
+) -> String {
+    let mut doc = CsvDoc::new(&[
+        "group",
+        "output",
+        "parameter",
+        "mu",
+        "mu_star",
+        "sigma",
+        "mu_star_conf",
+        "n_effective",
+    ]);
+    for (g, stats) in groups {
+        for (o, per_param) in outputs.iter().zip(stats) {
+            for (p, s) in params.iter().zip(per_param) {
+                doc.row([
+                    g.clone(),
+                    o.clone(),
+                    p.clone(),
+                    fmt_f64(s.mu),
+                    fmt_f64(s.mu_star),
+                    fmt_f64(s.sigma),
+                    fmt_f64(s.mu_star_conf),
+                    s.n_effective.to_string(),
+                ]);
+            }
+        }
+    }
+    doc.finish()
+}
+
+/// One run's row: the varied inputs, every output (f64 as integrated, exactly), the status.
+fn run_cells(run: &DesignRun, e: &Evaluated) -> Vec<String> {
+    run.x
+        .iter()
+        .chain(&e.values)
+        .map(|v| fmt_f64(*v))
+        .chain(std::iter::once(crate::metrics::status_name(e.status)))
+        .collect()
+}
+
+/// An input's column, `input_NAME` as in scenarios.csv: an input and an output may share a
+/// name (`impact_speed_kmh`).
+fn input_column(name: &str) -> String {
+    format!("input_{name}")
+}
+
+/// grid.csv, one row per grid point and case: `point, case`, the axes as `input_NAME`, every
+/// output,
+/// `status`.
+pub fn grid_header(axes: &[String], outputs: &[String]) -> Vec<String> {
+    let mut h = vec!["point".to_string(), "case".to_string()];
+    h.extend(axes.iter().map(|a| input_column(a)));
+    h.extend(outputs.iter().cloned());
+    h.push("status".into());
+    h
+}
+
+/// One grid.csv row.
+pub fn grid_row(run: &DesignRun, e: &Evaluated, cases: usize) -> Vec<String> {
+    let mut cells = vec![(run.unit / cases as u64).to_string(), run.case.to_string()];
+    cells.extend(run_cells(run, e));
+    cells
+}
+
+pub fn grid_csv(axes: &[String], outputs: &[String], rows: &[Vec<String>]) -> String {
+    let header = grid_header(axes, outputs);
+    let mut doc = CsvDoc::new(&header.iter().map(String::as_str).collect::<Vec<_>>());
+    for r in rows {
+        doc.row(r.iter().cloned());
+    }
+    doc.finish()
+}
+
+/// design.csv, streamed: `group, case, unit, matrix`, the varied inputs, every output,
+/// `status`; per group in SALib's row order.
+pub struct DesignCsv<W: Write> {
+    out: csv::Writer<W>,
+    groups: Vec<String>,
+}
+
+impl<W: Write> DesignCsv<W> {
+    /// `unit` names the design unit column (`base_row` or `trajectory`).
+    pub fn new(
+        out: W,
+        unit: &str,
+        groups: Vec<String>,
+        inputs: &[String],
+        outputs: &[String],
+    ) -> std::io::Result<Self> {
+        let mut out = csv::WriterBuilder::new().from_writer(out);
+        let mut header = vec![
+            "group".to_string(),
+            "case".into(),
+            unit.into(),
+            "matrix".into(),
+        ];
+        header.extend(inputs.iter().map(|a| input_column(a)));
+        header.extend(outputs.iter().cloned());
+        header.push("status".into());
+        out.write_record(&header)?;
+        Ok(Self { out, groups })
+    }
+
+    pub fn row(&mut self, run: &DesignRun, e: &Evaluated) -> std::io::Result<()> {
+        let mut cells = vec![
+            self.groups[run.group].clone(),
+            run.case.to_string(),
+            run.unit.to_string(),
+            run.matrix.label(),
+        ];
+        cells.extend(run_cells(run, e));
+        Ok(self.out.write_record(&cells)?)
+    }
+
+    pub fn finish(self) -> std::io::Result<W> {
+        self.out
+            .into_inner()
+            .map_err(|e| std::io::Error::other(e.to_string()))
+    }
+}
+
+/// File format tag of a sensitivity shard's partial.json.
+pub const SENSITIVITY_PARTIAL_FORMAT: &str = "crashsweep-sensitivity-partial-1";
+
+/// What the final files and the manifest need to know of a design, whichever run or merge
+/// writes them.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct DesignMeta {
+    pub method: crate::sweep::sensitivity_config::Method,
+    pub model: crate::sweep::sensitivity_config::AnalysedModel,
+    /// Varied inputs (grid: axes).
+    pub parameters: Vec<String>,
+    pub outputs: Vec<String>,
+    pub groups: Vec<String>,
+    /// Design units: base rows N, trajectories r, or grid points × cases.
+    pub units: u64,
+    pub runs_per_unit: u64,
+    pub seed: u64,
+    pub resamples: u32,
+    pub confidence_level: f64,
+    /// Grids: the cases each point runs.
+    pub cases: usize,
+}
+
+/// The mergeable state of a design's analysis.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DesignState {
+    Sobol(Vec<SobolGroup>),
+    Morris(Vec<crate::stats::morris_effects::MorrisGroup>),
+    /// grid.csv's rows, formatted, in index order.
+    Grid(Vec<Vec<String>>),
+}
+
+/// A sensitivity shard's partial.json body.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct SensitivityPartial {
+    pub identity: String,
+    pub version: String,
+    pub shard_index: u64,
+    pub shard_count: u64,
+    /// The shard's design units, [first, end).
+    pub first: u64,
+    pub end: u64,
+    pub design_csv: bool,
+    pub run: super::sweep_files::RunInfo,
+    pub config: crate::sweep::sensitivity_config::SensitivityFile,
+    pub base: Option<crate::config::Config>,
+    pub meta: DesignMeta,
+    pub state: DesignState,
+}

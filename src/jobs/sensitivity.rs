@@ -1,0 +1,509 @@
+//! The `sensitivity` job: run (a shard of) a Sobol, Morris or grid design through the batch
+//! engine, fold every run into the streaming estimators as it comes, and write the tidy files
+//! (or, for a shard, the mergeable partial.json that `merge` combines bit for bit).
+
+use super::sweep::{report_rejected, JobOutcome, ProgressOptions};
+use crate::backend::Runner;
+use crate::error::AppError;
+use crate::io::output_dir::OutputDir;
+use crate::io::progress::Progress;
+use crate::io::sensitivity_files::*;
+use crate::io::sweep_files::{envelope_json, to_json, RunInfo};
+use crate::stats::design_failures::{DesignFailures, RunValues};
+use crate::stats::morris_effects::MorrisGroup;
+use crate::stats::sobol_analysis::SobolGroup;
+use crate::stats::sobol_indices::TermLayout;
+use crate::sweep::run::{RunReport, Shard};
+use crate::sweep::sensitivity_config::{LoadedSensitivity, Method, Settings};
+use crate::sweep::sensitivity_run::*;
+use serde_json::json;
+use std::path::PathBuf;
+
+/// Runs integrated per engine call (the GPU engine cuts them into device-sized batches).
+pub const CHUNK_RUNS: u64 = 16_384;
+
+/// The design units of a shard: Sobol base rows cut at bootstrap blocks (a block is never
+/// split, see stats::bootstrap), trajectories or grid runs evenly. Refused, before anything
+/// runs, when there are more shards than pieces.
+pub fn unit_range(an: &LoadedSensitivity, shard: Shard) -> Result<std::ops::Range<u64>, AppError> {
+    let units = an.units();
+    let (pieces, what) = match an.method {
+        Method::Sobol => (
+            units.div_ceil(crate::stats::bootstrap::BLOCK_ROWS),
+            "blocks of base rows",
+        ),
+        Method::Morris => (units, "trajectories"),
+        Method::Grid => (units, "grid runs"),
+    };
+    if shard.count > pieces {
+        return Err(AppError::Refused(format!(
+            "--shard {}/{}: this design has {pieces} {what}, so at most {pieces} shards",
+            shard.index, shard.count
+        )));
+    }
+    Ok(design_range(an.method, units, shard))
+}
+
+/// A shard's design units (see `unit_range`).
+pub fn design_range(method: Method, units: u64, shard: Shard) -> std::ops::Range<u64> {
+    match method {
+        Method::Sobol => crate::stats::bootstrap::block_range(units, shard.index, shard.count),
+        _ => shard.range(units),
+    }
+}
+
+fn meta(an: &LoadedSensitivity) -> DesignMeta {
+    let (resamples, confidence_level) = match an.settings {
+        Settings::Sobol {
+            resamples,
+            confidence_level,
+            ..
+        }
+        | Settings::Morris {
+            resamples,
+            confidence_level,
+            ..
+        } => (resamples, confidence_level),
+        Settings::Grid { .. } => (0, 0.0),
+    };
+    DesignMeta {
+        method: an.method,
+        model: an.model,
+        parameters: varied_names(an),
+        outputs: output_names(an),
+        groups: an.groups.iter().map(|g| g.name.clone()).collect(),
+        units: an.units(),
+        runs_per_unit: an.runs_per_unit(),
+        seed: an.seed,
+        resamples,
+        confidence_level,
+        cases: match &an.settings {
+            Settings::Grid { cases, .. } => cases.len(),
+            _ => 1,
+        },
+    }
+}
+
+fn run_values<'a>(evals: &'a [Evaluated]) -> Vec<RunValues<'a>> {
+    evals
+        .iter()
+        .map(|e| RunValues {
+            status: e.status,
+            values: &e.values,
+        })
+        .collect()
+}
+
+/// Integrate the runs of `units` and hand each group's slice of every unit on.
+struct Engine<'a> {
+    an: &'a LoadedSensitivity,
+    runner: Option<&'a mut Runner>,
+    design: Option<DesignCsv<std::io::BufWriter<std::fs::File>>>,
+    bar: Progress,
+    done: u64,
+    report: RunReport,
+    runs: u64,
+    failed_runs: u64,
+}
+
+impl Engine<'_> {
+    fn evaluate(&mut self, runs: &[DesignRun]) -> Result<Vec<Evaluated>, AppError> {
+        let before = self.done as f64;
+        let bar = &mut self.bar;
+        let evals = evaluate(
+            self.an,
+            self.runner.as_deref_mut(),
+            runs,
+            &mut self.report,
+            &mut |k| bar.update(before + k),
+        )?;
+        if let Some(csv) = self.design.as_mut() {
+            for (r, e) in runs.iter().zip(&evals) {
+                csv.row(r, e)?;
+            }
+        }
+        self.done += runs.len() as u64;
+        self.runs += runs.len() as u64;
+        self.failed_runs += evals.iter().filter(|e| e.status != 0).count() as u64;
+        self.bar.update(self.done as f64);
+        Ok(evals)
+    }
+}
+
+/// Run a sensitivity design (or one shard of it) into `dir`, prepared (and locked) by the
+/// caller; `runner` is the backend for the crash model (none for the analytic models).
+pub fn sensitivity_job(
+    an: &LoadedSensitivity,
+    runner: Option<&mut Runner>,
+    shard: Shard,
+    dir: OutputDir,
+    progress: ProgressOptions,
+) -> Result<JobOutcome, AppError> {
+    let range = unit_range(an, shard)?;
+    let meta = meta(an);
+    let groups = an.groups.len() as u64;
+    let runs_total = (range.end - range.start) * an.runs_per_unit() * groups;
+    let design = if an.design_csv {
+        let f = std::fs::File::create(dir.staging_path("design.csv"))?;
+        let unit = match an.method {
+            Method::Sobol => "base_row",
+            Method::Morris => "trajectory",
+            Method::Grid => "run",
+        };
+        Some(DesignCsv::new(
+            std::io::BufWriter::new(f),
+            unit,
+            meta.groups.clone(),
+            &meta.parameters,
+            &meta.outputs,
+        )?)
+    } else {
+        None
+    };
+    let description = runner.as_ref().map(|r| r.describe());
+    let run_info = |r: &Option<&mut Runner>| match r {
+        Some(r) => (
+            r.kind().to_string(),
+            r.adapter(),
+            r.precision().name().to_string(),
+        ),
+        None => ("analytic".into(), None, "f64".into()),
+    };
+    let (backend, adapter, precision) = run_info(&runner);
+    let mut engine = Engine {
+        an,
+        runner,
+        design,
+        bar: Progress::new(progress.mode, runs_total, progress.interval),
+        done: 0,
+        report: RunReport::default(),
+        runs: 0,
+        failed_runs: 0,
+    };
+    let state = match &an.settings {
+        Settings::Sobol {
+            second_order,
+            resamples,
+            ..
+        } => {
+            let layout = TermLayout::new(an.factors.len(), *second_order);
+            let mut sobol: Vec<SobolGroup> = an
+                .groups
+                .iter()
+                .map(|g| {
+                    SobolGroup::new(
+                        &g.name,
+                        layout,
+                        meta.outputs.len(),
+                        an.seed,
+                        *resamples as usize,
+                    )
+                })
+                .collect();
+            let per_row = an.runs_per_unit();
+            let rows_per_chunk = (CHUNK_RUNS / (per_row * groups)).max(1);
+            let mut start = range.start;
+            while start < range.end {
+                let end = (start + rows_per_chunk).min(range.end);
+                let runs = sobol_runs(an, start..end);
+                let evals = engine.evaluate(&runs)?;
+                let values = run_values(&evals);
+                let rows = (end - start) as usize;
+                for (g, group) in sobol.iter_mut().enumerate() {
+                    for k in 0..rows {
+                        let at = (g * rows + k) * per_row as usize;
+                        group.add_row(start + k as u64, &values[at..at + per_row as usize]);
+                    }
+                }
+                start = end;
+            }
+            sobol.iter_mut().for_each(SobolGroup::finish);
+            DesignState::Sobol(sobol)
+        }
+        Settings::Morris {
+            trajectories,
+            levels,
+            optimal_from,
+            ..
+        } => {
+            let d = an.factors.len();
+            let all =
+                crate::sweep::morris::design(an.seed, *trajectories, d, *levels, *optimal_from);
+            let mut morris: Vec<MorrisGroup> = an
+                .groups
+                .iter()
+                .map(|g| MorrisGroup::new(&g.name, d, meta.outputs.len()))
+                .collect();
+            let per = d as u64 + 1;
+            let per_chunk = (CHUNK_RUNS / (per * groups)).max(1);
+            let mut start = range.start;
+            while start < range.end {
+                let end = (start + per_chunk).min(range.end);
+                let chunk: Vec<(u64, crate::sweep::morris::Trajectory)> =
+                    (start..end).map(|t| (t, all[t as usize].clone())).collect();
+                let runs = morris_runs(an, &chunk);
+                let evals = engine.evaluate(&runs)?;
+                let values = run_values(&evals);
+                for (g, group) in morris.iter_mut().enumerate() {
+                    for (k, (t, tr)) in chunk.iter().enumerate() {
+                        let at = (g * chunk.len() + k) * per as usize;
+                        group.add_trajectory(*t, &values[at..at + per as usize], &tr.steps);
+                    }
+                }
+                start = end;
+            }
+            DesignState::Morris(morris)
+        }
+        Settings::Grid { .. } => {
+            let mut rows = Vec::new();
+            let mut start = range.start;
+            while start < range.end {
+                let end = (start + CHUNK_RUNS).min(range.end);
+                let runs = grid_runs(an, start..end);
+                let evals = engine.evaluate(&runs)?;
+                for (r, e) in runs.iter().zip(&evals) {
+                    rows.push(grid_row(r, e, meta.cases));
+                }
+                start = end;
+            }
+            DesignState::Grid(rows)
+        }
+    };
+    engine.bar.finish();
+    if let Some(c) = engine.design.take() {
+        c.finish()?
+            .into_inner()
+            .map_err(|e| e.into_error())?
+            .sync_all()?;
+    }
+    let wall = engine.bar.elapsed_s();
+    let run = RunInfo {
+        backend,
+        adapter,
+        precision,
+        description: description.unwrap_or_else(|| "analytic model (no integration)".into()),
+        wall_time_s: wall,
+        scenarios_per_s: engine.runs as f64 / wall.max(1e-9),
+        rejected: engine.report.rejected,
+        rejected_examples: engine.report.rejected_examples.clone(),
+    };
+    let whole = shard.count == 1;
+    if whole {
+        write_final(&dir, &meta, &state)?;
+    } else {
+        let partial = SensitivityPartial {
+            identity: an.identity(),
+            version: env!("CARGO_PKG_VERSION").into(),
+            shard_index: shard.index,
+            shard_count: shard.count,
+            first: range.start,
+            end: range.end,
+            design_csv: an.design_csv,
+            run: run.clone(),
+            config: an.file.clone(),
+            base: an.sweep.as_ref().map(|s| s.base.config.clone()),
+            meta: meta.clone(),
+            state: state.clone(),
+        };
+        dir.write(
+            "partial.json",
+            &envelope_json(SENSITIVITY_PARTIAL_FORMAT, &partial)?,
+        )?;
+    }
+    let manifest = manifest_json(
+        &an.identity(),
+        &an.file,
+        an.sweep.as_ref().map(|s| &s.base.config),
+        &meta,
+        &state,
+        std::slice::from_ref(&run),
+        (!whole).then_some((shard, range.start, range.end)),
+        &[],
+    );
+    dir.write("manifest.json", &to_json(&manifest)?)?;
+    let path = dir.commit()?;
+    eprintln!(
+        "sensitivity ({}): {} runs ({} failed) in {}, {:.1} runs/s on {}{} -> {}",
+        format!("{:?}", an.method).to_lowercase(),
+        engine.runs,
+        engine.failed_runs,
+        crate::io::progress::fmt_duration(wall),
+        run.scenarios_per_s,
+        run.description,
+        if whole {
+            String::new()
+        } else {
+            format!(", shard {}/{}", shard.index, shard.count)
+        },
+        path.display()
+    );
+    report_rejected(engine.report.rejected, &engine.report.rejected_examples);
+    Ok(JobOutcome {
+        path,
+        scenarios: engine.runs,
+        failed: engine.failed_runs,
+    })
+}
+
+/// The final files of a whole design (a run or a merge).
+pub(super) fn write_final(
+    dir: &OutputDir,
+    meta: &DesignMeta,
+    state: &DesignState,
+) -> Result<(), AppError> {
+    match state {
+        DesignState::Sobol(groups) => {
+            let results: Vec<(String, Vec<_>)> = groups
+                .iter()
+                .map(|g| (g.name.clone(), g.results(meta.confidence_level)))
+                .collect();
+            dir.write(
+                "sobol.csv",
+                &sobol_csv(&results, &meta.outputs, &meta.parameters),
+            )?;
+            if groups.first().is_some_and(|g| g.layout.second_order) {
+                dir.write(
+                    "sobol2.csv",
+                    &sobol2_csv(&results, &meta.outputs, &meta.parameters),
+                )?;
+            }
+            dir.write(
+                "convergence.csv",
+                &convergence_csv(groups, meta.units, &meta.outputs, &meta.parameters),
+            )
+        }
+        DesignState::Morris(groups) => {
+            let stats: Vec<(String, Vec<_>)> = groups
+                .iter()
+                .map(|g| {
+                    (
+                        g.name.clone(),
+                        g.results(meta.resamples as usize, meta.confidence_level, meta.seed),
+                    )
+                })
+                .collect();
+            dir.write(
+                "morris.csv",
+                &morris_csv(&stats, &meta.outputs, &meta.parameters),
+            )
+        }
+        DesignState::Grid(rows) => {
+            dir.write("grid.csv", &grid_csv(&meta.parameters, &meta.outputs, rows))
+        }
+    }
+}
+
+/// Per group: units run, kept (N_effective) and dropped with their reasons.
+fn group_counts(state: &DesignState) -> serde_json::Value {
+    let entry = |units: u64, f: &DesignFailures| {
+        json!({
+            "units": units,
+            "n_effective": units - f.units,
+            "dropped": f.units,
+            "dropped_non_finite": f.non_finite,
+            "dropped_v0_not_converged": f.v0_not_converged,
+            "dropped_energy_residual": f.energy_residual,
+            "dropped_input_rejected": f.input_rejected,
+        })
+    };
+    let mut m = serde_json::Map::new();
+    match state {
+        DesignState::Sobol(gs) => gs.iter().for_each(|g| {
+            m.insert(g.name.clone(), entry(g.rows, &g.dropped));
+        }),
+        DesignState::Morris(gs) => gs.iter().for_each(|g| {
+            m.insert(g.name.clone(), entry(g.trajectories, &g.dropped));
+        }),
+        DesignState::Grid(rows) => {
+            let failed = rows
+                .iter()
+                .filter(|r| r.last().is_some_and(|s| s != "ok"))
+                .count();
+            m.insert(
+                crate::stats::ALL.into(),
+                json!({ "runs": rows.len(), "failed": failed }),
+            );
+        }
+    }
+    serde_json::Value::Object(m)
+}
+
+/// manifest.json of a sensitivity run, shard or merge.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn manifest_json(
+    identity: &str,
+    config: &crate::sweep::sensitivity_config::SensitivityFile,
+    base: Option<&crate::config::Config>,
+    meta: &DesignMeta,
+    state: &DesignState,
+    runs: &[RunInfo],
+    shard: Option<(Shard, u64, u64)>,
+    merged_from: &[(PathBuf, u64)],
+) -> serde_json::Value {
+    let same = |f: &dyn Fn(&RunInfo) -> String| {
+        let first = runs.first().map(f).unwrap_or_default();
+        if runs.iter().all(|r| f(r) == first) {
+            first
+        } else {
+            "mixed".into()
+        }
+    };
+    let wall: f64 = runs.iter().map(|r| r.wall_time_s).sum();
+    let unit_runs: u64 = match shard {
+        Some((_, first, end)) => end - first,
+        None => meta.units,
+    } * meta.runs_per_unit
+        * meta.groups.len() as u64;
+    let mut m = json!({
+        "crate": "crashsweep",
+        "version": env!("CARGO_PKG_VERSION"),
+        "identity": identity,
+        "method": meta.method,
+        "model": meta.model,
+        "D": meta.parameters.len(),
+        "parameters": meta.parameters,
+        "N": meta.units,
+        "units_meaning": match meta.method {
+            Method::Sobol => "base rows",
+            Method::Morris => "trajectories",
+            Method::Grid => "grid points × cases",
+        },
+        "runs_per_unit_per_group": meta.runs_per_unit,
+        "runs": unit_runs,
+        "outputs": meta.outputs.len(),
+        "seed": meta.seed,
+        "resamples": meta.resamples,
+        "confidence_level": meta.confidence_level,
+        "groups": group_counts(state),
+        "backend": same(&|r| r.backend.clone()),
+        "adapter": same(&|r| r.adapter.clone().unwrap_or_default()),
+        "precision": same(&|r| r.precision.clone()),
+        "description": same(&|r| r.description.clone()),
+        "wall_time_s": wall,
+        "runs_per_s": unit_runs as f64 / wall.max(1e-9),
+        "input_rejected": runs.iter().map(|r| r.rejected).sum::<u64>(),
+        "complete": shard.is_none(),
+        "sensitivity_config": config,
+        "base_config": base,
+    });
+    if let Some((s, first, end)) = shard {
+        m["shard"] = json!({ "index": s.index, "count": s.count, "first": first, "end": end });
+    } else if !merged_from.is_empty() {
+        m["wall_time_note"] =
+            json!("wall_time_s is the shards' wall times added up; runs_per_s is per worker");
+        m["shards"] = json!(merged_from
+            .iter()
+            .zip(runs)
+            .map(|((dir, index), r)| json!({
+                "dir": dir.display().to_string(),
+                "index": index,
+                "backend": r.backend,
+                "adapter": r.adapter,
+                "precision": r.precision,
+                "wall_time_s": r.wall_time_s,
+                "runs_per_s": r.scenarios_per_s,
+            }))
+            .collect::<Vec<_>>());
+    }
+    m
+}

@@ -1,0 +1,202 @@
+//! `merge` of sensitivity shards: check every shard (checksum, identity, version, its range of
+//! design units, each index once, one backend unless allowed), then fold their exact sums (or
+//! effects, or grid rows) together and write the files of a single run, bit for bit.
+
+use super::merge::{check_mix, check_shard_set};
+use super::sensitivity::{design_range, manifest_json, write_final};
+use super::sweep::{report_rejected, JobOutcome};
+use crate::error::AppError;
+use crate::io::output_dir::OutputDir;
+use crate::io::sensitivity_files::*;
+use crate::io::sweep_files::{partial_format, read_envelope, to_json, RunInfo};
+use crate::sweep::run::Shard;
+use std::io::{BufRead, Write};
+use std::path::PathBuf;
+
+/// Whether the shards are a sensitivity design's (by the first one's partial.json).
+pub fn is_sensitivity(shard_dirs: &[PathBuf]) -> Result<bool, AppError> {
+    match shard_dirs.first() {
+        Some(d) => Ok(partial_format(d)? == SENSITIVITY_PARTIAL_FORMAT),
+        None => Ok(false),
+    }
+}
+
+/// Read and check every shard before anything is written.
+pub fn check_sensitivity_merge(
+    shard_dirs: &[PathBuf],
+    allow_mixed: bool,
+) -> Result<Vec<(PathBuf, SensitivityPartial)>, AppError> {
+    let mut parts: Vec<(PathBuf, SensitivityPartial)> = Vec::new();
+    for d in shard_dirs {
+        let p: SensitivityPartial = read_envelope(d, SENSITIVITY_PARTIAL_FORMAT)?;
+        let bad = |what: String| {
+            AppError::Refused(format!(
+                "{}: inconsistent partial.json: {what}",
+                d.join("partial.json").display()
+            ))
+        };
+        if p.shard_count == 0 || p.shard_index >= p.shard_count {
+            return Err(bad(format!(
+                "shard index {} is not below its count {}",
+                p.shard_index, p.shard_count
+            )));
+        }
+        let shard = Shard {
+            index: p.shard_index,
+            count: p.shard_count,
+        };
+        let range = design_range(p.meta.method, p.meta.units, shard);
+        if (p.first, p.end) != (range.start, range.end) {
+            return Err(bad(format!(
+                "it holds design units {}..{}, but shard {}/{} of {} is {}..{}",
+                p.first, p.end, p.shard_index, p.shard_count, p.meta.units, range.start, range.end
+            )));
+        }
+        let units = p.end - p.first;
+        let counted = match &p.state {
+            DesignState::Sobol(g) => g.iter().all(|g| g.rows == units),
+            DesignState::Morris(g) => g.iter().all(|g| g.trajectories == units),
+            DesignState::Grid(rows) => rows.len() as u64 == units,
+        };
+        if !counted {
+            return Err(bad(format!(
+                "its statistics do not count its {units} design units"
+            )));
+        }
+        if let Some((d0, first)) = parts.first() {
+            if p.version != first.version {
+                return Err(AppError::Refused(format!(
+                    "{}: crate version {} differs from {} in {}",
+                    d.display(),
+                    p.version,
+                    first.version,
+                    d0.display()
+                )));
+            }
+            if p.identity != first.identity
+                || p.shard_count != first.shard_count
+                || p.meta != first.meta
+                || p.design_csv != first.design_csv
+            {
+                return Err(AppError::Refused(format!(
+                    "{}: shard of a different sensitivity config than {}",
+                    d.display(),
+                    d0.display()
+                )));
+            }
+        }
+        parts.push((d.clone(), p));
+    }
+    let indexed: Vec<(&PathBuf, u64)> = parts.iter().map(|(d, p)| (d, p.shard_index)).collect();
+    check_shard_set(&indexed, parts[0].1.shard_count)?;
+    parts.sort_by_key(|(_, p)| p.shard_index);
+    let kinds: Vec<(&PathBuf, String)> = parts
+        .iter()
+        .map(|(d, p)| (d, format!("{} {}", p.run.backend, p.run.precision)))
+        .collect();
+    check_mix(&kinds, allow_mixed)?;
+    Ok(parts)
+}
+
+/// Combine checked shards (in shard order) into the files of a single run.
+pub fn merge_sensitivity_job(
+    parts: Vec<(PathBuf, SensitivityPartial)>,
+    dir: OutputDir,
+) -> Result<JobOutcome, AppError> {
+    let first = &parts[0].1;
+    let mut state = first.state.clone();
+    for (_, p) in &parts[1..] {
+        match (&mut state, &p.state) {
+            (DesignState::Sobol(a), DesignState::Sobol(b)) => {
+                a.iter_mut().zip(b).for_each(|(x, y)| x.merge(y))
+            }
+            (DesignState::Morris(a), DesignState::Morris(b)) => {
+                a.iter_mut().zip(b).for_each(|(x, y)| x.merge(y))
+            }
+            (DesignState::Grid(a), DesignState::Grid(b)) => a.extend(b.iter().cloned()),
+            _ => unreachable!("checked: same method"),
+        }
+    }
+    write_final(&dir, &first.meta, &state)?;
+    if first.design_csv {
+        concat_design(&dir, &parts)?;
+    }
+    let runs: Vec<RunInfo> = parts.iter().map(|(_, p)| p.run.clone()).collect();
+    let merged_from: Vec<(PathBuf, u64)> = parts
+        .iter()
+        .map(|(d, p)| (d.clone(), p.shard_index))
+        .collect();
+    let manifest = manifest_json(
+        &first.identity,
+        &first.config,
+        first.base.as_ref(),
+        &first.meta,
+        &state,
+        &runs,
+        None,
+        &merged_from,
+    );
+    dir.write("manifest.json", &to_json(&manifest)?)?;
+    let total = first.meta.units * first.meta.runs_per_unit * first.meta.groups.len() as u64;
+    let path = dir.commit()?;
+    eprintln!(
+        "merge: {} sensitivity shards, {total} runs -> {}",
+        parts.len(),
+        path.display()
+    );
+    let rejected: u64 = runs.iter().map(|r| r.rejected).sum();
+    let examples: Vec<String> = runs
+        .iter()
+        .flat_map(|r| r.rejected_examples.clone())
+        .collect();
+    report_rejected(rejected, &examples);
+    Ok(JobOutcome {
+        path,
+        scenarios: total,
+        failed: 0,
+    })
+}
+
+/// Every shard's design.csv, in shard order, into one: same header, exactly its runs.
+fn concat_design(dir: &OutputDir, parts: &[(PathBuf, SensitivityPartial)]) -> Result<(), AppError> {
+    let out = std::fs::File::create(dir.staging_path("design.csv"))?;
+    let mut out = std::io::BufWriter::new(out);
+    let mut header: Option<String> = None;
+    for (d, p) in parts {
+        let path = d.join("design.csv");
+        let f = std::fs::File::open(&path)
+            .map_err(|e| AppError::Refused(format!("{}: cannot read: {e}", path.display())))?;
+        let mut lines = std::io::BufReader::new(f).lines();
+        let h = lines
+            .next()
+            .transpose()?
+            .ok_or_else(|| AppError::Refused(format!("{}: empty file", path.display())))?;
+        match &header {
+            None => {
+                writeln!(out, "{h}")?;
+                header = Some(h);
+            }
+            Some(first) if *first != h => {
+                return Err(AppError::Refused(format!(
+                    "{}: header differs from the first shard's",
+                    path.display()
+                )))
+            }
+            Some(_) => {}
+        }
+        let expect = (p.end - p.first) * p.meta.runs_per_unit * p.meta.groups.len() as u64;
+        let mut rows = 0u64;
+        for line in lines {
+            writeln!(out, "{}", line?)?;
+            rows += 1;
+        }
+        if rows != expect {
+            return Err(AppError::Refused(format!(
+                "{}: {rows} rows, the shard ran {expect}",
+                path.display()
+            )));
+        }
+    }
+    out.into_inner().map_err(|e| e.into_error())?.sync_all()?;
+    Ok(())
+}
