@@ -12,10 +12,12 @@
 //! 5. `cpu` and `gpu`: the CPU reference path (rayon) and the WGSL twin with its batch engine;
 //!    neither uses the other.
 //! 6. `backend`: choosing and running one of them.
-//! 7. `sweep`: sweep configs, distributions, sampling plans, scenario inputs.
-//! 8. `stats`: streaming mergeable statistics, intervals, the CPU-GPU comparison.
+//! 7. `sweep`: sweep configs, distributions, sampling plans, scenario inputs, sensitivity
+//!    designs.
+//! 8. `stats`: streaming mergeable statistics, intervals, the CPU-GPU comparison, the
+//!    sensitivity estimators.
 //! 9. `io`: file formats (CSV, the sweep files), output directories, progress, signals.
-//! 10. `jobs`: paper, run, sweep, merge, verify, devices.
+//! 10. `jobs`: paper, run, sweep, sensitivity, merge, verify, devices.
 //!
 //! The `crashsweep` binary (src/main.rs) parses arguments and calls a job.
 

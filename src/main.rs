@@ -262,8 +262,9 @@ enum Command {
 fn outcome(o: JobOutcome) -> Result<bool, AppError> {
     if o.all_failed() {
         eprintln!(
-            "error: every scenario failed ({} of {}); the files in {} are written and flagged \
+            "error: every {} failed ({} of {}); the files in {} are written and flagged \
              (see status and the manifest's failure counts)",
+            o.unit,
             o.failed,
             o.scenarios,
             o.path.display()

@@ -549,3 +549,69 @@ fn more_shards_than_blocks_are_refused_before_anything_runs() {
     assert!(err.contains("at most 2 shards"), "{err}");
     assert!(!out.exists());
 }
+
+/// 64 varied inputs (dotted keys of the base config, ±0.5 % around their values): the design
+/// has 128 Sobol dimensions, every run resolves and integrates, every input gets its indices.
+#[test]
+fn a_design_of_64_inputs_runs_end_to_end() {
+    use crashsweep::config::ranges::range_of;
+    let dir = scratch_dir("sens-64");
+    short_base(&dir);
+    let base: toml::Table =
+        toml::from_str(&std::fs::read_to_string(dir.join("base.toml")).unwrap()).unwrap();
+    let mut keys = Vec::new();
+    fn walk(t: &toml::Table, prefix: &str, out: &mut Vec<(String, f64)>) {
+        for (k, v) in t {
+            let key = if prefix.is_empty() {
+                k.clone()
+            } else {
+                format!("{prefix}.{k}")
+            };
+            match v {
+                toml::Value::Table(sub) => walk(sub, &key, out),
+                toml::Value::Float(x) => out.push((key, *x)),
+                _ => {}
+            }
+        }
+    }
+    walk(&base, "", &mut keys);
+    // Physics keys only (the schedule sets the run's cost; the criteria's windows must stay
+    // whole multiples of their sample period), each with a range that holds the ±0.5 % band.
+    let mut inputs = String::new();
+    let mut count = 0;
+    for (key, v) in keys {
+        if key.starts_with("schedule.") || key.starts_with("criteria.") || v == 0.0 || count == 64 {
+            continue;
+        }
+        let Some(r) = range_of(&key) else { continue };
+        let (lo, hi) = (v.min(v * 0.995), v.max(v * 1.005));
+        if r.integer || !r.contains_interval(lo, hi) {
+            continue;
+        }
+        inputs.push_str(&format!(
+            "[inputs.\"{key}\"]\ndist = \"uniform\"\nlo = {lo:?}\nhi = {hi:?}\n"
+        ));
+        count += 1;
+    }
+    assert_eq!(count, 64, "the paper config has 64 physics keys to vary");
+    let cfg = write(
+        &dir,
+        "d64.toml",
+        &format!(
+            "[sensitivity]\nbase = \"base.toml\"\nseed = 4\nmethod = \"sobol\"\nn = 2\n\
+             resamples = 10\nbackend = \"cpu\"\n\n[inputs.case]\ndist = \"fixed\"\nvalue = 5\n\
+             {inputs}"
+        ),
+    );
+    let out = dir.join("out");
+    sensitivity(&cfg, &out, &["--precision", "f32"]);
+    let rows = read_csv(&out.join("sobol.csv"));
+    let params: std::collections::BTreeSet<&str> =
+        rows.iter().map(|r| r["parameter"].as_str()).collect();
+    assert_eq!(params.len(), 64);
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+    assert_eq!(manifest["D"], 64);
+    assert_eq!(manifest["runs"], 2 * 66);
+    assert_eq!(manifest["groups"]["all"]["dropped"], 0);
+}

@@ -198,43 +198,50 @@ pub fn grid_csv(axes: &[String], outputs: &[String], rows: &[Vec<String>]) -> St
     doc.finish()
 }
 
-/// design.csv, streamed: `group, case, unit, matrix`, the varied inputs, every output,
+/// design.csv, streamed: `group, case` (crash model), `unit, matrix`, the varied inputs, every
+/// output,
 /// `status`; per group in SALib's row order.
 pub struct DesignCsv<W: Write> {
     out: csv::Writer<W>,
     groups: Vec<String>,
+    /// The crash model's runs have a case; the analytic models' do not.
+    with_case: bool,
 }
 
 impl<W: Write> DesignCsv<W> {
-    /// `unit` names the design unit column (`base_row` or `trajectory`).
+    /// `unit` names the design unit column (`base_row` or `trajectory`); `with_case` adds the
+    /// case column (the crash model).
     pub fn new(
         out: W,
         unit: &str,
+        with_case: bool,
         groups: Vec<String>,
         inputs: &[String],
         outputs: &[String],
     ) -> std::io::Result<Self> {
         let mut out = csv::WriterBuilder::new().from_writer(out);
-        let mut header = vec![
-            "group".to_string(),
-            "case".into(),
-            unit.into(),
-            "matrix".into(),
-        ];
+        let mut header = vec!["group".to_string()];
+        if with_case {
+            header.push("case".into());
+        }
+        header.extend([unit.to_string(), "matrix".into()]);
         header.extend(inputs.iter().map(|a| input_column(a)));
         header.extend(outputs.iter().cloned());
         header.push("status".into());
         out.write_record(&header)?;
-        Ok(Self { out, groups })
+        Ok(Self {
+            out,
+            groups,
+            with_case,
+        })
     }
 
     pub fn row(&mut self, run: &DesignRun, e: &Evaluated) -> std::io::Result<()> {
-        let mut cells = vec![
-            self.groups[run.group].clone(),
-            run.case.to_string(),
-            run.unit.to_string(),
-            run.matrix.label(),
-        ];
+        let mut cells = vec![self.groups[run.group].clone()];
+        if self.with_case {
+            cells.push(run.case.to_string());
+        }
+        cells.extend([run.unit.to_string(), run.matrix.label()]);
         cells.extend(run_cells(run, e));
         Ok(self.out.write_record(&cells)?)
     }

@@ -48,6 +48,7 @@ fn write_and_report(
     );
     Ok(JobOutcome {
         path,
+        unit: "scenario",
         scenarios: results.len() as u64,
         failed: failed as u64,
     })

@@ -290,6 +290,7 @@ pub fn merge_job(parts: Vec<(PathBuf, Partial)>, dir: OutputDir) -> Result<JobOu
     report_rejected(rejected, &examples);
     Ok(JobOutcome {
         path,
+        unit: "scenario",
         scenarios: all.scenarios,
         failed: all.failed,
     })

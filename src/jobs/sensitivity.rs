@@ -153,6 +153,7 @@ pub fn sensitivity_job(
         Some(DesignCsv::new(
             std::io::BufWriter::new(f),
             unit,
+            an.sweep.is_some(),
             meta.groups.clone(),
             &meta.parameters,
             &meta.outputs,
@@ -338,11 +339,38 @@ pub fn sensitivity_job(
         path.display()
     );
     report_rejected(engine.report.rejected, &engine.report.rejected_examples);
-    Ok(JobOutcome {
+    Ok(unit_outcome(path, &meta, &state))
+}
+
+/// The outcome by design units: the run did not work when every unit (in every group) was
+/// dropped, since no index can then be computed.
+pub(super) fn unit_outcome(path: PathBuf, meta: &DesignMeta, state: &DesignState) -> JobOutcome {
+    let (unit, units, failed) = match state {
+        DesignState::Sobol(gs) => (
+            "base row",
+            gs.iter().map(|g| g.rows).sum(),
+            gs.iter().map(|g| g.dropped.units).sum(),
+        ),
+        DesignState::Morris(gs) => (
+            "trajectory",
+            gs.iter().map(|g| g.trajectories).sum(),
+            gs.iter().map(|g| g.dropped.units).sum(),
+        ),
+        DesignState::Grid(rows) => (
+            "grid run",
+            rows.len() as u64,
+            rows.iter()
+                .filter(|r| r.last().is_some_and(|s| s != "ok"))
+                .count() as u64,
+        ),
+    };
+    debug_assert!(meta.groups.len() as u64 * meta.units >= units);
+    JobOutcome {
         path,
-        scenarios: engine.runs,
-        failed: engine.failed_runs,
-    })
+        unit,
+        scenarios: units,
+        failed,
+    }
 }
 
 /// The final files of a whole design (a run or a merge).

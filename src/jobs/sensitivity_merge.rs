@@ -3,8 +3,9 @@
 //! effects, or grid rows) together and write the files of a single run, bit for bit.
 
 use super::merge::{check_mix, check_shard_set};
-use super::sensitivity::{design_range, manifest_json, write_final};
+use super::sensitivity::{design_range, manifest_json, unit_outcome, write_final};
 use super::sweep::{report_rejected, JobOutcome};
+
 use crate::error::AppError;
 use crate::io::output_dir::OutputDir;
 use crate::io::sensitivity_files::*;
@@ -150,11 +151,7 @@ pub fn merge_sensitivity_job(
         .flat_map(|r| r.rejected_examples.clone())
         .collect();
     report_rejected(rejected, &examples);
-    Ok(JobOutcome {
-        path,
-        scenarios: total,
-        failed: 0,
-    })
+    Ok(unit_outcome(path, &first.meta, &state))
 }
 
 /// Every shard's design.csv, in shard order, into one: same header, exactly its runs.

@@ -102,12 +102,14 @@ pub struct ProgressOptions {
 #[derive(Debug, Clone, PartialEq)]
 pub struct JobOutcome {
     pub path: PathBuf,
+    /// What `scenarios` and `failed` count: "scenario", or a design's unit ("base row", ...).
+    pub unit: &'static str,
     pub scenarios: u64,
     pub failed: u64,
 }
 
 impl JobOutcome {
-    /// Every scenario failed: the files are written and flagged, but the run did not work.
+    /// Every scenario (unit) failed: the files are written and flagged, but the run did not work.
     pub fn all_failed(&self) -> bool {
         self.scenarios > 0 && self.failed == self.scenarios
     }
@@ -223,6 +225,7 @@ pub fn sweep_job(
     report_rejected(report.rejected, &report.rejected_examples);
     Ok(JobOutcome {
         path,
+        unit: "scenario",
         scenarios: count,
         failed: all.failed,
     })

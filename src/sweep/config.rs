@@ -116,11 +116,21 @@ pub fn check_sweep(
         MAX_HISTOGRAM_BINS as u64,
     )?;
     size("sweep.batch_size", s.batch_size, 0, MAX_BATCH_SIZE)?;
-    if file.inputs.len() > MAX_INPUTS {
+    // The cap is on what varies (a fixed input is a constant, not a dimension of the study);
+    // every input, fixed or not, takes one plan dimension.
+    let varied = file
+        .inputs
+        .values()
+        .filter(|d| !matches!(d, Dist::Fixed { .. }))
+        .count();
+    if varied > MAX_INPUTS || file.inputs.len() > SOBOL_DIMS {
         return Err(InputError::new(
             &source,
             "inputs",
-            format!("at most {MAX_INPUTS} inputs (got {})", file.inputs.len()),
+            format!(
+                "at most {MAX_INPUTS} varied inputs and {SOBOL_DIMS} in all (got {varied} and {})",
+                file.inputs.len()
+            ),
         ));
     }
     let base_path = path.parent().unwrap_or(Path::new(".")).join(&s.base);

@@ -110,7 +110,7 @@ fn run_from_coords(
     }
 }
 
-/// The case of a design whose case input is fixed (or of an analytic model: 0).
+/// The case of a design whose case input is fixed (an analytic model has none: 0, unused).
 fn fixed_case(an: &LoadedSensitivity) -> u32 {
     match an.file.inputs.get("case") {
         Some(super::dist::Dist::Fixed { value }) => *value as u32,
