@@ -6,8 +6,7 @@
 //! with CRASHSWEEP_BENCH_SIZES=1000,10000 and CRASHSWEEP_BENCH_BACKENDS=cpu-f64,cpu-f32,gpu.
 
 mod common;
-use common::env_list;
-use crashsweep::backend::{BackendChoice, BackendSpec, Runner};
+use common::{env_list, open_runner};
 use crashsweep::config::load_config;
 use crashsweep::cpu::{run_batch, Precision};
 use crashsweep::model::Params;
@@ -36,22 +35,8 @@ fn bench(c: &mut Criterion) {
         .map(|s| s.parse().expect("size"))
         .collect();
     let backends = env_list("CRASHSWEEP_BENCH_BACKENDS", "cpu-f64,cpu-f32,gpu");
-    let spec = BackendSpec {
-        choice: BackendChoice::Gpu,
-        adapter: std::env::var("CRASHSWEEP_ADAPTER").ok(),
-        ..Default::default()
-    };
     let mut engine = if backends.iter().any(|b| b == "gpu") {
-        match Runner::open(&spec) {
-            Ok((r, _)) => {
-                eprintln!("gpu bench: {}", r.describe());
-                Some(r)
-            }
-            Err(e) => {
-                eprintln!("SKIP gpu bench: {e}");
-                None
-            }
-        }
+        open_runner("gpu", "gpu")
     } else {
         None
     };

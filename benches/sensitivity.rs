@@ -8,8 +8,8 @@
 //! CRASHSWEEP_BENCH_BACKENDS (cpu, gpu) pick the grid.
 
 mod common;
-use common::env_list;
-use crashsweep::backend::{BackendChoice, BackendSpec, Runner};
+use common::{env_list, open_runner};
+use crashsweep::backend::{BackendSpec, Runner};
 use crashsweep::stats::design_failures::RunValues;
 use crashsweep::stats::sobol_analysis::SobolGroup;
 use crashsweep::stats::sobol_indices::TermLayout;
@@ -75,22 +75,9 @@ fn bench(c: &mut Criterion) {
         .throughput(Throughput::Elements(n_runs));
     let mut cached: Option<Vec<Evaluated>> = None;
     for b in env_list("CRASHSWEEP_BENCH_BACKENDS", "cpu,gpu") {
-        let choice = if b == "gpu" {
-            BackendChoice::Gpu
-        } else {
-            BackendChoice::Cpu
+        let Some(mut runner) = open_runner("sensitivity", b.as_str()) else {
+            continue;
         };
-        let mut runner = match Runner::open(&BackendSpec {
-            choice,
-            ..Default::default()
-        }) {
-            Ok((r, _)) => r,
-            Err(e) => {
-                eprintln!("SKIP sensitivity bench {b}: {e}");
-                continue;
-            }
-        };
-        eprintln!("sensitivity bench backend: {}", runner.describe());
         g.bench_function(
             BenchmarkId::new(format!("design+estimators {}", runner.describe()), n_runs),
             |bch| {

@@ -5,8 +5,7 @@
 //! CRASHSWEEP_BENCH_SIZES and CRASHSWEEP_BENCH_BACKENDS (cpu, gpu) pick the grid.
 
 mod common;
-use common::env_list;
-use crashsweep::backend::{BackendChoice, BackendSpec, Runner};
+use common::{env_list, open_runner};
 use crashsweep::stats::aggregate::aggregate_sweep;
 use crashsweep::sweep::config::load_sweep;
 use crashsweep::sweep::run::Shard;
@@ -45,22 +44,9 @@ fn bench(c: &mut Criterion) {
         .warm_up_time(Duration::from_millis(1))
         .measurement_time(Duration::from_secs(1));
     for b in &backends {
-        let choice = if b == "gpu" {
-            BackendChoice::Gpu
-        } else {
-            BackendChoice::Cpu
+        let Some(mut runner) = open_runner("sweep", b.as_str()) else {
+            continue;
         };
-        let mut runner = match Runner::open(&BackendSpec {
-            choice,
-            ..Default::default()
-        }) {
-            Ok((r, _)) => r,
-            Err(e) => {
-                eprintln!("SKIP sweep bench {b}: {e}");
-                continue;
-            }
-        };
-        eprintln!("sweep bench backend: {}", runner.describe());
         for &n in &sizes {
             let mut sweep = load_sweep(&path).unwrap();
             sweep.file.sweep.n = n;

@@ -10,6 +10,7 @@ use crashsweep::io::output_dir::OutputDir;
 use crashsweep::io::progress::ProgressMode;
 use crashsweep::jobs::sweep::{JobOutcome, ProgressOptions};
 use crashsweep::jobs::{cases, merge, open_runner, sensitivity, sensitivity_merge, sweep, verify};
+use crashsweep::sweep::run::Shard;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -135,6 +136,43 @@ impl ProgressArgs {
     }
 }
 
+/// What a sweep and a sensitivity run share: where, which shard, how shown, on what.
+#[derive(Args, Clone)]
+struct ShardedJobArgs {
+    /// Output directory (written whole, or not at all; locked while the run lasts).
+    #[arg(long)]
+    out: PathBuf,
+    /// Shard I of N, 0 <= I < N (default: from SLURM_ARRAY_TASK_ID − SLURM_ARRAY_TASK_MIN
+    /// of SLURM_ARRAY_TASK_COUNT, or JOB_COMPLETION_INDEX of CRASHSWEEP_SHARDS; else all).
+    #[arg(long, value_name = "I/N")]
+    shard: Option<String>,
+    #[command(flatten)]
+    out_args: OutArgs,
+    #[command(flatten)]
+    progress: ProgressArgs,
+    #[command(flatten)]
+    backend: BackendArgs,
+}
+
+impl ShardedJobArgs {
+    /// The shard, the progress options and the backend (the config's backend and batch size
+    /// unless the command line gives them), all checked before the output is taken.
+    fn checked(
+        &self,
+        backend: BackendChoice,
+        batch_size: u64,
+    ) -> Result<(Shard, ProgressOptions, BackendArgs), AppError> {
+        let shard = sweep::shard_from(self.shard.as_deref())?;
+        let progress = self.progress.options()?;
+        let mut args = self.backend.clone().or_default(backend);
+        if args.batch_size.is_none() && batch_size > 0 {
+            args.batch_size = Some(batch_size);
+        }
+        args.spec()?;
+        Ok((shard, progress, args))
+    }
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Run the paper's six cases and print them beside the paper's figures; writes
@@ -179,19 +217,8 @@ enum Command {
     Sweep {
         /// The sweep config (TOML), e.g. configs/sweep_default.toml.
         config: PathBuf,
-        /// Output directory (written whole, or not at all; locked while the run lasts).
-        #[arg(long)]
-        out: PathBuf,
-        /// Shard I of N, 0 <= I < N (default: from SLURM_ARRAY_TASK_ID − SLURM_ARRAY_TASK_MIN
-        /// of SLURM_ARRAY_TASK_COUNT, or JOB_COMPLETION_INDEX of CRASHSWEEP_SHARDS; else all).
-        #[arg(long, value_name = "I/N")]
-        shard: Option<String>,
         #[command(flatten)]
-        out_args: OutArgs,
-        #[command(flatten)]
-        progress: ProgressArgs,
-        #[command(flatten)]
-        backend: BackendArgs,
+        job: ShardedJobArgs,
     },
     /// Global sensitivity analysis (Sobol indices, Morris screening, or a grid) of every
     /// metric, risk and limit indicator, or one shard of it; writes sobol.csv, sobol2.csv,
@@ -211,18 +238,8 @@ enum Command {
     Sensitivity {
         /// The sensitivity config (TOML), e.g. configs/sensitivity_default.toml.
         config: PathBuf,
-        /// Output directory (written whole, or not at all; locked while the run lasts).
-        #[arg(long)]
-        out: PathBuf,
-        /// Shard I of N, 0 <= I < N (default: from the job array's environment, as for sweep).
-        #[arg(long, value_name = "I/N")]
-        shard: Option<String>,
         #[command(flatten)]
-        out_args: OutArgs,
-        #[command(flatten)]
-        progress: ProgressArgs,
-        #[command(flatten)]
-        backend: BackendArgs,
+        job: ShardedJobArgs,
     },
     /// Combine shard directories into the files of a single run (statistics, scenarios.csv,
     /// a manifest of every shard's backend and timing).
@@ -307,46 +324,20 @@ fn main_inner() -> Result<bool, AppError> {
             print!("{}", crashsweep::jobs::devices::devices_report());
             Ok(true)
         }
-        Command::Sweep {
-            config,
-            out,
-            shard,
-            out_args,
-            progress,
-            backend,
-        } => {
+        Command::Sweep { config, job } => {
             let plan = crashsweep::sweep::config::load_sweep(&config)?;
             crashsweep::sweep::run::preflight(&plan)?;
-            let shard = sweep::shard_from(shard.as_deref())?;
-            let progress = progress.options()?;
-            let mut args = backend.or_default(plan.file.sweep.backend);
-            let batch = plan.file.sweep.batch_size;
-            if args.batch_size.is_none() && batch > 0 {
-                args.batch_size = Some(batch);
-            }
-            args.spec()?;
-            let dir = OutputDir::prepare(&out, out_args.force)?;
+            let (shard, progress, args) =
+                job.checked(plan.file.sweep.backend, plan.file.sweep.batch_size)?;
+            let dir = OutputDir::prepare(&job.out, job.out_args.force)?;
             let mut runner = args.open()?;
             outcome(sweep::sweep_job(&plan, &mut runner, shard, dir, progress)?)
         }
-        Command::Sensitivity {
-            config,
-            out,
-            shard,
-            out_args,
-            progress,
-            backend,
-        } => {
+        Command::Sensitivity { config, job } => {
             let an = crashsweep::sweep::sensitivity_config::load_sensitivity(&config)?;
-            let shard = sweep::shard_from(shard.as_deref())?;
+            let (shard, progress, args) = job.checked(an.backend, an.batch_size)?;
             sensitivity::unit_range(&an, shard)?;
-            let progress = progress.options()?;
-            let mut args = backend.or_default(an.backend);
-            if args.batch_size.is_none() && an.batch_size > 0 {
-                args.batch_size = Some(an.batch_size);
-            }
-            args.spec()?;
-            let dir = OutputDir::prepare(&out, out_args.force)?;
+            let dir = OutputDir::prepare(&job.out, job.out_args.force)?;
             // The analytic test models are evaluated directly: no backend to open.
             let mut runner = match an.sweep {
                 Some(_) => Some(args.open()?),

@@ -30,24 +30,49 @@ fn status_names_are_words_no_reader_takes_for_missing() {
     assert_eq!(with(STATUS_INPUT_REJECTED), "input_rejected");
 }
 
-fn python() -> Option<String> {
+/// The Python to run the reader scripts with, if it imports `modules`; else SKIP (or, with
+/// `CRASHSWEEP_REQUIRE_READERS=1`, fail) naming the test.
+fn python(modules: &str, test: &str) -> Option<String> {
     let py = std::env::var("CRASHSWEEP_PYTHON").unwrap_or_else(|_| "python3".into());
     let ok = std::process::Command::new(&py)
-        .args(["-c", "import pandas, duckdb"])
+        .args(["-c", &format!("import {modules}")])
         .output()
         .map(|o| o.status.success())
         .unwrap_or(false);
-    ok.then_some(py)
+    if ok {
+        return Some(py);
+    }
+    let why = format!("no Python with {modules} (set CRASHSWEEP_PYTHON)");
+    if std::env::var("CRASHSWEEP_REQUIRE_READERS").as_deref() == Ok("1") {
+        panic!("CRASHSWEEP_REQUIRE_READERS=1 but {why}");
+    }
+    eprintln!("SKIP {test}: {why}");
+    None
+}
+
+/// Run a reader script on an output directory; it must succeed.
+fn run_script(py: &str, script: &str, dir: &std::path::Path) {
+    let script = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(script);
+    let o = std::process::Command::new(py)
+        .arg(script)
+        .arg(dir)
+        .output()
+        .unwrap();
+    let said = format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(o.status.success(), "{said}");
+    eprintln!("{said}");
 }
 
 #[test]
 fn pandas_and_duckdb_read_the_sweep_files_as_typed_and_recompute_the_statistics() {
-    let Some(py) = python() else {
-        let why = "no Python with pandas and duckdb (set CRASHSWEEP_PYTHON)";
-        if std::env::var("CRASHSWEEP_REQUIRE_READERS").as_deref() == Ok("1") {
-            panic!("CRASHSWEEP_REQUIRE_READERS=1 but {why}");
-        }
-        eprintln!("SKIP pandas_and_duckdb_read_the_sweep_files: {why}");
+    let Some(py) = python(
+        "pandas, duckdb",
+        "pandas_and_duckdb_read_the_sweep_files_as_typed_and_recompute_the_statistics",
+    ) else {
         return;
     };
     let dir = scratch_dir("readers");
@@ -62,42 +87,17 @@ fn pandas_and_duckdb_read_the_sweep_files_as_typed_and_recompute_the_statistics(
     let out = dir.join("out");
     let (code, err) = sweep_cli(&config, &out, &[]);
     assert_eq!(code, Some(0), "{err}");
-    let script =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/readers/check_csv.py");
-    let o = std::process::Command::new(&py)
-        .arg(script)
-        .arg(&out)
-        .output()
-        .unwrap();
-    let said = format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
-    assert!(o.status.success(), "{said}");
-    eprintln!("{said}");
-}
-
-fn python_with_salib() -> Option<String> {
-    let py = python()?;
-    let ok = std::process::Command::new(&py)
-        .args(["-c", "import SALib"])
-        .output()
-        .map(|o| o.status.success())
-        .unwrap_or(false);
-    ok.then_some(py)
+    run_script(&py, "tests/readers/check_csv.py", &out);
 }
 
 /// design.csv is what SALib needs: its `sobol.analyze` on a group's output column, in the
 /// file's row order (failed base rows dropped), gives sobol.csv's and sobol2.csv's indices.
 #[test]
 fn salib_recomputes_the_sobol_indices_from_design_csv() {
-    let Some(py) = python_with_salib() else {
-        let why = "no Python with pandas, duckdb and SALib (set CRASHSWEEP_PYTHON)";
-        if std::env::var("CRASHSWEEP_REQUIRE_READERS").as_deref() == Ok("1") {
-            panic!("CRASHSWEEP_REQUIRE_READERS=1 but {why}");
-        }
-        eprintln!("SKIP salib_recomputes_the_sobol_indices_from_design_csv: {why}");
+    let Some(py) = python(
+        "pandas, SALib",
+        "salib_recomputes_the_sobol_indices_from_design_csv",
+    ) else {
         return;
     };
     let dir = scratch_dir("readers-salib");
@@ -122,19 +122,6 @@ fn salib_recomputes_the_sobol_indices_from_design_csv() {
         args.extend(extra);
         let (code, err) = run_cli(&args);
         assert_eq!(code, Some(0), "{err}");
-        let script =
-            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/readers/check_salib.py");
-        let o = std::process::Command::new(&py)
-            .arg(script)
-            .arg(&out)
-            .output()
-            .unwrap();
-        let said = format!(
-            "{}{}",
-            String::from_utf8_lossy(&o.stdout),
-            String::from_utf8_lossy(&o.stderr)
-        );
-        assert!(o.status.success(), "{said}");
-        eprintln!("{said}");
+        run_script(&py, "tests/readers/check_salib.py", &out);
     }
 }

@@ -29,14 +29,7 @@ impl Manifest<'_> {
             .get(crate::stats::ALL)
             .cloned()
             .unwrap_or_default();
-        let same = |f: &dyn Fn(&RunInfo) -> String| {
-            let first = self.runs.first().map(f).unwrap_or_default();
-            if self.runs.iter().all(|r| f(r) == first) {
-                first
-            } else {
-                "mixed".into()
-            }
-        };
+        let same = |f: &dyn Fn(&RunInfo) -> String| same_or_mixed(self.runs, f);
         let wall: f64 = self.runs.iter().map(|r| r.wall_time_s).sum();
         let rejected: u64 = self.runs.iter().map(|r| r.rejected).sum();
         let mut m = json!({
@@ -89,5 +82,15 @@ impl Manifest<'_> {
                 .collect::<Vec<_>>());
         }
         m
+    }
+}
+
+/// What every run says, or `mixed`.
+pub(super) fn same_or_mixed(runs: &[RunInfo], f: &dyn Fn(&RunInfo) -> String) -> String {
+    let first = runs.first().map(f).unwrap_or_default();
+    if runs.iter().all(|r| f(r) == first) {
+        first
+    } else {
+        "mixed".into()
     }
 }

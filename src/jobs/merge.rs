@@ -183,11 +183,39 @@ fn check_shard(d: &Path, p: &Partial) -> Result<(), AppError> {
 /// Copy every shard's scenarios.csv, in scenario order, into one file; each must have the same
 /// header and exactly its shard's rows.
 fn concat_scenarios(dir: &OutputDir, parts: &[(PathBuf, Partial)]) -> Result<(), AppError> {
-    let out = std::fs::File::create(dir.staging_path("scenarios.csv"))?;
+    let files: Vec<(PathBuf, u64)> = parts
+        .iter()
+        .map(|(d, p)| (d.clone(), p.end - p.first))
+        .collect();
+    concat_csv(dir, "scenarios.csv", &files, &|part, k, line| {
+        let p = &parts[part].1;
+        let index: Option<u64> = line.split(',').next().and_then(|c| c.parse().ok());
+        (index != Some(p.first + k)).then(|| {
+            format!(
+                "row {} should be scenario {} of the shard's {}..{}",
+                k + 1,
+                p.first + k,
+                p.first,
+                p.end
+            )
+        })
+    })
+}
+
+/// Concatenate the CSV file `name` of every shard directory, in the order given, into the
+/// merged directory: the same header in each, `rows` rows each, every row passing `check`
+/// (shard position, row number from 0, the line; `Some(why)` refuses).
+pub(super) fn concat_csv(
+    dir: &OutputDir,
+    name: &str,
+    files: &[(PathBuf, u64)],
+    check: &dyn Fn(usize, u64, &str) -> Option<String>,
+) -> Result<(), AppError> {
+    let out = std::fs::File::create(dir.staging_path(name))?;
     let mut out = std::io::BufWriter::new(out);
     let mut header: Option<String> = None;
-    for (d, p) in parts {
-        let path = d.join("scenarios.csv");
+    for (part, (d, rows)) in files.iter().enumerate() {
+        let path = d.join(name);
         let f = std::fs::File::open(&path)
             .map_err(|e| AppError::Refused(format!("{}: cannot read: {e}", path.display())))?;
         let mut lines = std::io::BufReader::new(f).lines();
@@ -208,28 +236,24 @@ fn concat_scenarios(dir: &OutputDir, parts: &[(PathBuf, Partial)]) -> Result<(),
             }
             Some(_) => {}
         }
-        let mut expect = p.first;
+        let mut k = 0u64;
         for line in lines {
             let line = line?;
-            let index: Option<u64> = line.split(',').next().and_then(|c| c.parse().ok());
-            if index != Some(expect) || expect >= p.end {
-                return Err(AppError::Refused(format!(
-                    "{}: row {} should be scenario {expect} of the shard's {}..{}",
-                    path.display(),
-                    expect - p.first + 1,
-                    p.first,
-                    p.end
-                )));
+            let why = if k >= *rows {
+                Some(format!("more than the shard's {rows} rows"))
+            } else {
+                check(part, k, &line)
+            };
+            if let Some(why) = why {
+                return Err(AppError::Refused(format!("{}: {why}", path.display())));
             }
             writeln!(out, "{line}")?;
-            expect += 1;
+            k += 1;
         }
-        if expect != p.end {
+        if k != *rows {
             return Err(AppError::Refused(format!(
-                "{}: {} rows, the shard holds {} scenarios",
-                path.display(),
-                expect - p.first,
-                p.end - p.first
+                "{}: {k} rows, the shard holds {rows}",
+                path.display()
             )));
         }
     }

@@ -468,14 +468,7 @@ pub(super) fn manifest_json(
     shard: Option<(Shard, u64, u64)>,
     merged_from: &[(PathBuf, u64)],
 ) -> serde_json::Value {
-    let same = |f: &dyn Fn(&RunInfo) -> String| {
-        let first = runs.first().map(f).unwrap_or_default();
-        if runs.iter().all(|r| f(r) == first) {
-            first
-        } else {
-            "mixed".into()
-        }
-    };
+    let same = |f: &dyn Fn(&RunInfo) -> String| super::manifest::same_or_mixed(runs, f);
     let wall: f64 = runs.iter().map(|r| r.wall_time_s).sum();
     let unit_runs: u64 = match shard {
         Some((_, first, end)) => end - first,

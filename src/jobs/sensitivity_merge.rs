@@ -2,7 +2,7 @@
 //! design units, each index once, one backend unless allowed), then fold their exact sums (or
 //! effects, or grid rows) together and write the files of a single run, bit for bit.
 
-use super::merge::{check_mix, check_shard_set};
+use super::merge::{check_mix, check_shard_set, concat_csv};
 use super::sensitivity::{design_range, manifest_json, unit_outcome, write_final};
 use super::sweep::{report_rejected, JobOutcome};
 
@@ -11,7 +11,6 @@ use crate::io::output_dir::OutputDir;
 use crate::io::sensitivity_files::*;
 use crate::io::sweep_files::{partial_format, read_envelope, to_json, RunInfo};
 use crate::sweep::run::Shard;
-use std::io::{BufRead, Write};
 use std::path::PathBuf;
 
 /// Whether the shards are a sensitivity design's (by the first one's partial.json).
@@ -156,44 +155,12 @@ pub fn merge_sensitivity_job(
 
 /// Every shard's design.csv, in shard order, into one: same header, exactly its runs.
 fn concat_design(dir: &OutputDir, parts: &[(PathBuf, SensitivityPartial)]) -> Result<(), AppError> {
-    let out = std::fs::File::create(dir.staging_path("design.csv"))?;
-    let mut out = std::io::BufWriter::new(out);
-    let mut header: Option<String> = None;
-    for (d, p) in parts {
-        let path = d.join("design.csv");
-        let f = std::fs::File::open(&path)
-            .map_err(|e| AppError::Refused(format!("{}: cannot read: {e}", path.display())))?;
-        let mut lines = std::io::BufReader::new(f).lines();
-        let h = lines
-            .next()
-            .transpose()?
-            .ok_or_else(|| AppError::Refused(format!("{}: empty file", path.display())))?;
-        match &header {
-            None => {
-                writeln!(out, "{h}")?;
-                header = Some(h);
-            }
-            Some(first) if *first != h => {
-                return Err(AppError::Refused(format!(
-                    "{}: header differs from the first shard's",
-                    path.display()
-                )))
-            }
-            Some(_) => {}
-        }
-        let expect = (p.end - p.first) * p.meta.runs_per_unit * p.meta.groups.len() as u64;
-        let mut rows = 0u64;
-        for line in lines {
-            writeln!(out, "{}", line?)?;
-            rows += 1;
-        }
-        if rows != expect {
-            return Err(AppError::Refused(format!(
-                "{}: {rows} rows, the shard ran {expect}",
-                path.display()
-            )));
-        }
-    }
-    out.into_inner().map_err(|e| e.into_error())?.sync_all()?;
-    Ok(())
+    let files: Vec<(PathBuf, u64)> = parts
+        .iter()
+        .map(|(d, p)| {
+            let runs = (p.end - p.first) * p.meta.runs_per_unit * p.meta.groups.len() as u64;
+            (d.clone(), runs)
+        })
+        .collect();
+    concat_csv(dir, "design.csv", &files, &|_, _, _| None)
 }
