@@ -615,3 +615,47 @@ fn a_design_of_64_inputs_runs_end_to_end() {
     assert_eq!(manifest["runs"], 2 * 66);
     assert_eq!(manifest["groups"]["all"]["dropped"], 0);
 }
+
+/// `by_case = true`: one analysis per listed case, each run in its group's case.
+#[test]
+fn by_case_runs_one_analysis_per_case() {
+    let dir = scratch_dir("sens-by-case");
+    short_base(&dir);
+    let cfg = write(
+        &dir,
+        "c.toml",
+        &format!(
+            "{CRASH_HEAD}method = \"sobol\"\nn = 8\nresamples = 20\nbackend = \"cpu\"\n\
+             by_case = true\ncases = [1, 6]\ndesign_csv = true\n{SPEED}"
+        ),
+    );
+    let out = dir.join("out");
+    sensitivity(&cfg, &out, &["--precision", "f32"]);
+    let sobol = read_csv(&out.join("sobol.csv"));
+    let groups: std::collections::BTreeSet<&str> =
+        sobol.iter().map(|r| r["group"].as_str()).collect();
+    assert_eq!(groups, ["case1", "case6"].into_iter().collect());
+    let design = read_csv(&out.join("design.csv"));
+    assert_eq!(design.len(), 2 * 8 * 3);
+    for r in &design {
+        assert_eq!(format!("case{}", r["case"]), r["group"]);
+    }
+    // The same design in both groups: the same inputs row for row.
+    let (c1, c6): (Vec<_>, Vec<_>) = design.iter().partition(|r| r["group"] == "case1");
+    for (a, b) in c1.iter().zip(&c6) {
+        assert_eq!(a["input_impact_speed_kmh"], b["input_impact_speed_kmh"]);
+    }
+    // Free rolling (case 1) and EB + ABS + UPC (case 6) do not give the same indices.
+    let s1 = |g: &str| {
+        sobol
+            .iter()
+            .find(|r| r["group"] == g && r["output"] == "v0_kmh")
+            .unwrap()["S1"]
+            .clone()
+    };
+    assert_ne!(s1("case1"), s1("case6"));
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+    assert_eq!(manifest["groups"]["case1"]["units"], 8);
+    assert_eq!(manifest["groups"]["case6"]["units"], 8);
+}
