@@ -1,4 +1,5 @@
 //! What the benchmarks share.
+#![allow(dead_code)] // each benchmark uses some of these
 
 /// A comma-separated list from the environment (CRASHSWEEP_BENCH_SIZES, ..._BACKENDS), or the
 /// default.

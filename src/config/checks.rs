@@ -80,8 +80,18 @@ impl Check<'_> {
 
 /// Every key within its declared range (`ranges::KEY_RANGES`), whole numbers where it must.
 fn check_ranges(k: &Check, c: &Config) -> Result<(), InputError> {
+    use super::ranges::Get;
     for r in super::ranges::KEY_RANGES.iter() {
-        for v in r.values(c) {
+        // No allocation: this runs for every scenario a sweep resolves.
+        let one;
+        let values: &[f64] = match r.get {
+            Get::One(f) => {
+                one = [f(c)];
+                &one
+            }
+            Get::Each(f) => f(c),
+        };
+        for &v in values {
             if !r.contains(v) {
                 return Err(k.err(
                     r.key,

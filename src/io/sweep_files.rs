@@ -215,22 +215,27 @@ impl<W: Write> ScenarioCsv<W> {
     }
 
     pub fn row(&mut self, d: &Draw, o: &Outputs) -> std::io::Result<()> {
-        let mut cells = vec![d.index.to_string(), d.case.to_string()];
-        cells.extend(
-            d.values
-                .iter()
-                .zip(&self.keep)
-                .filter(|(_, k)| **k)
-                .map(|(v, _)| fmt_f64(*v)),
-        );
-        if o.status & crate::model::outputs::STATUS_INPUT_REJECTED != 0 {
-            // Never integrated: no value means anything.
-            cells.extend(self.columns.iter().map(|_| String::new()));
-        } else {
-            cells.extend(self.columns.iter().map(|c| fmt_value(c.get(o))));
-        }
-        cells.push(crate::metrics::status_text(o));
+        let cells = self.cells(d, o);
         Ok(self.out.write_record(&cells)?)
+    }
+
+    /// A chunk's rows, formatted in parallel, written in order.
+    pub fn rows(&mut self, draws: &[Draw], outputs: &[Outputs]) -> std::io::Result<()> {
+        use rayon::prelude::*;
+        let (columns, keep) = (&self.columns, &self.keep);
+        let rows: Vec<Vec<String>> = draws
+            .par_iter()
+            .zip(outputs)
+            .map(|(d, o)| scenario_cells(columns, keep, d, o))
+            .collect();
+        for r in rows {
+            self.out.write_record(&r)?;
+        }
+        Ok(())
+    }
+
+    fn cells(&self, d: &Draw, o: &Outputs) -> Vec<String> {
+        scenario_cells(&self.columns, &self.keep, d, o)
     }
 
     pub fn finish(self) -> std::io::Result<W> {
@@ -238,6 +243,26 @@ impl<W: Write> ScenarioCsv<W> {
             .into_inner()
             .map_err(|e| std::io::Error::other(e.to_string()))
     }
+}
+
+/// One scenarios.csv row: index, case, the drawn inputs kept, every column, the status.
+fn scenario_cells(columns: &[Column], keep: &[bool], d: &Draw, o: &Outputs) -> Vec<String> {
+    let mut cells = vec![d.index.to_string(), d.case.to_string()];
+    cells.extend(
+        d.values
+            .iter()
+            .zip(keep)
+            .filter(|(_, k)| **k)
+            .map(|(v, _)| fmt_f64(*v)),
+    );
+    if o.status & crate::model::outputs::STATUS_INPUT_REJECTED != 0 {
+        // Never integrated: no value means anything.
+        cells.extend(columns.iter().map(|_| String::new()));
+    } else {
+        cells.extend(columns.iter().map(|c| fmt_value(c.get(o))));
+    }
+    cells.push(crate::metrics::status_text(o));
+    cells
 }
 
 /// Failures per group, for the manifest.

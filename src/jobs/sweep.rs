@@ -144,10 +144,12 @@ pub fn sweep_job(
         sweep,
         runner,
         shard,
-        &mut |d, o| {
-            agg.add(&cols, o, d.case);
+        &mut |draws, outputs| {
+            agg.merge(&crate::stats::aggregate::chunk_aggregate(
+                &cols, draws, outputs,
+            ));
             if let Some(c) = csv.as_mut() {
-                c.row(d, o)?;
+                c.rows(draws, outputs)?;
             }
             Ok(())
         },

@@ -196,26 +196,55 @@ impl SweepAgg {
         }
     }
 
-    fn group(&mut self, name: String) -> &mut GroupAgg {
-        let (m, f) = (self.continuous.len(), self.flags.len());
-        self.groups.entry(name).or_insert_with(|| GroupAgg {
-            metrics: vec![MetricAgg::default(); m],
-            flags: vec![FlagAgg::default(); f],
-            ..Default::default()
-        })
+    fn group(&mut self, name: &str) -> &mut GroupAgg {
+        if !self.groups.contains_key(name) {
+            let (m, f) = (self.continuous.len(), self.flags.len());
+            self.groups.insert(
+                name.to_string(),
+                GroupAgg {
+                    metrics: vec![MetricAgg::default(); m],
+                    flags: vec![FlagAgg::default(); f],
+                    ..Default::default()
+                },
+            );
+        }
+        self.groups.get_mut(name).expect("inserted")
     }
 
     /// Add one scenario of VDCS case `case`.
     pub fn add(&mut self, columns: &[Column], o: &Outputs, case: u32) {
-        self.group(group_name(case)).add(columns, o);
-        self.group(ALL.to_string()).add(columns, o);
+        self.group(&group_name(case)).add(columns, o);
+        self.group(ALL).add(columns, o);
     }
 
     /// Fold in another aggregate of the same columns (checked by the caller).
     pub fn merge(&mut self, other: &SweepAgg) {
         for (name, g) in &other.groups {
-            self.group(name.clone()).merge(g);
+            self.group(name).merge(g);
         }
+    }
+
+    /// The aggregate of a chunk of scenarios (case, outputs), built in parallel: pieces
+    /// aggregated on their own and merged. Every part of an aggregate merges exactly (exact
+    /// sums, counts, min, max, sketch bucket counts), so this equals adding them one by one.
+    pub fn of_chunk(columns: &[Column], items: &[(u32, &Outputs)]) -> SweepAgg {
+        use rayon::prelude::*;
+        /// Scenarios per piece: enough to amortise a piece's groups, small enough to share out.
+        const PIECE: usize = 1024;
+        items
+            .par_chunks(PIECE)
+            .map(|piece| {
+                let mut a = SweepAgg::new(columns);
+                for (case, o) in piece {
+                    a.add(columns, o, *case);
+                }
+                a
+            })
+            .reduce_with(|mut a, b| {
+                a.merge(&b);
+                a
+            })
+            .unwrap_or_else(|| SweepAgg::new(columns))
     }
 }
 
@@ -332,11 +361,21 @@ pub fn aggregate_sweep(
         sweep,
         runner,
         shard,
-        &mut |d, o| {
-            agg.add(&cols, o, d.case);
+        &mut |draws, outputs| {
+            agg.merge(&chunk_aggregate(&cols, draws, outputs));
             Ok(())
         },
         &mut |_| {},
     )?;
     Ok(agg)
+}
+
+/// A sweep chunk's aggregate (`SweepAgg::of_chunk` of its draws' cases and outputs).
+pub fn chunk_aggregate(
+    columns: &[Column],
+    draws: &[crate::sweep::run::Draw],
+    outputs: &[Outputs],
+) -> SweepAgg {
+    let items: Vec<(u32, &Outputs)> = draws.iter().map(|d| d.case).zip(outputs).collect();
+    SweepAgg::of_chunk(columns, &items)
 }

@@ -200,54 +200,79 @@ pub fn preflight(sweep: &LoadedSweep) -> Result<(), InputError> {
     Ok(())
 }
 
-/// Integrate a shard of the sweep, handing each scenario's draw and outputs to `consume` in
-/// index order (the caller aggregates them, and writes scenarios.csv if asked). A scenario whose
-/// inputs do not resolve (a draw outside its key's range under `out_of_range = "reject"`) is
-/// not integrated: it is handed on with `STATUS_INPUT_REJECTED` and counted in the report.
+/// What takes a sweep's chunks (draws and outputs, in index order), on its own thread.
+pub type ChunkConsumer<'a> = dyn FnMut(&[Draw], &[Outputs]) -> std::io::Result<()> + Send + 'a;
+
+/// Integrate a shard of the sweep, handing each chunk's draws and outputs to `consume` in
+/// index order (the caller aggregates them, and writes scenarios.csv if asked). `consume` runs
+/// on its own thread, on chunk k while chunk k + 1 is drawn, resolved and integrated, so the
+/// host's work overlaps the backend's (one chunk waits at most). A scenario whose inputs do not
+/// resolve (a draw outside its key's range under `out_of_range = "reject"`) is not integrated:
+/// it is handed on with `STATUS_INPUT_REJECTED` and counted in the report.
 pub fn run_sweep(
     sweep: &LoadedSweep,
     runner: &mut Runner,
     shard: Shard,
-    consume: &mut dyn FnMut(&Draw, &Outputs) -> std::io::Result<()>,
+    consume: &mut ChunkConsumer,
     progress: &mut dyn FnMut(f64),
 ) -> Result<RunReport, SweepError> {
     let range = shard.range(sweep.file.sweep.n);
-    let mut report = RunReport::default();
-    let mut start = range.start;
-    while start < range.end {
-        let end = (start + CHUNK).min(range.end);
-        let draws: Vec<Draw> = (start..end)
-            .into_par_iter()
-            .map(|i| draw(sweep, i))
-            .collect();
-        let resolved: Vec<Result<Params, InputError>> =
-            draws.par_iter().map(|d| resolve(sweep, d)).collect();
-        let params: Vec<Params> = resolved
-            .iter()
-            .filter_map(|r| r.as_ref().ok().copied())
-            .collect();
-        let done_before = (start - range.start) as f64;
-        let result = runner.run(&params, 0, &mut |k| progress(done_before + k))?;
-        let mut integrated = result.outputs.iter();
-        for (d, r) in draws.iter().zip(&resolved) {
-            let o = match r {
-                Ok(_) => *integrated.next().expect("one output per resolved scenario"),
-                Err(e) => {
-                    report.rejected += 1;
-                    if report.rejected_examples.len() < REJECTED_EXAMPLES {
-                        report
-                            .rejected_examples
-                            .push(format!("scenario {}: {e}", d.index));
-                    }
-                    Outputs::rejected()
+    std::thread::scope(|scope| {
+        let (tx, rx) = std::sync::mpsc::sync_channel::<(Vec<Draw>, Vec<Outputs>)>(1);
+        let consumer = scope.spawn(move || -> std::io::Result<()> {
+            for (draws, outputs) in rx {
+                consume(&draws, &outputs)?;
+            }
+            Ok(())
+        });
+        let produced = (|| -> Result<RunReport, SweepError> {
+            let mut report = RunReport::default();
+            let mut start = range.start;
+            while start < range.end {
+                let end = (start + CHUNK).min(range.end);
+                let draws: Vec<Draw> = (start..end)
+                    .into_par_iter()
+                    .map(|i| draw(sweep, i))
+                    .collect();
+                let resolved: Vec<Result<Params, InputError>> =
+                    draws.par_iter().map(|d| resolve(sweep, d)).collect();
+                let params: Vec<Params> = resolved
+                    .iter()
+                    .filter_map(|r| r.as_ref().ok().copied())
+                    .collect();
+                let done_before = (start - range.start) as f64;
+                let result = runner.run(&params, 0, &mut |k| progress(done_before + k))?;
+                let mut integrated = result.outputs.iter();
+                let mut outputs = Vec::with_capacity(draws.len());
+                for (d, r) in draws.iter().zip(&resolved) {
+                    outputs.push(match r {
+                        Ok(_) => *integrated.next().expect("one output per resolved scenario"),
+                        Err(e) => {
+                            report.rejected += 1;
+                            if report.rejected_examples.len() < REJECTED_EXAMPLES {
+                                report
+                                    .rejected_examples
+                                    .push(format!("scenario {}: {e}", d.index));
+                            }
+                            Outputs::rejected()
+                        }
+                    });
                 }
-            };
-            consume(d, &o).map_err(SweepError::Consume)?;
-        }
-        progress((end - range.start) as f64);
-        start = end;
-    }
-    Ok(report)
+                progress((end - range.start) as f64);
+                if tx.send((draws, outputs)).is_err() {
+                    // The consumer stopped on an error: it is reported below.
+                    break;
+                }
+                start = end;
+            }
+            Ok(report)
+        })();
+        drop(tx);
+        let consumed = consumer.join().expect("the consumer thread does not panic");
+        let report = produced?;
+        consumed.map_err(SweepError::Consume)?;
+        Ok(report)
+    })
 }
 
 /// The inputs' distributions by name (for the manifest and scenarios.csv header).
