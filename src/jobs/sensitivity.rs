@@ -94,16 +94,14 @@ fn run_values<'a>(evals: &'a [Evaluated]) -> Vec<RunValues<'a>> {
         .collect()
 }
 
-/// Integrate the runs of `units` and hand each group's slice of every unit on.
+/// Integrates a design's chunks of runs; what folds them into the estimators runs on its own
+/// thread (`run_chunks`).
 struct Engine<'a> {
     an: &'a LoadedSensitivity,
     runner: Option<&'a mut Runner>,
-    design: Option<DesignCsv<std::io::BufWriter<std::fs::File>>>,
     bar: Progress,
     done: u64,
     report: RunReport,
-    runs: u64,
-    failed_runs: u64,
 }
 
 impl Engine<'_> {
@@ -117,17 +115,56 @@ impl Engine<'_> {
             &mut self.report,
             &mut |k| bar.update(before + k),
         )?;
-        if let Some(csv) = self.design.as_mut() {
-            for (r, e) in runs.iter().zip(&evals) {
-                csv.row(r, e)?;
-            }
-        }
         self.done += runs.len() as u64;
-        self.runs += runs.len() as u64;
-        self.failed_runs += evals.iter().filter(|e| e.status != 0).count() as u64;
         self.bar.update(self.done as f64);
         Ok(evals)
     }
+}
+
+type DesignWriter = DesignCsv<std::io::BufWriter<std::fs::File>>;
+
+/// What folds a chunk's runs and their results into a method's state.
+type Fold<'a> = dyn FnMut(&[DesignRun], &[Evaluated]) + Send + 'a;
+
+/// Evaluate every chunk on the engine while a consumer thread writes the previous one's
+/// design.csv rows and folds it into the estimators (in chunk order: the same state as folding
+/// each after its evaluation, with the host's work off the engine's path). The failed runs.
+fn run_chunks(
+    engine: &mut Engine,
+    design: &mut Option<DesignWriter>,
+    chunks: &mut dyn Iterator<Item = Vec<DesignRun>>,
+    fold: &mut Fold,
+) -> Result<u64, AppError> {
+    std::thread::scope(|scope| {
+        let (tx, rx) = std::sync::mpsc::sync_channel::<(Vec<DesignRun>, Vec<Evaluated>)>(1);
+        let consumer = scope.spawn(move || -> std::io::Result<u64> {
+            let mut failed = 0;
+            for (runs, evals) in rx {
+                if let Some(csv) = design.as_mut() {
+                    for (r, e) in runs.iter().zip(&evals) {
+                        csv.row(r, e)?;
+                    }
+                }
+                failed += evals.iter().filter(|e| e.status != 0).count() as u64;
+                fold(&runs, &evals);
+            }
+            Ok(failed)
+        });
+        let produced = (|| -> Result<(), AppError> {
+            for runs in chunks {
+                let evals = engine.evaluate(&runs)?;
+                if tx.send((runs, evals)).is_err() {
+                    // The consumer stopped on a write error: reported below.
+                    break;
+                }
+            }
+            Ok(())
+        })();
+        drop(tx);
+        let consumed = consumer.join().expect("the consumer thread does not panic");
+        produced?;
+        Ok(consumed?)
+    })
 }
 
 /// Run a sensitivity design (or one shard of it) into `dir`, prepared (and locked) by the
@@ -171,17 +208,15 @@ pub fn sensitivity_job(
         None => ("analytic".into(), None, "f64".into()),
     };
     let (backend, adapter, precision) = run_info(&runner);
+    let mut design = design;
     let mut engine = Engine {
         an,
         runner,
-        design,
         bar: Progress::new(progress.mode, runs_total, progress.interval),
         done: 0,
         report: RunReport::default(),
-        runs: 0,
-        failed_runs: 0,
     };
-    let state = match &an.settings {
+    let (state, failed_runs) = match &an.settings {
         Settings::Sobol {
             second_order,
             resamples,
@@ -201,25 +236,25 @@ pub fn sensitivity_job(
                     )
                 })
                 .collect();
-            let per_row = an.runs_per_unit();
-            let rows_per_chunk = (CHUNK_RUNS / (per_row * groups)).max(1);
-            let mut start = range.start;
-            while start < range.end {
-                let end = (start + rows_per_chunk).min(range.end);
-                let runs = sobol_runs(an, start..end);
-                let evals = engine.evaluate(&runs)?;
-                let values = run_values(&evals);
-                let rows = (end - start) as usize;
+            let per_row = an.runs_per_unit() as usize;
+            let rows_per_chunk = (CHUNK_RUNS / (per_row as u64 * groups)).max(1);
+            let mut chunks = range
+                .clone()
+                .step_by(rows_per_chunk as usize)
+                .map(|start| sobol_runs(an, start..(start + rows_per_chunk).min(range.end)));
+            let failed = run_chunks(&mut engine, &mut design, &mut chunks, &mut |runs, evals| {
+                let values = run_values(evals);
+                let rows = runs.len() / (per_row * sobol.len());
+                let start = runs[0].unit;
                 for (g, group) in sobol.iter_mut().enumerate() {
                     for k in 0..rows {
-                        let at = (g * rows + k) * per_row as usize;
-                        group.add_row(start + k as u64, &values[at..at + per_row as usize]);
+                        let at = (g * rows + k) * per_row;
+                        group.add_row(start + k as u64, &values[at..at + per_row]);
                     }
                 }
-                start = end;
-            }
+            })?;
             sobol.iter_mut().for_each(SobolGroup::finish);
-            DesignState::Sobol(sobol)
+            (DesignState::Sobol(sobol), failed)
         }
         Settings::Morris {
             trajectories,
@@ -235,43 +270,46 @@ pub fn sensitivity_job(
                 .iter()
                 .map(|g| MorrisGroup::new(&g.name, d, meta.outputs.len()))
                 .collect();
-            let per = d as u64 + 1;
-            let per_chunk = (CHUNK_RUNS / (per * groups)).max(1);
-            let mut start = range.start;
-            while start < range.end {
-                let end = (start + per_chunk).min(range.end);
-                let chunk: Vec<(u64, crate::sweep::morris::Trajectory)> =
-                    (start..end).map(|t| (t, all[t as usize].clone())).collect();
-                let runs = morris_runs(an, &chunk);
-                let evals = engine.evaluate(&runs)?;
-                let values = run_values(&evals);
+            let per = d + 1;
+            let per_chunk = (CHUNK_RUNS / (per as u64 * groups)).max(1);
+            let trajectory_chunks = || {
+                range.clone().step_by(per_chunk as usize).map(|start| {
+                    (start..(start + per_chunk).min(range.end))
+                        .map(|t| (t, all[t as usize].clone()))
+                        .collect::<Vec<_>>()
+                })
+            };
+            let mut chunks = trajectory_chunks().map(|c| morris_runs(an, &c));
+            let all = &all;
+            let failed = run_chunks(&mut engine, &mut design, &mut chunks, &mut |runs, evals| {
+                let values = run_values(evals);
+                let count = runs.len() / (per * morris.len());
                 for (g, group) in morris.iter_mut().enumerate() {
-                    for (k, (t, tr)) in chunk.iter().enumerate() {
-                        let at = (g * chunk.len() + k) * per as usize;
-                        group.add_trajectory(*t, &values[at..at + per as usize], &tr.steps);
+                    for k in 0..count {
+                        let at = (g * count + k) * per;
+                        let t = runs[at].unit;
+                        group.add_trajectory(t, &values[at..at + per], &all[t as usize].steps);
                     }
                 }
-                start = end;
-            }
-            DesignState::Morris(morris)
+            })?;
+            (DesignState::Morris(morris), failed)
         }
         Settings::Grid { .. } => {
             let mut rows = Vec::new();
-            let mut start = range.start;
-            while start < range.end {
-                let end = (start + CHUNK_RUNS).min(range.end);
-                let runs = grid_runs(an, start..end);
-                let evals = engine.evaluate(&runs)?;
-                for (r, e) in runs.iter().zip(&evals) {
+            let mut chunks = range
+                .clone()
+                .step_by(CHUNK_RUNS as usize)
+                .map(|start| grid_runs(an, start..(start + CHUNK_RUNS).min(range.end)));
+            let failed = run_chunks(&mut engine, &mut design, &mut chunks, &mut |runs, evals| {
+                for (r, e) in runs.iter().zip(evals) {
                     rows.push(grid_row(r, e, meta.cases));
                 }
-                start = end;
-            }
-            DesignState::Grid(rows)
+            })?;
+            (DesignState::Grid(rows), failed)
         }
     };
     engine.bar.finish();
-    if let Some(c) = engine.design.take() {
+    if let Some(c) = design.take() {
         c.finish()?
             .into_inner()
             .map_err(|e| e.into_error())?
@@ -284,7 +322,7 @@ pub fn sensitivity_job(
         precision,
         description: description.unwrap_or_else(|| "analytic model (no integration)".into()),
         wall_time_s: wall,
-        scenarios_per_s: engine.runs as f64 / wall.max(1e-9),
+        scenarios_per_s: engine.done as f64 / wall.max(1e-9),
         rejected: engine.report.rejected,
         rejected_examples: engine.report.rejected_examples.clone(),
     };
@@ -326,8 +364,8 @@ pub fn sensitivity_job(
     eprintln!(
         "sensitivity ({}): {} runs ({} failed) in {}, {:.1} runs/s on {}{} -> {}",
         format!("{:?}", an.method).to_lowercase(),
-        engine.runs,
-        engine.failed_runs,
+        engine.done,
+        failed_runs,
         crate::io::progress::fmt_duration(wall),
         run.scenarios_per_s,
         run.description,
