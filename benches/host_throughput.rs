@@ -14,7 +14,7 @@ use crashsweep::model::{Outputs, Params};
 use crashsweep::stats::aggregate::chunk_aggregate;
 use crashsweep::stats::SweepAgg;
 use crashsweep::sweep::config::{load_sweep, LoadedSweep};
-use crashsweep::sweep::run::{draw, resolve, Draw, CHUNK};
+use crashsweep::sweep::run::{draw, resolve_chunk, Draw, CHUNK};
 use criterion::{
     criterion_group, criterion_main, BenchmarkId, Criterion, SamplingMode, Throughput,
 };
@@ -26,9 +26,11 @@ fn draws(sweep: &LoadedSweep, n: u64) -> Vec<Draw> {
     (0..n).into_par_iter().map(|i| draw(sweep, i)).collect()
 }
 
+/// As the sweep resolves: chunk by chunk.
 fn resolved(sweep: &LoadedSweep, d: &[Draw]) -> Vec<Params> {
-    d.par_iter()
-        .map(|d| resolve(sweep, d).expect("the default sweep resolves"))
+    d.chunks(CHUNK as usize)
+        .flat_map(|c| resolve_chunk(sweep, c))
+        .map(|r| r.expect("the default sweep resolves"))
         .collect()
 }
 
@@ -81,6 +83,14 @@ fn bench(c: &mut Criterion) {
         });
         g.bench_function(BenchmarkId::new("write scenarios.csv", n), |b| {
             b.iter(|| write(&sweep, &d, &o))
+        });
+        g.bench_function(BenchmarkId::new("plan, resolve, aggregate", n), |b| {
+            b.iter(|| {
+                let d = draws(&sweep, n);
+                std::hint::black_box(resolved(&sweep, &d));
+                let o = outputs_of(&d, &outs);
+                std::hint::black_box(aggregate(&sweep, &d, &o));
+            })
         });
         g.bench_function(BenchmarkId::new("all stages", n), |b| {
             b.iter(|| {

@@ -110,6 +110,18 @@ fn check_ranges(k: &Check, c: &Config) -> Result<(), InputError> {
 /// Every value-level check, each naming its key: the declared ranges, then the rules that tie
 /// keys together.
 pub fn validate(source: &str, c: &Config) -> Result<(), InputError> {
+    validate_with(source, c, true)
+}
+
+/// `validate` for one scenario of a sweep, whose base config passed `validate`: every check a
+/// drawn input can break. The risk curves' and limits' names and parameters live in arrays of
+/// tables, which no sweep input reaches (inputs are scalar keys of tables), so they are not
+/// checked again for every scenario.
+pub fn validate_scenario(source: &str, c: &Config) -> Result<(), InputError> {
+    validate_with(source, c, false)
+}
+
+fn validate_with(source: &str, c: &Config, columns: bool) -> Result<(), InputError> {
     let k = Check { source };
     check_ranges(&k, c)?;
     if c.cases.is_empty() {
@@ -139,6 +151,9 @@ pub fn validate(source: &str, c: &Config) -> Result<(), InputError> {
     k.curve("rails.upper", &c.rails.upper)?;
     k.curve("rails.lower", &c.rails.lower)?;
     validate_occupant(&k, c)?;
+    if columns {
+        validate_columns(&k, c)?;
+    }
     schedule_ticks(&k, &c.schedule)?;
     criteria_samples(&k, c)?;
     Ok(())
@@ -155,6 +170,11 @@ fn validate_occupant(k: &Check, c: &Config) -> Result<(), InputError> {
             ),
         ));
     }
+    Ok(())
+}
+
+/// The risk curves and limits: the output columns they name, and their parameters.
+fn validate_columns(k: &Check, c: &Config) -> Result<(), InputError> {
     if c.risks.len() > RISK_SLOTS {
         return Err(k.err(
             "risks",

@@ -8,7 +8,7 @@ pub mod ranges;
 pub mod resolve;
 pub mod schema;
 
-pub use checks::validate;
+pub use checks::{validate, validate_scenario};
 pub use load::{apply_set, load_config, parse_config, toml_error};
 pub use schema::*;
 

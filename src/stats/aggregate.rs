@@ -3,7 +3,7 @@
 //! Memory is bounded by groups × metrics × sketch buckets, whatever N is.
 
 use super::exact_sum::ExactSum;
-use super::sketch::Sketch;
+use super::sketch::{Sketch, SketchKey};
 use crate::metrics::{Column, Kind};
 use crate::model::outputs::*;
 use crate::model::Outputs;
@@ -63,12 +63,17 @@ impl Default for MetricAgg {
 
 impl MetricAgg {
     pub fn add(&mut self, x: f64) {
+        self.add_keyed(x, Sketch::key(x));
+    }
+
+    /// `add` with the value's sketch bucket already found.
+    fn add_keyed(&mut self, x: f64, key: SketchKey) {
         self.n += 1;
         self.sum.add(x);
         self.sum_sq.add(x * x);
         self.min = self.min.min(x);
         self.max = self.max.max(x);
-        self.sketch.add(x);
+        self.sketch.add_key(key);
     }
 
     pub fn merge(&mut self, o: &MetricAgg) {
@@ -120,8 +125,32 @@ pub struct GroupAgg {
     pub flags: Vec<FlagAgg>,
 }
 
+/// One scenario's column values, read once for every group that takes the scenario.
+enum Entry {
+    /// A continuous value (finite) with its sketch bucket, or none.
+    Metric(Option<(f64, SketchKey)>),
+    Flag(bool),
+}
+
+fn entries(columns: &[Column], o: &Outputs) -> Vec<Entry> {
+    columns
+        .iter()
+        .map(|c| {
+            let v = c.get(o);
+            match c.kind {
+                Kind::Continuous => Entry::Metric(
+                    v.num()
+                        .filter(|x| x.is_finite())
+                        .map(|x| (x, Sketch::key(x))),
+                ),
+                Kind::Flag => Entry::Flag(v.num().map(|x| x != 0.0).unwrap_or(false)),
+            }
+        })
+        .collect()
+}
+
 impl GroupAgg {
-    fn add(&mut self, columns: &[Column], o: &Outputs) {
+    fn add(&mut self, o: &Outputs, entries: &[Entry]) {
         self.scenarios += 1;
         if o.failed() {
             // Counted and reported, never aggregated.
@@ -133,18 +162,17 @@ impl GroupAgg {
             return;
         }
         let (mut m, mut f) = (0, 0);
-        for c in columns {
-            let v = c.get(o);
-            match c.kind {
-                Kind::Continuous => {
-                    if let Some(x) = v.num().filter(|x| x.is_finite()) {
-                        self.metrics[m].add(x);
+        for e in entries {
+            match *e {
+                Entry::Metric(v) => {
+                    if let Some((x, key)) = v {
+                        self.metrics[m].add_keyed(x, key);
                     }
                     m += 1;
                 }
-                Kind::Flag => {
+                Entry::Flag(set) => {
                     self.flags[f].n += 1;
-                    self.flags[f].k += v.num().map(|x| (x != 0.0) as u64).unwrap_or(0);
+                    self.flags[f].k += set as u64;
                     f += 1;
                 }
             }
@@ -213,8 +241,14 @@ impl SweepAgg {
 
     /// Add one scenario of VDCS case `case`.
     pub fn add(&mut self, columns: &[Column], o: &Outputs, case: u32) {
-        self.group(&group_name(case)).add(columns, o);
-        self.group(ALL).add(columns, o);
+        // A failed scenario is only counted: its values are not read.
+        let e = if o.failed() {
+            Vec::new()
+        } else {
+            entries(columns, o)
+        };
+        self.group(&group_name(case)).add(o, &e);
+        self.group(ALL).add(o, &e);
     }
 
     /// Fold in another aggregate of the same columns (checked by the caller).

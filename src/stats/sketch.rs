@@ -25,8 +25,19 @@ fn gamma() -> f64 {
     (1.0 + ALPHA) / (1.0 - ALPHA)
 }
 
+/// ln γ, computed once (every value's bucket divides by it).
+static LN_GAMMA: std::sync::LazyLock<f64> = std::sync::LazyLock::new(|| gamma().ln());
+
 fn index(m: f64) -> i32 {
-    (m.ln() / gamma().ln()).ceil() as i32
+    (m.ln() / *LN_GAMMA).ceil() as i32
+}
+
+/// Where a value goes: its bucket, found once and added to as many sketches as take it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SketchKey {
+    Zero,
+    Pos(i32),
+    Neg(i32),
 }
 
 /// The representative value of bucket i: within α of every value in it.
@@ -44,14 +55,32 @@ fn collapse(b: &mut BTreeMap<i32, u64>) {
 
 impl Sketch {
     pub fn add(&mut self, x: f64) {
+        self.add_key(Self::key(x));
+    }
+
+    /// The bucket of `x`.
+    pub fn key(x: f64) -> SketchKey {
         if x.abs() < MIN_MAGNITUDE {
-            self.zeros += 1;
+            SketchKey::Zero
         } else if x > 0.0 {
-            *self.pos.entry(index(x)).or_insert(0) += 1;
-            collapse(&mut self.pos);
+            SketchKey::Pos(index(x))
         } else {
-            *self.neg.entry(index(-x)).or_insert(0) += 1;
-            collapse(&mut self.neg);
+            SketchKey::Neg(index(-x))
+        }
+    }
+
+    /// Count one value of bucket `k`.
+    pub fn add_key(&mut self, k: SketchKey) {
+        match k {
+            SketchKey::Zero => self.zeros += 1,
+            SketchKey::Pos(i) => {
+                *self.pos.entry(i).or_insert(0) += 1;
+                collapse(&mut self.pos);
+            }
+            SketchKey::Neg(i) => {
+                *self.neg.entry(i).or_insert(0) += 1;
+                collapse(&mut self.neg);
+            }
         }
     }
 

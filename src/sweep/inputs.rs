@@ -46,7 +46,8 @@ impl ScenarioInputs {
     }
 }
 
-/// Apply a first-class input with its propagation rule.
+/// Apply a first-class input with its propagation rule. It changes only the `scenario`,
+/// `vehicle` and `restraints` sections (`run::resolve_chunk` restores exactly those).
 pub fn apply_first_class(c: &mut Config, name: &str, v: f64) {
     match name {
         "impact_speed_kmh" => c.scenario.impact_speed_kmh = v,

@@ -6,7 +6,7 @@ use super::config::{LoadedSweep, FIRST_CLASS};
 use super::dist::Dist;
 use super::inputs::apply_first_class;
 use crate::backend::Runner;
-use crate::config::{validate, Config, LoadedConfig};
+use crate::config::{validate_scenario, Config, LoadedConfig};
 use crate::error::InputError;
 use crate::model::{Outputs, Params};
 use rayon::prelude::*;
@@ -114,8 +114,42 @@ pub fn resolve(sweep: &LoadedSweep, d: &Draw) -> Result<Params, InputError> {
         apply_first_class(&mut config, n, *v);
     }
     let source = format!("{} (scenario {})", sweep.source, d.index);
-    validate(&source, &config)?;
+    validate_scenario(&source, &config)?;
     LoadedConfig { source, config }.resolve(d.case)
+}
+
+/// Resolve a chunk's draws, in parallel. With first-class inputs only (the usual sweep) each
+/// thread keeps one copy of the base config and, per scenario, restores the sections the
+/// first-class inputs touch (`apply_first_class`: scenario, vehicle, restraints), applies the
+/// draw, checks and resolves it in place: the same `Params` and errors as `resolve`, without
+/// copying the whole config (its curves, cases, risks) for every scenario.
+pub fn resolve_chunk(sweep: &LoadedSweep, draws: &[Draw]) -> Vec<Result<Params, InputError>> {
+    let names: Vec<&String> = sweep.file.inputs.keys().collect();
+    if names.iter().any(|n| !FIRST_CLASS.contains(&n.as_str())) {
+        return draws.par_iter().map(|d| resolve(sweep, d)).collect();
+    }
+    let base = &sweep.base.config;
+    draws
+        .par_iter()
+        .map_init(
+            || base.clone(),
+            |config, d| {
+                config.scenario = base.scenario.clone();
+                config.vehicle = base.vehicle.clone();
+                config.restraints = base.restraints.clone();
+                for (n, v) in names.iter().zip(&d.values) {
+                    apply_first_class(config, n, *v);
+                }
+                let scenario = |mut e: InputError| {
+                    e.source = format!("{} (scenario {})", sweep.source, d.index);
+                    e
+                };
+                validate_scenario(&sweep.source, config).map_err(scenario)?;
+                crate::config::resolve::resolve_config(&sweep.source, config, d.case)
+                    .map_err(scenario)
+            },
+        )
+        .collect()
 }
 
 /// What stops a running sweep.
@@ -234,8 +268,7 @@ pub fn run_sweep(
                     .into_par_iter()
                     .map(|i| draw(sweep, i))
                     .collect();
-                let resolved: Vec<Result<Params, InputError>> =
-                    draws.par_iter().map(|d| resolve(sweep, d)).collect();
+                let resolved = resolve_chunk(sweep, &draws);
                 let params: Vec<Params> = resolved
                     .iter()
                     .filter_map(|r| r.as_ref().ok().copied())
