@@ -4,7 +4,7 @@
 //! models, evaluated directly). Outputs come back as one f64 per output column.
 
 use super::morris::Trajectory;
-use super::run::{resolve, Draw, RunReport, SweepError, REJECTED_EXAMPLES};
+use super::run::{resolve_chunk, Draw, RunReport, SweepError, REJECTED_EXAMPLES};
 use super::saltelli::{analytic, SaltelliRow};
 use super::sensitivity_config::{AnalysedModel, LoadedSensitivity, Settings, G_FUNCTION_A};
 use crate::backend::Runner;
@@ -222,17 +222,15 @@ pub fn evaluate(
     };
     let runner = runner.expect("a backend for the crash model");
     let columns = sweep.base.columns();
-    let resolved: Vec<Result<Params, crate::error::InputError>> = runs
+    let draws: Vec<Draw> = runs
         .par_iter()
-        .map(|r| {
-            let draw = Draw {
-                index: r.unit,
-                case: r.case,
-                values: sweep_values(an, r),
-            };
-            resolve(sweep, &draw)
+        .map(|r| Draw {
+            index: r.unit,
+            case: r.case,
+            values: sweep_values(an, r),
         })
         .collect();
+    let resolved = resolve_chunk(sweep, &draws);
     let params: Vec<Params> = resolved
         .iter()
         .filter_map(|r| r.as_ref().ok().copied())
