@@ -30,22 +30,16 @@ pub fn check_merge(
     }
     let (first_dir, first) = &parts[0];
     for (d, p) in &parts[1..] {
-        if p.version != first.version {
-            return Err(AppError::Refused(format!(
-                "{}: crate version {} differs from {} in {}",
-                d.display(),
-                p.version,
-                first.version,
-                first_dir.display()
-            )));
-        }
-        if p.identity != first.identity || p.shard_count != first.shard_count || p.n != first.n {
-            return Err(AppError::Refused(format!(
-                "{}: shard of a different sweep config than {}",
-                d.display(),
-                first_dir.display()
-            )));
-        }
+        check_same_run(
+            "sweep",
+            (
+                d,
+                &p.version,
+                p.identity == first.identity && p.n == first.n,
+                p.shard_count,
+            ),
+            (first_dir, &first.version, first.shard_count),
+        )?;
         if p.scenarios_csv != first.scenarios_csv {
             return Err(AppError::Refused(format!(
                 "{}: scenarios.csv {} but {} in {}",
@@ -73,6 +67,43 @@ pub fn check_merge(
         .collect();
     check_mix(&kinds, allow_mixed)?;
     Ok(parts)
+}
+
+/// A shard `(dir, version, same config, count)` against the first `(dir, version, count)`:
+/// the same crate version, and a shard of the same `what` config split as many ways.
+pub(super) fn check_same_run(
+    what: &str,
+    shard: (&PathBuf, &str, bool, u64),
+    first: (&PathBuf, &str, u64),
+) -> Result<(), AppError> {
+    let ((d, version, same_config, count), (first_dir, first_version, first_count)) =
+        (shard, first);
+    if version != first_version {
+        return Err(AppError::Refused(format!(
+            "{}: crate version {version} differs from {first_version} in {}",
+            d.display(),
+            first_dir.display()
+        )));
+    }
+    if !same_config || count != first_count {
+        return Err(AppError::Refused(format!(
+            "{}: shard of a different {what} config than {}",
+            d.display(),
+            first_dir.display()
+        )));
+    }
+    Ok(())
+}
+
+/// A shard's index must be below its count.
+pub(super) fn check_index(partial: &Path, index: u64, count: u64) -> Result<(), AppError> {
+    if count == 0 || index >= count {
+        return Err(AppError::Refused(format!(
+            "{}: inconsistent partial.json: shard index {index} is not below its count {count}",
+            partial.display()
+        )));
+    }
+    Ok(())
 }
 
 /// Every shard index of `count` exactly once.
@@ -147,12 +178,7 @@ fn check_shard(d: &Path, p: &Partial) -> Result<(), AppError> {
             d.join("partial.json").display()
         ))
     };
-    if p.shard_count == 0 || p.shard_index >= p.shard_count {
-        return Err(bad(format!(
-            "shard index {} is not below its count {}",
-            p.shard_index, p.shard_count
-        )));
-    }
+    check_index(&d.join("partial.json"), p.shard_index, p.shard_count)?;
     if p.n != p.sweep.sweep.n {
         return Err(bad(format!(
             "n = {} but its sweep config says n = {}",

@@ -2,7 +2,7 @@
 //! design units, each index once, one backend unless allowed), then fold their exact sums (or
 //! effects, or grid rows) together and write the files of a single run, bit for bit.
 
-use super::merge::{check_mix, check_shard_set, concat_csv};
+use super::merge::{check_index, check_mix, check_same_run, check_shard_set, concat_csv};
 use super::sensitivity::{design_range, manifest_json, unit_outcome, write_final};
 use super::sweep::{report_rejected, JobOutcome};
 
@@ -35,12 +35,7 @@ pub fn check_sensitivity_merge(
                 d.join("partial.json").display()
             ))
         };
-        if p.shard_count == 0 || p.shard_index >= p.shard_count {
-            return Err(bad(format!(
-                "shard index {} is not below its count {}",
-                p.shard_index, p.shard_count
-            )));
-        }
+        check_index(&d.join("partial.json"), p.shard_index, p.shard_count)?;
         let shard = Shard {
             index: p.shard_index,
             count: p.shard_count,
@@ -64,26 +59,14 @@ pub fn check_sensitivity_merge(
             )));
         }
         if let Some((d0, first)) = parts.first() {
-            if p.version != first.version {
-                return Err(AppError::Refused(format!(
-                    "{}: crate version {} differs from {} in {}",
-                    d.display(),
-                    p.version,
-                    first.version,
-                    d0.display()
-                )));
-            }
-            if p.identity != first.identity
-                || p.shard_count != first.shard_count
-                || p.meta != first.meta
-                || p.design_csv != first.design_csv
-            {
-                return Err(AppError::Refused(format!(
-                    "{}: shard of a different sensitivity config than {}",
-                    d.display(),
-                    d0.display()
-                )));
-            }
+            let same = p.identity == first.identity
+                && p.meta == first.meta
+                && p.design_csv == first.design_csv;
+            check_same_run(
+                "sensitivity",
+                (d, &p.version, same, p.shard_count),
+                (d0, &first.version, first.shard_count),
+            )?;
         }
         parts.push((d.clone(), p));
     }
