@@ -522,6 +522,28 @@ fn bad_configs_are_refused_naming_the_key_and_nothing_is_written() {
         &["inputs.mass_kg", "valid range"],
     );
     expect_refused(
+        "duplicate-case",
+        &format!("{sobol}by_case = true\ncases = [2, 2]\n{SPEED}"),
+        &["sensitivity.cases", "case 2 is listed twice"],
+    );
+    expect_refused(
+        "one-resample",
+        &format!("{sobol}resamples = 1\n{CASE}{SPEED}"),
+        &["sensitivity.resamples", "at least two"],
+    );
+    expect_refused(
+        "analytic-with-base",
+        "[sensitivity]\nbase = \"base.toml\"\nseed = 1\nmethod = \"sobol\"\nmodel = \"ishigami\"\nn = 64\n",
+        &["sensitivity.base", "ishigami"],
+    );
+    expect_refused(
+        "grid-by-case",
+        &format!(
+            "{CRASH_HEAD}method = \"grid\"\nby_case = true\n[grid.mass_kg]\nvalues = [1200.0]\n"
+        ),
+        &["sensitivity.by_case", "grid"],
+    );
+    expect_refused(
         "unknown-key",
         &format!("{sobol}resample = 10\n{CASE}{SPEED}"),
         &["resample"],

@@ -11,6 +11,7 @@ use crate::io::output_dir::OutputDir;
 use crate::io::sensitivity_files::*;
 use crate::io::sweep_files::{partial_format, read_envelope, to_json, RunInfo};
 use crate::sweep::run::Shard;
+use crate::sweep::sensitivity_config::Method;
 use std::path::PathBuf;
 
 /// Whether the shards are a sensitivity design's (by the first one's partial.json).
@@ -47,17 +48,7 @@ pub fn check_sensitivity_merge(
                 p.first, p.end, p.shard_index, p.shard_count, p.meta.units, range.start, range.end
             )));
         }
-        let units = p.end - p.first;
-        let counted = match &p.state {
-            DesignState::Sobol(g) => g.iter().all(|g| g.rows == units),
-            DesignState::Morris(g) => g.iter().all(|g| g.trajectories == units),
-            DesignState::Grid(rows) => rows.len() as u64 == units,
-        };
-        if !counted {
-            return Err(bad(format!(
-                "its statistics do not count its {units} design units"
-            )));
-        }
+        check_state(&p).map_err(bad)?;
         if let Some((d0, first)) = parts.first() {
             let same = p.identity == first.identity
                 && p.meta == first.meta
@@ -79,6 +70,64 @@ pub fn check_sensitivity_merge(
         .collect();
     check_mix(&kinds, allow_mixed)?;
     Ok(parts)
+}
+
+/// A shard's state against its own design: one group per design group, each of the design's
+/// shape and counting exactly the shard's units (a damaged or crafted file is refused, never
+/// merged short or with a panic).
+fn check_state(p: &SensitivityPartial) -> Result<(), String> {
+    let m = &p.meta;
+    let (d, outputs) = (m.parameters.len(), m.outputs.len());
+    let groups = |n: usize| {
+        if n == m.groups.len() {
+            Ok(())
+        } else {
+            Err(format!("{n} groups, the design has {}", m.groups.len()))
+        }
+    };
+    let method_ok = matches!(
+        (&p.state, m.method),
+        (DesignState::Sobol(_), Method::Sobol)
+            | (DesignState::Morris(_), Method::Morris)
+            | (DesignState::Grid(_), Method::Grid)
+    );
+    if !method_ok {
+        return Err(format!(
+            "its statistics are not those of a {:?} design",
+            m.method
+        ));
+    }
+    match &p.state {
+        DesignState::Sobol(gs) => {
+            groups(gs.len())?;
+            for (g, name) in gs.iter().zip(&m.groups) {
+                g.check(
+                    name,
+                    d,
+                    outputs,
+                    p.end - p.first,
+                    m.seed,
+                    m.resamples as usize,
+                )?;
+            }
+        }
+        DesignState::Morris(gs) => {
+            groups(gs.len())?;
+            for (g, name) in gs.iter().zip(&m.groups) {
+                g.check(name, d, outputs, p.first..p.end)?;
+            }
+        }
+        DesignState::Grid(rows) => {
+            let cells = 2 + d + outputs + 1;
+            if rows.len() as u64 != p.end - p.first || rows.iter().any(|r| r.len() != cells) {
+                return Err(format!(
+                    "its grid rows are not the shard's {} runs of {cells} cells",
+                    p.end - p.first
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Combine checked shards (in shard order) into the files of a single run.

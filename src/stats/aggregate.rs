@@ -61,6 +61,24 @@ impl Default for MetricAgg {
     }
 }
 
+/// min and max in IEEE's total order (−0 < +0), so that which zero a merge keeps does not
+/// depend on the order pieces merge in (`f64::min` may return either).
+fn total_min(a: f64, b: f64) -> f64 {
+    if b.total_cmp(&a).is_lt() {
+        b
+    } else {
+        a
+    }
+}
+
+fn total_max(a: f64, b: f64) -> f64 {
+    if b.total_cmp(&a).is_gt() {
+        b
+    } else {
+        a
+    }
+}
+
 impl MetricAgg {
     pub fn add(&mut self, x: f64) {
         self.add_keyed(x, Sketch::key(x));
@@ -71,8 +89,8 @@ impl MetricAgg {
         self.n += 1;
         self.sum.add(x);
         self.sum_sq.add(x * x);
-        self.min = self.min.min(x);
-        self.max = self.max.max(x);
+        self.min = total_min(self.min, x);
+        self.max = total_max(self.max, x);
         self.sketch.add_key(key);
     }
 
@@ -80,8 +98,8 @@ impl MetricAgg {
         self.n += o.n;
         self.sum.merge(&o.sum);
         self.sum_sq.merge(&o.sum_sq);
-        self.min = self.min.min(o.min);
-        self.max = self.max.max(o.max);
+        self.min = total_min(self.min, o.min);
+        self.max = total_max(self.max, o.max);
         self.sketch.merge(&o.sketch);
     }
 

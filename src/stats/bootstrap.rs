@@ -132,6 +132,14 @@ impl BootstrapSums {
             .for_each(|(a, b)| a.merge(b));
     }
 
+    /// Whether the sums are those of `resamples` resamples of `width` terms under `seed`,
+    /// flushed (a shard file's, before it merges).
+    pub fn is_shaped(&self, seed: u64, resamples: usize, width: usize) -> bool {
+        (self.seed, self.resamples, self.width) == (seed, resamples, width)
+            && self.sums.len() == resamples * width
+            && self.block.is_none()
+    }
+
     /// Resample `r`'s sums of columns `cols` (flushed).
     pub fn resample(&self, r: usize, cols: std::ops::Range<usize>) -> Vec<f64> {
         assert!(self.block.is_none(), "flush before reading");
@@ -151,10 +159,12 @@ pub fn z_for(level: f64) -> f64 {
         .inverse_cdf(0.5 + level / 2.0)
 }
 
-/// Sample standard deviation (ddof 1) of the finite values; NaN with fewer than two.
-pub fn sd_finite(xs: impl Iterator<Item = f64>) -> f64 {
-    let v: Vec<f64> = xs.filter(|x| x.is_finite()).collect();
-    if v.len() < 2 {
+/// Sample standard deviation (ddof 1); NaN with fewer than two values or with any value not
+/// finite (a resample whose estimate is undefined makes the interval undefined, as in SALib,
+/// rather than narrower).
+pub fn sample_sd(xs: impl Iterator<Item = f64>) -> f64 {
+    let v: Vec<f64> = xs.collect();
+    if v.len() < 2 || v.iter().any(|x| !x.is_finite()) {
         return f64::NAN;
     }
     let mean = v.iter().sum::<f64>() / v.len() as f64;

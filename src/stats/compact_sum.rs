@@ -44,9 +44,14 @@ impl TryFrom<Repr> for CompactSum {
             Repr::Small(s) => {
                 let bad = || format!("`{s}` is not an exact sum M*2^L");
                 let (m, l) = s.split_once("*2^").ok_or_else(bad)?;
+                let lsb: i32 = l.parse().map_err(|_| bad())?;
+                // Every sum of doubles is a multiple of 2^-1074, and no term's lsb exceeds 971.
+                if !(-1074..=971).contains(&lsb) {
+                    return Err(bad());
+                }
                 Ok(CompactSum::Small {
                     m: m.parse().map_err(|_| bad())?,
-                    lsb: l.parse().map_err(|_| bad())?,
+                    lsb,
                 })
             }
         }
@@ -189,6 +194,16 @@ mod tests {
                 exact.value().to_bits(),
                 "split {split}"
             );
+        }
+        // Sums far below 1e-285 read back exactly, sign included.
+        for x in [1e-300, -5e-324, 3e-310] {
+            let mut tiny = CompactSum::default();
+            tiny.add(x);
+            assert_eq!(tiny.value().to_bits(), x.to_bits());
+            let mut e = ExactSum::default();
+            e.add(x);
+            e.add(x);
+            assert_eq!(e.value().to_bits(), (2.0 * x).to_bits());
         }
         // Narrow terms stay small.
         let mut narrow = CompactSum::default();

@@ -8,10 +8,36 @@ use serde::{Deserialize, Serialize};
 const LIMBS: usize = 36; // 2304 bits: 2^-1074 .. 2^1230, headroom for 2^200 additions
 
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(try_from = "ExactSumFields")]
 pub struct ExactSum {
     /// Magnitudes of the positive and of the negative terms, little-endian limbs.
     pos: Vec<u64>,
     neg: Vec<u64>,
+}
+
+/// What a file holds, checked before it becomes a sum: every limb there, so that a damaged
+/// or crafted partial.json is refused rather than read short.
+#[derive(Deserialize)]
+struct ExactSumFields {
+    pos: Vec<u64>,
+    neg: Vec<u64>,
+}
+
+impl TryFrom<ExactSumFields> for ExactSum {
+    type Error = String;
+    fn try_from(f: ExactSumFields) -> Result<Self, String> {
+        if f.pos.len() != LIMBS || f.neg.len() != LIMBS {
+            return Err(format!(
+                "an exact sum has {LIMBS} limbs per sign (got {} and {})",
+                f.pos.len(),
+                f.neg.len()
+            ));
+        }
+        Ok(ExactSum {
+            pos: f.pos,
+            neg: f.neg,
+        })
+    }
 }
 
 impl Default for ExactSum {
@@ -82,17 +108,28 @@ fn to_f64(limbs: &[u64]) -> f64 {
         return 0.0;
     };
     // Take 128 bits from the top nonzero limb down; fold the rest into a sticky bit.
-    let hi = limbs[top] as u128;
-    let lo = if top >= 1 { limbs[top - 1] as u128 } else { 0 };
-    let sticky = limbs[..top.saturating_sub(1)].iter().any(|&l| l != 0);
-    let mut bits = (hi << 64) | lo;
-    if sticky {
-        bits |= 1;
+    let (bits, base) = if top == 0 {
+        (limbs[0] as u128, 0)
+    } else {
+        let mut bits = ((limbs[top] as u128) << 64) | limbs[top - 1] as u128;
+        if limbs[..top - 1].iter().any(|&l| l != 0) {
+            bits |= 1;
+        }
+        (bits, (top as i32 - 1) * 64)
+    };
+    // bits × 2^(base − 1074): u128 → f64 rounds once (the sticky bit keeps ties honest); the
+    // scaling is exact: below 2^53 units the integer is exact and the product a subnormal (or
+    // the smallest normals), above it the product is normal.
+    (bits as f64) * pow2(base - 1074)
+}
+
+/// 2^e exactly, for e in [−1074, 1023] (`powi` would go through 1/2^1074 = 1/∞ = 0).
+fn pow2(e: i32) -> f64 {
+    if e >= -1022 {
+        f64::from_bits(((e + 1023) as u64) << 52)
+    } else {
+        f64::from_bits(1u64 << (e + 1074))
     }
-    let base = (top as i32 - 1).max(0) * 64;
-    // bits × 2^(base − 1074): u128 → f64 rounds once (the sticky bit keeps ties honest), the
-    // power of two is exact for every magnitude a metric sum can have.
-    (bits as f64) * 2f64.powi(base - 1074)
 }
 
 impl ExactSum {

@@ -5,7 +5,7 @@
 //! merge to the same set and the statistics are computed in trajectory order whatever the
 //! split: memory is trajectories × factors × outputs, which Morris keeps small by design.
 
-use super::bootstrap::{sd_finite, z_for};
+use super::bootstrap::{sample_sd, z_for};
 use super::design_failures::{DesignFailures, RunValues};
 use crate::sweep::rng::uniform01;
 use serde::{Deserialize, Serialize};
@@ -69,6 +69,44 @@ impl MorrisGroup {
         self.effects.insert(t, ee);
     }
 
+    /// The first broken invariant of a group read from a shard file holding trajectories
+    /// `units`, in words.
+    pub fn check(
+        &self,
+        name: &str,
+        d: usize,
+        outputs: usize,
+        units: std::ops::Range<u64>,
+    ) -> Result<(), String> {
+        if self.name != name || self.d != d || self.outputs != outputs {
+            return Err(format!(
+                "group `{}` with {} factors and {} outputs, expected `{name}` with {d} and {outputs}",
+                self.name, self.d, self.outputs
+            ));
+        }
+        let n = units.end - units.start;
+        if self.trajectories != n || self.dropped.units + self.effects.len() as u64 != n {
+            return Err(format!(
+                "group `{name}` counts {} trajectories ({} kept, {} dropped), the shard holds {n}",
+                self.trajectories,
+                self.effects.len(),
+                self.dropped.units
+            ));
+        }
+        if let Some((t, _)) = self
+            .effects
+            .iter()
+            .find(|(t, e)| !units.contains(t) || e.len() != outputs * d)
+        {
+            return Err(format!(
+                "group `{name}`: trajectory {t} is not one of the shard's {}..{} or has the wrong \
+                 number of effects",
+                units.start, units.end
+            ));
+        }
+        Ok(())
+    }
+
     pub fn merge(&mut self, o: &MorrisGroup) {
         assert_eq!(
             (&self.name, self.d, self.outputs),
@@ -126,7 +164,7 @@ fn stat(ee: &[f64], resamples: usize, z: f64, seed: u64) -> MorrisStat {
         n_effective: n as u64,
         mu: mean(&mut ee.iter().copied()),
         mu_star: mean(&mut ee.iter().map(|x| x.abs())),
-        sigma: sd_finite(ee.iter().copied()),
-        mu_star_conf: z * sd_finite(boot),
+        sigma: sample_sd(ee.iter().copied()),
+        mu_star_conf: z * sample_sd(boot),
     }
 }

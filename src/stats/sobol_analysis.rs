@@ -4,7 +4,7 @@
 //! whole; an output without a finite value in one of a row's runs (a time that never came)
 //! leaves that row out of that output only, so each output has its own N_effective.
 
-use super::bootstrap::{sd_finite, z_for, BootstrapSums};
+use super::bootstrap::{sample_sd, z_for, BootstrapSums};
 use super::design_failures::{DesignFailures, RunValues};
 use super::sobol_indices::{SaltelliSums, SobolIndices, TermLayout};
 use rayon::prelude::*;
@@ -85,6 +85,12 @@ impl SobolGroup {
             let out = &mut terms[o * t..(o + 1) * t];
             self.layout
                 .row_terms(f(0), f(runs.len() - 1), &fab, fba.as_deref(), out);
+            if !out.iter().all(|x| x.is_finite()) {
+                // A product overflowed (outputs near 1e154): the row cannot count for this
+                // output, and an exact sum would skip the term while counting the row.
+                out.iter_mut().for_each(|x| *x = 0.0);
+                continue;
+            }
             let bands = &mut self.bands[o];
             while bands.len() <= k {
                 bands.push(SaltelliSums::new(d, self.layout.second_order));
@@ -92,6 +98,49 @@ impl SobolGroup {
             bands[k].add_terms(out);
         }
         self.boot.add_row(row, &terms);
+    }
+
+    /// The first broken invariant of a group read from a shard file, in words: its name,
+    /// inputs, outputs, rows, bands and bootstrap must be those of the design.
+    pub fn check(
+        &self,
+        name: &str,
+        d: usize,
+        outputs: usize,
+        rows: u64,
+        seed: u64,
+        resamples: usize,
+    ) -> Result<(), String> {
+        if self.name != name || self.layout.d != d || self.outputs != outputs {
+            return Err(format!(
+                "group `{}` with {} inputs and {} outputs, expected `{name}` with {d} and {outputs}",
+                self.name, self.layout.d, self.outputs
+            ));
+        }
+        if self.rows != rows || self.dropped.units > rows {
+            return Err(format!(
+                "group `{name}` counts {} base rows ({} dropped), the shard holds {rows}",
+                self.rows, self.dropped.units
+            ));
+        }
+        let kept = rows - self.dropped.units;
+        let bands_ok = self.bands.len() == outputs
+            && self.bands.iter().all(|b| {
+                b.iter().all(|s| s.layout == self.layout)
+                    && b.iter().map(|s| s.rows).sum::<u64>() <= kept
+            });
+        if !bands_ok {
+            return Err(format!(
+                "group `{name}`: its sums do not fit its rows and outputs"
+            ));
+        }
+        if !self
+            .boot
+            .is_shaped(seed, resamples, outputs * self.layout.len())
+        {
+            return Err(format!("group `{name}`: its bootstrap is not the design's"));
+        }
+        Ok(())
     }
 
     /// End of the shard's rows.
@@ -141,7 +190,7 @@ impl SobolGroup {
                             .estimate(&self.boot.resample(r, o * t..(o + 1) * t), c)
                     })
                     .collect();
-                let conf = |f: &dyn Fn(&SobolIndices) -> f64| z * sd_finite(boots.iter().map(f));
+                let conf = |f: &dyn Fn(&SobolIndices) -> f64| z * sample_sd(boots.iter().map(f));
                 let d = self.layout.d;
                 SobolResult {
                     n_effective: point.rows,

@@ -29,7 +29,9 @@ pub fn pair_index(d: usize, j: usize, k: usize) -> usize {
 /// The terms one base row adds, per output: [1, f_A, f_A², f_B, f_B²,
 /// f_B (f_ABj − f_A) for each j, (f_A − f_ABj)² for each j,
 /// f_BAj f_ABk − f_A f_B for each pair j < k (with second order),
-/// f_ABj for each j, f_BAj for each j (with second order)].
+/// f_ABj − f_A for each j, f_BAj − f_B for each j (with second order)]. The last are the
+/// centring corrections, kept as differences so that they do not come from subtracting two
+/// large rounded sums.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct TermLayout {
     pub d: usize,
@@ -57,7 +59,7 @@ impl TermLayout {
         }
     }
 
-    /// Where the Σ f_ABj terms start (the Σ f_BAj follow them).
+    /// Where the Σ (f_ABj − f_A) terms start (the Σ (f_BAj − f_B) follow them).
     fn ab_at(&self) -> usize {
         5 + 2 * self.d + self.pairs()
     }
@@ -81,7 +83,9 @@ impl TermLayout {
             out[5 + d + j] = (fa - f) * (fa - f);
         }
         let ab = self.ab_at();
-        out[ab..ab + d].copy_from_slice(fab);
+        for (o, f) in out[ab..ab + d].iter_mut().zip(fab) {
+            *o = f - fa;
+        }
         if self.second_order {
             let fba = fba.expect("BA_j outputs with second order");
             assert_eq!(fba.len(), d, "one BA_j output per input");
@@ -90,14 +94,19 @@ impl TermLayout {
                     out[5 + 2 * d + pair_index(d, j, k)] = fba_j * fab_k - fa * fb;
                 }
             }
-            out[ab + d..ab + 2 * d].copy_from_slice(fba);
+            for (o, f) in out[ab + d..ab + 2 * d].iter_mut().zip(fba) {
+                *o = f - fb;
+            }
         }
     }
 
-    /// The mean of every run of the design, from the sums: SALib's centre.
+    /// The mean of every run of the design, from the sums: SALib's centre. Σ f_ABj = Σ f_A +
+    /// Σ (f_ABj − f_A), Σ f_BAj = Σ f_B + Σ (f_BAj − f_B).
     pub fn centre(&self, sums: &[f64]) -> f64 {
-        let total: f64 = sums[1] + sums[3] + sums[self.ab_at()..self.len()].iter().sum::<f64>();
-        total / (sums[0] * self.runs() as f64)
+        let d = self.d as f64;
+        let (a_runs, b_runs) = (1.0 + d, 1.0 + if self.second_order { d } else { 0.0 });
+        let corrections: f64 = sums[self.ab_at()..self.len()].iter().sum();
+        (a_runs * sums[1] + b_runs * sums[3] + corrections) / (sums[0] * self.runs() as f64)
     }
 
     /// The indices from the sums of the terms (weighted or not), the outputs centred on `c`
@@ -108,9 +117,9 @@ impl TermLayout {
         let m = 2.0 * n;
         let mean = (sums[1] + sums[3]) / m;
         let v = (sums[2] + sums[4]) / m - mean * mean;
-        let (sa, sb, ab) = (sums[1], sums[3], self.ab_at());
+        let ab = self.ab_at();
         let s1: Vec<f64> = (0..d)
-            .map(|j| (sums[5 + j] - c * (sums[ab + j] - sa)) / n / v)
+            .map(|j| (sums[5 + j] - c * sums[ab + j]) / n / v)
             .collect();
         let st: Vec<f64> = (0..d).map(|j| 0.5 * sums[5 + d + j] / n / v).collect();
         let s2 = self.second_order.then(|| {
@@ -118,7 +127,7 @@ impl TermLayout {
             for j in 0..d {
                 for k in j + 1..d {
                     let raw = sums[5 + 2 * d + pair_index(d, j, k)];
-                    let shift = sums[ab + d + j] + sums[ab + k] - sa - sb;
+                    let shift = sums[ab + d + j] + sums[ab + k];
                     let vjk = (raw - c * shift) / n / v;
                     s2[j][k] = vjk - s1[j] - s1[k];
                 }

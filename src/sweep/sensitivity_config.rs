@@ -260,10 +260,13 @@ pub fn load_sensitivity(path: &Path) -> Result<LoadedSensitivity, InputError> {
         ));
     }
     let resamples = s.resamples.unwrap_or(DEFAULT_RESAMPLES);
-    if !(1..=MAX_RESAMPLES).contains(&resamples) {
+    if !(2..=MAX_RESAMPLES).contains(&resamples) {
         return Err(err(
             "sensitivity.resamples",
-            format!("must be between 1 and {MAX_RESAMPLES} (got {resamples})"),
+            format!(
+                "must be between 2 and {MAX_RESAMPLES} (got {resamples}): an interval needs \
+                 the spread of at least two resamples"
+            ),
         ));
     }
     let confidence_level = s.confidence_level.unwrap_or(DEFAULT_CONFIDENCE_LEVEL);
@@ -297,14 +300,17 @@ pub fn load_sensitivity(path: &Path) -> Result<LoadedSensitivity, InputError> {
         }
         for (key, present) in [
             ("inputs", !file.inputs.is_empty()),
+            ("sensitivity.base", s.base.is_some()),
             ("sensitivity.by_case", s.by_case.is_some()),
             ("sensitivity.cases", s.cases.is_some()),
+            ("sensitivity.backend", s.backend.is_some()),
+            ("sensitivity.batch_size", s.batch_size.is_some()),
         ] {
             if present {
                 return Err(err(
                     key,
                     format!(
-                        "model = \"{}\" has its own inputs x1..x{} (uniform; remove this key)",
+                        "model = \"{}\" is evaluated directly on its own inputs x1..x{} (uniform): remove this key",
                         s.model.as_deref().unwrap_or(""),
                         model.analytic_inputs()
                     ),
@@ -405,6 +411,18 @@ pub fn load_sensitivity(path: &Path) -> Result<LoadedSensitivity, InputError> {
                     "is empty: list at least one case".into(),
                 ));
             }
+            if let Some(c) = list
+                .iter()
+                .enumerate()
+                .find_map(|(i, c)| list[..i].contains(c).then_some(c))
+            {
+                return Err(err(
+                    "sensitivity.cases",
+                    format!(
+                        "case {c} is listed twice: each case is one analysis (grid: one column)"
+                    ),
+                ));
+            }
             if let Some(c) = list.iter().find(|c| !case_ids.contains(c)) {
                 return Err(err(
                     "sensitivity.cases",
@@ -452,6 +470,14 @@ pub fn load_sensitivity(path: &Path) -> Result<LoadedSensitivity, InputError> {
         ));
     }
     let case_input = file.inputs.contains_key("case");
+    if method == Grid && s.by_case.is_some() {
+        return Err(err(
+            "sensitivity.by_case",
+            "a grid runs every case of sensitivity.cases at every point: by_case is for sobol \
+             and morris"
+                .into(),
+        ));
+    }
     let groups: Vec<Group> = if model != AnalysedModel::Crash || method == Grid {
         vec![Group {
             name: super::ALL_GROUP.into(),
