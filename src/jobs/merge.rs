@@ -58,15 +58,32 @@ pub fn check_merge(
             )));
         }
     }
-    let indexed: Vec<(&PathBuf, u64)> = parts.iter().map(|(d, p)| (d, p.shard_index)).collect();
-    check_shard_set(&indexed, first.shard_count)?;
-    parts.sort_by_key(|(_, p)| p.shard_index);
-    let kinds: Vec<(&PathBuf, String)> = parts
+    let shards: Vec<(&PathBuf, u64, &RunInfo)> = parts
         .iter()
-        .map(|(d, p)| (d, format!("{} {}", p.run.backend, p.run.precision)))
+        .map(|(d, p)| (d, p.shard_index, &p.run))
         .collect();
-    check_mix(&kinds, allow_mixed)?;
+    check_shard_set_and_mix(&shards, first.shard_count, allow_mixed)?;
+    parts.sort_by_key(|(_, p)| p.shard_index);
     Ok(parts)
+}
+
+/// What every merge checks of its set of shards `(dir, index, run)`: every index of `count`
+/// exactly once, and one backend and precision unless a mix is allowed.
+pub(super) fn check_shard_set_and_mix(
+    shards: &[(&PathBuf, u64, &RunInfo)],
+    count: u64,
+    allow_mixed: bool,
+) -> Result<(), AppError> {
+    let indexed: Vec<(&PathBuf, u64)> = shards.iter().map(|(d, i, _)| (*d, *i)).collect();
+    check_shard_set(&indexed, count)?;
+    let mut kinds: Vec<(&PathBuf, u64, String)> = shards
+        .iter()
+        .map(|(d, i, r)| (*d, *i, format!("{} {}", r.backend, r.precision)))
+        .collect();
+    // Listed in shard order, as the merged manifest lists them.
+    kinds.sort_by_key(|(_, i, _)| *i);
+    let kinds: Vec<(&PathBuf, String)> = kinds.into_iter().map(|(d, _, k)| (d, k)).collect();
+    check_mix(&kinds, allow_mixed)
 }
 
 /// A shard `(dir, version, same config, count)` against the first `(dir, version, count)`:
@@ -107,7 +124,7 @@ pub(super) fn check_index(partial: &Path, index: u64, count: u64) -> Result<(), 
 }
 
 /// Every shard index of `count` exactly once.
-pub(super) fn check_shard_set(parts: &[(&PathBuf, u64)], count: u64) -> Result<(), AppError> {
+fn check_shard_set(parts: &[(&PathBuf, u64)], count: u64) -> Result<(), AppError> {
     let mut seen: Vec<Vec<&PathBuf>> = vec![Vec::new(); count as usize];
     for (d, i) in parts {
         seen[*i as usize].push(d);
@@ -148,7 +165,7 @@ pub(super) fn check_shard_set(parts: &[(&PathBuf, u64)], count: u64) -> Result<(
 }
 
 /// Shards of one backend and precision, unless a mix is allowed (then warned about).
-pub(super) fn check_mix(kinds: &[(&PathBuf, String)], allow_mixed: bool) -> Result<(), AppError> {
+fn check_mix(kinds: &[(&PathBuf, String)], allow_mixed: bool) -> Result<(), AppError> {
     if kinds.iter().all(|(_, k)| *k == kinds[0].1) {
         return Ok(());
     }

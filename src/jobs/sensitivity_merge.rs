@@ -2,7 +2,7 @@
 //! design units, each index once, one backend unless allowed), then fold their exact sums (or
 //! effects, or grid rows) together and write the files of a single run, bit for bit.
 
-use super::merge::{check_index, check_mix, check_same_run, check_shard_set, concat_csv};
+use super::merge::{check_index, check_same_run, check_shard_set_and_mix, concat_csv};
 use super::sensitivity::{design_range, manifest_json, unit_outcome, write_final};
 use super::sweep::{report_rejected, JobOutcome};
 
@@ -61,14 +61,12 @@ pub fn check_sensitivity_merge(
         }
         parts.push((d.clone(), p));
     }
-    let indexed: Vec<(&PathBuf, u64)> = parts.iter().map(|(d, p)| (d, p.shard_index)).collect();
-    check_shard_set(&indexed, parts[0].1.shard_count)?;
-    parts.sort_by_key(|(_, p)| p.shard_index);
-    let kinds: Vec<(&PathBuf, String)> = parts
+    let shards: Vec<(&PathBuf, u64, &RunInfo)> = parts
         .iter()
-        .map(|(d, p)| (d, format!("{} {}", p.run.backend, p.run.precision)))
+        .map(|(d, p)| (d, p.shard_index, &p.run))
         .collect();
-    check_mix(&kinds, allow_mixed)?;
+    check_shard_set_and_mix(&shards, parts[0].1.shard_count, allow_mixed)?;
+    parts.sort_by_key(|(_, p)| p.shard_index);
     Ok(parts)
 }
 

@@ -186,6 +186,16 @@ pub struct RunReport {
     pub rejected_examples: Vec<String>,
 }
 
+impl RunReport {
+    /// Count one refused scenario, keeping its reason among the first `REJECTED_EXAMPLES`.
+    pub fn reject(&mut self, reason: impl FnOnce() -> String) {
+        self.rejected += 1;
+        if self.rejected_examples.len() < REJECTED_EXAMPLES {
+            self.rejected_examples.push(reason());
+        }
+    }
+}
+
 /// Check, before anything is integrated, that the sweep resolves at the ends of every input's
 /// support (the others at their medians): a range rule that ties keys together (a derived
 /// inertia, a point that must stay on the torso) is found here, naming the input, not in
@@ -281,12 +291,7 @@ pub fn run_sweep(
                     outputs.push(match r {
                         Ok(_) => *integrated.next().expect("one output per resolved scenario"),
                         Err(e) => {
-                            report.rejected += 1;
-                            if report.rejected_examples.len() < REJECTED_EXAMPLES {
-                                report
-                                    .rejected_examples
-                                    .push(format!("scenario {}: {e}", d.index));
-                            }
+                            report.reject(|| format!("scenario {}: {e}", d.index));
                             Outputs::rejected()
                         }
                     });

@@ -4,7 +4,7 @@
 //! models, evaluated directly). Outputs come back as one f64 per output column.
 
 use super::morris::Trajectory;
-use super::run::{resolve_chunk, Draw, RunReport, SweepError, REJECTED_EXAMPLES};
+use super::run::{resolve_chunk, Draw, RunReport, SweepError};
 use super::saltelli::{analytic, SaltelliRow};
 use super::sensitivity_config::{AnalysedModel, LoadedSensitivity, Settings, G_FUNCTION_A};
 use crate::backend::Runner;
@@ -251,15 +251,14 @@ pub fn evaluate(
                 });
             }
             Err(e) => {
-                report.rejected += 1;
-                if report.rejected_examples.len() < REJECTED_EXAMPLES {
-                    report.rejected_examples.push(format!(
+                report.reject(|| {
+                    format!(
                         "{} {} of unit {}: {e}",
                         an.groups[r.group].name,
                         r.matrix.label(),
                         r.unit
-                    ));
-                }
+                    )
+                });
                 out.push(Evaluated {
                     status: STATUS_INPUT_REJECTED,
                     values: vec![f64::NAN; columns.len()],
