@@ -7,6 +7,21 @@ const PHASE_CRASH: u32 = 1u;
 const PHASE_POST: u32 = 2u;
 const PHASE_DONE: u32 = 3u;
 
+// the adaptive solver's event and peak searches (src/model/integrate.rs)
+const EVENT_BISECTIONS: u32 = 12u;
+const PEAK_SAMPLES: u32 = 8u;
+const PEAK_GOLDEN_STEPS: u32 = 20u;
+
+// error-control groups of the state (src/model/state.rs)
+const GROUP_VEHICLE: u32 = 0u;
+const GROUP_WHEELS: u32 = 1u;
+const GROUP_ACTUATORS: u32 = 2u;
+const GROUP_ENERGY: u32 = 3u;
+const GROUP_OCCUPANT: u32 = 4u;
+
+// one-sided occupant contacts (src/model/occupant.rs)
+const CONTACTS: u32 = 6u;
+
 // how an axle meets the road (src/model/vehicle.rs)
 const AXLE_FREE: u32 = 0u;
 const AXLE_SLIDE: u32 = 1u;

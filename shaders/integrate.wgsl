@@ -1,6 +1,8 @@
-// Mirror of src/model/integrate.rs: RK4 over the step schedule, the initial-speed solve, the
-// discrete updates and the on-the-fly summary, as a resumable state machine (`Sim` lives in a
-// storage buffer between dispatches). `simulate` has no mirror: the host loops dispatches.
+// Mirror of src/model/integrate.rs: RK4 over the step schedule or the adaptive Dormand–Prince
+// pair (dopri.wgsl) with its events, the initial-speed solve, the discrete updates and the
+// on-the-fly summary, as a resumable state machine (`Sim` lives in a storage buffer between
+// dispatches). `simulate` has no mirror: the host loops dispatches. Rust's closures become
+// functions with a `which` selector here (WHICH_*).
 
 // PHASE_*: constants.wgsl (generated).
 
@@ -14,8 +16,18 @@ struct Sim {
     v0_mps: f32,
     v0_prev_mps: f32,
     err_prev_mps: f32,
+    err_before_mps: f32,
     energy_initial_j: f32,
     cr: Criteria,
+    final_run: u32,
+    h_ticks: f32,
+    err_prev: f32,
+    k1: State,
+    fsal: u32,
+    fresh: u32,
+    land_tick: u32,
+    cross_tick: u32,
+    observed_tick: u32,
 }
 
 fn never_s() -> f32 {
@@ -43,13 +55,25 @@ fn sim_new(sim: ptr<function, Sim>) {
     (*sim).v0_mps = v0;
     (*sim).v0_prev_mps = v0;
     (*sim).err_prev_mps = 0.0;
+    (*sim).err_before_mps = 0.0;
     (*sim).energy_initial_j = 0.0;
     (*sim).cr = criteria_new();
+    (*sim).final_run = 0u;
+    (*sim).h_ticks = 0.0;
+    (*sim).err_prev = 0.0;
+    (*sim).k1 = state_zero();
+    (*sim).fsal = 0u;
+    (*sim).fresh = 1u;
+    (*sim).land_tick = 0u;
+    (*sim).cross_tick = 0u;
+    (*sim).observed_tick = 0xffffffffu;
     precrash_start(sim);
 }
 
 fn precrash_start(sim: ptr<function, Sim>) {
     let steps = (*sim).out.steps;
+    let rejected = (*sim).out.steps_rejected;
+    let evals = (*sim).out.rhs_evals;
     (*sim).y = state_zero();
     (*sim).y.vx = (*sim).v0_mps;
     let spinning = p.abs_on != 0u && p.abs_model == ABS_MODEL_SLIP;
@@ -57,11 +81,14 @@ fn precrash_start(sim: ptr<function, Sim>) {
     (*sim).y.wf = omega;
     (*sim).y.wr = omega;
     (*sim).d = discrete_new();
+    (*sim).final_run = select(0u, 1u, final_run_next(sim));
     (*sim).d.occupant_on = select(0u, 1u, is_final_iteration(sim));
     (*sim).cr = criteria_new();
     var out: Outputs;
     (*sim).out = out;
     (*sim).out.steps = steps;
+    (*sim).out.steps_rejected = rejected;
+    (*sim).out.rhs_evals = evals;
     (*sim).out.t_zero_velocity_s = never_s();
     (*sim).out.t_rails_off_s = never_s();
     (*sim).out.bumper_bottom_time_s = never_s();
@@ -70,17 +97,46 @@ fn precrash_start(sim: ptr<function, Sim>) {
     (*sim).energy_initial_j = kinetic_energy((*sim).d, (*sim).y);
     (*sim).tick = 0u;
     (*sim).phase = PHASE_PRECRASH;
+    adaptive_restart(sim);
+}
+
+fn adaptive_restart(sim: ptr<function, Sim>) {
+    (*sim).h_ticks = f32(p.dt_initial_ticks);
+    (*sim).err_prev = ERR_FLOOR;
+    (*sim).fsal = 0u;
+    (*sim).fresh = 1u;
+    (*sim).land_tick = 0u;
+    (*sim).cross_tick = 0u;
+    (*sim).observed_tick = 0xffffffffu;
+}
+
+fn final_run_next(sim: ptr<function, Sim>) -> bool {
+    let fixed = (*sim).iteration + 1u >= solve_iterations();
+    if (p.method == METHOD_RK4) {
+        return fixed;
+    }
+    let predicted = (*sim).err_prev_mps * (*sim).err_prev_mps / abs((*sim).err_before_mps);
+    let close = (*sim).iteration >= 2u && predicted <= p.v0_tolerance_mps;
+    return fixed || close || (*sim).final_run != 0u;
 }
 
 fn precrash_end(sim: ptr<function, Sim>) {
     let err = (*sim).y.vx - p.impact_speed_mps;
     (*sim).iteration += 1u;
-    if (pass_solve() && (*sim).iteration < solve_iterations()) {
+    // RK4: the fixed count, in the solve pass. DP5: the trials (solve pass) and a final run
+    // that missed the tolerance (pre-crash pass: it runs with the occupant).
+    var again = pass_solve() && (*sim).iteration < solve_iterations();
+    if (p.method == METHOD_DP5) {
+        let missed = abs(err) > p.v0_tolerance_mps && (*sim).iteration < max(p.v0_iterations, 1u);
+        again = pass_precrash() && ((*sim).final_run == 0u || missed);
+    }
+    if (again) {
         let denom = err - (*sim).err_prev_mps;
         let secant = (*sim).v0_mps - err * ((*sim).v0_mps - (*sim).v0_prev_mps) / denom;
         let use_secant = (*sim).iteration > 1u && denom != 0.0;
         let next = select((*sim).v0_mps - err, secant, use_secant);
         (*sim).v0_prev_mps = (*sim).v0_mps;
+        (*sim).err_before_mps = (*sim).err_prev_mps;
         (*sim).err_prev_mps = err;
         (*sim).v0_mps = next;
         precrash_start(sim);
@@ -110,6 +166,7 @@ fn impact_start(sim: ptr<function, Sim>) {
     (*sim).out.pitch_at_impact_rad = (*sim).y.th;
     (*sim).out.energy_impact_j = kinetic_energy((*sim).d, (*sim).y);
     (*sim).phase = PHASE_CRASH;
+    adaptive_restart(sim);
 }
 
 fn controllers_sample(sim: ptr<function, Sim>) {
@@ -153,14 +210,33 @@ fn step_ticks(sim: ptr<function, Sim>) -> u32 {
 }
 
 fn is_final_iteration(sim: ptr<function, Sim>) -> bool {
-    return (*sim).iteration + 1u >= solve_iterations();
+    return (*sim).final_run != 0u;
 }
 
-fn observe(sim: ptr<function, Sim>, t: f32, aux: Aux) {
+fn observe(sim: ptr<function, Sim>, tick: u32, y: State, aux: Aux) {
     if (!pass_final_iteration() || !is_final_iteration(sim)) {
         return;
     }
-    let y = (*sim).y;
+    observe_peaks(sim, tick, y, aux);
+    if (tick % p.criteria_ticks == 0u) {
+        // Through a local copy: naga 30's SPIR-V writer fails on a pointer to a member of a
+        // pointer argument passed on to another function.
+        var cr = (*sim).cr;
+        let decel_g = aux.decel_mps2 / p.gravity_unit_mps2;
+        asi_sample(&cr, decel_g);
+        if (in_occupant_window(sim, tick)) {
+            hic_sample(&cr, aux.occ.head_acc_mps2 / p.gravity_unit_mps2);
+            clip_sample(&cr, aux.occ.chest_acc_mps2 / p.gravity_unit_mps2);
+        }
+        (*sim).cr = cr;
+    }
+    if (tick % p.output_ticks == 0u) {
+        record(tick / p.output_ticks, time_at(tick), y, aux);
+    }
+}
+
+fn observe_peaks(sim: ptr<function, Sim>, tick: u32, y: State, aux: Aux) {
+    let t = time_at(tick);
     let th = y.th;
     if (th > (*sim).out.max_pitch_rad) {
         (*sim).out.max_pitch_rad = th;
@@ -193,31 +269,15 @@ fn observe(sim: ptr<function, Sim>, t: f32, aux: Aux) {
             (*sim).out.rebound_speed_mps = max((*sim).out.rebound_speed_mps, -y.vx);
         }
     }
-    observe_occupant(sim, aux);
-    if ((*sim).tick % p.criteria_ticks == 0u) {
-        // Through a local copy: naga 30's SPIR-V writer fails on a pointer to a member of a
-        // pointer argument passed on to another function.
-        var cr = (*sim).cr;
-        let decel_g = aux.decel_mps2 / p.gravity_unit_mps2;
-        asi_sample(&cr, decel_g);
-        if (in_occupant_window(sim)) {
-            hic_sample(&cr, aux.occ.head_acc_mps2 / p.gravity_unit_mps2);
-            clip_sample(&cr, aux.occ.chest_acc_mps2 / p.gravity_unit_mps2);
-        }
-        (*sim).cr = cr;
-    }
-    if ((*sim).tick % p.output_ticks == 0u) {
-        record((*sim).tick / p.output_ticks, t, (*sim).y, aux);
-    }
+    observe_occupant(sim, tick, y, aux);
 }
 
-fn in_occupant_window(sim: ptr<function, Sim>) -> bool {
-    return pass_contact() && (*sim).d.crash != 0u && (*sim).tick <= p.occupant_window_end_tick;
+fn in_occupant_window(sim: ptr<function, Sim>, tick: u32) -> bool {
+    return pass_contact() && (*sim).d.crash != 0u && tick <= p.occupant_window_end_tick;
 }
 
-fn observe_occupant(sim: ptr<function, Sim>, aux: Aux) {
-    let window = in_occupant_window(sim);
-    let y = (*sim).y;
+fn observe_occupant(sim: ptr<function, Sim>, tick: u32, y: State, aux: Aux) {
+    let window = in_occupant_window(sim, tick);
     (*sim).out.min_pelvis_disp_m = min((*sim).out.min_pelvis_disp_m, y.xi);
     (*sim).out.max_abs_body_angle_rad = max(max((*sim).out.max_abs_body_angle_rad, abs(y.th2)), abs(y.th3));
     if (!window) {
@@ -307,10 +367,464 @@ fn after_step(sim: ptr<function, Sim>, t_before: f32, vx_before: f32) {
     }
 }
 
+fn controllers_active(sim: ptr<function, Sim>) -> bool {
+    let abs_wheel = p.abs_on != 0u && p.abs_model == ABS_MODEL_SLIP
+        && (axle_regime((*sim).d, true) == AXLE_WHEEL || axle_regime((*sim).d, false) == AXLE_WHEEL);
+    return abs_wheel || p.upc_on != 0u;
+}
+
+fn next_multiple(tick: u32, period: u32) -> u32 {
+    return (tick / period + 1u) * period;
+}
+
+fn next_time_event(sim: ptr<function, Sim>) -> u32 {
+    let tick = (*sim).tick;
+    var next = select(p.total_ticks, p.precrash_ticks, (*sim).phase == PHASE_PRECRASH);
+    if (controllers_active(sim)) {
+        next = min(next, next_multiple(tick, p.controller_ticks));
+    }
+    let d = (*sim).d;
+    if (d.crash != 0u && tick < p.occupant_window_end_tick) {
+        next = min(next, p.occupant_window_end_tick);
+    }
+    let timer = d.stop_tick + p.rebound_ticks;
+    if (d.crash != 0u && d.rails_on != 0u && d.stopped != 0u && timer > tick) {
+        next = min(next, timer);
+    }
+    return next;
+}
+
+fn next_grid_tick(tick: u32, record: bool) -> u32 {
+    let criteria = next_multiple(tick, p.criteria_ticks);
+    return select(criteria, min(criteria, next_multiple(tick, p.output_ticks)), record);
+}
+
+fn state_event(sim: ptr<function, Sim>, y: State) -> f32 {
+    let d = (*sim).d;
+    let never = -1.0;
+    let bottom = select(never, y.xcl - p.bumper_stroke_m, d.crash != 0u && p.eb_on != 0u && d.bottomed == 0u);
+    let reach = p.wheel_reach_m + select(0.0, p.bumper_stroke_m, p.eb_on != 0u);
+    let wheels = select(never, y.x - reach, d.crash != 0u && d.front_at_barrier == 0u);
+    let lock = select(never, p.low_speed_mps - abs(y.vx), p.abs_on != 0u && !(d.locked_front != 0u && d.locked_rear != 0u));
+    let loading = rails_loading(sim);
+    let rates = rail_rates(d, y);
+    let turn_u = select(never, -rates.x, loading.x);
+    let turn_l = select(never, -rates.y, loading.y);
+    let pitch = sincos(y.th);
+    let du = upper_rail_deflection(y.x, pitch, upper_rail_gap());
+    let dl = lower_rail_deflection(y.x, y.xcl, pitch);
+    let next = next_breakpoints(sim);
+    let kink_u = select(never, du - next.x, loading.x && is_finite_f32(next.x));
+    let kink_l = select(never, dl - next.y, loading.y && is_finite_f32(next.y));
+    let open = rails_open(sim);
+    let onset = max(select(never, du, open.x), select(never, dl, open.y));
+    let force = max(upper_rail_force(du, d.max_defl_upper_m), lower_rail_force(dl, d.max_defl_lower_m));
+    let unload = select(never, -force, rails_loaded_after_stop(sim));
+    var g = max(max(bottom, max(wheels, lock)), max(turn_u, turn_l));
+    g = max(g, max(max(kink_u, kink_l), max(unload, onset)));
+    if (d.occupant_on != 0u) {
+        let y0 = (*sim).y;
+        let shut = contact_penetrations(y0.th, vec3<f32>(y0.xi, y0.th2, y0.th3), d.crash != 0u);
+        let pen = contact_penetrations(y.th, vec3<f32>(y.xi, y.th2, y.th3), d.crash != 0u);
+        for (var i = 0u; i < CONTACTS; i++) {
+            g = max(g, select(never, pen[i], shut[i] < 0.0));
+        }
+    }
+    return g;
+}
+
+// (upper, lower) as booleans.
+fn rails_loading(sim: ptr<function, Sim>) -> vec2<bool> {
+    let d = (*sim).d;
+    let y = (*sim).y;
+    let on = d.crash != 0u && d.rails_on != 0u;
+    let pitch = sincos(y.th);
+    let du = upper_rail_deflection(y.x, pitch, upper_rail_gap());
+    let dl = lower_rail_deflection(y.x, y.xcl, pitch);
+    let rates = rail_rates(d, y);
+    return vec2<bool>(
+        on && du > 0.0 && du >= d.max_defl_upper_m && rates.x > 0.0,
+        on && dl > 0.0 && dl >= d.max_defl_lower_m && rates.y > 0.0,
+    );
+}
+
+fn next_breakpoints(sim: ptr<function, Sim>) -> vec2<f32> {
+    let y = (*sim).y;
+    let pitch = sincos(y.th);
+    let du = upper_rail_deflection(y.x, pitch, upper_rail_gap());
+    let dl = lower_rail_deflection(y.x, y.xcl, pitch);
+    let inf = bitcast<f32>(0x7f800000u);
+    var next_u = inf;
+    var next_l = inf;
+    for (var i = 0u; i < CURVE_POINTS; i++) {
+        let bu = p.rail_upper_defl_m[i];
+        let bl = p.rail_lower_defl_m[i];
+        next_u = select(next_u, min(next_u, bu), bu > du);
+        next_l = select(next_l, min(next_l, bl), bl > dl);
+    }
+    return vec2<f32>(next_u, next_l);
+}
+
+fn rails_open(sim: ptr<function, Sim>) -> vec2<bool> {
+    let d = (*sim).d;
+    let y = (*sim).y;
+    let on = d.crash != 0u && d.rails_on != 0u;
+    let pitch = sincos(y.th);
+    let du = upper_rail_deflection(y.x, pitch, upper_rail_gap());
+    let dl = lower_rail_deflection(y.x, y.xcl, pitch);
+    return vec2<bool>(on && du < 0.0, on && dl < 0.0);
+}
+
+fn rails_loaded_after_stop(sim: ptr<function, Sim>) -> bool {
+    let d = (*sim).d;
+    let y = (*sim).y;
+    if (!(d.crash != 0u && d.rails_on != 0u && d.stopped != 0u)) {
+        return false;
+    }
+    let pitch = sincos(y.th);
+    let du = upper_rail_deflection(y.x, pitch, upper_rail_gap());
+    let dl = lower_rail_deflection(y.x, y.xcl, pitch);
+    return upper_rail_force(du, d.max_defl_upper_m) > 0.0 || lower_rail_force(dl, d.max_defl_lower_m) > 0.0;
+}
+
+fn rail_rates(d: Discrete, y: State) -> vec2<f32> {
+    let a = sincos(y.th);
+    let vcl = select(0.0, y.vcl, cross_member_free(d));
+    let up = y.vx + y.om * (p.e1_m * a.y - p.l_f_m * a.x);
+    let low = y.vx - vcl - y.om * (p.e2_m * a.y + p.l_f_m * a.x);
+    return vec2<f32>(up, low);
+}
+
+// EVENT_BISECTIONS: constants.wgsl (generated). `locate` of the state events: (lo, hi).
+fn locate_event(sim: ptr<function, Sim>, dn: Dense) -> vec2<f32> {
+    var lo = 0.0;
+    var hi = 1.0;
+    for (var i = 0u; i < EVENT_BISECTIONS; i++) {
+        let mid = (lo + hi) * 0.5;
+        let crossed = state_event(sim, dense_at(dn, mid)) >= 0.0;
+        hi = select(hi, mid, crossed);
+        lo = select(mid, lo, crossed);
+    }
+    return vec2<f32>(lo, hi);
+}
+
+// `locate` of ẋ = 0 (falling): hi.
+fn locate_stop(dn: Dense) -> f32 {
+    var lo = 0.0;
+    var hi = 1.0;
+    for (var i = 0u; i < EVENT_BISECTIONS; i++) {
+        let mid = (lo + hi) * 0.5;
+        let crossed = -dense_at(dn, mid).vx >= 0.0;
+        hi = select(hi, mid, crossed);
+        lo = select(mid, lo, crossed);
+    }
+    return hi;
+}
+
+fn dp5_attempt(sim: ptr<function, Sim>) {
+    if ((*sim).fresh != 0u) {
+        (*sim).fresh = 0u;
+        if ((*sim).tick % p.controller_ticks == 0u && controllers_active(sim)) {
+            controllers_sample(sim);
+            (*sim).k1 = actuator_rates((*sim).d, (*sim).y, (*sim).k1);
+        }
+        if ((*sim).fsal == 0u) {
+            let r = scenario_rhs((*sim).d, (*sim).y);
+            (*sim).out.rhs_evals += 1u;
+            (*sim).k1 = r.dy;
+            (*sim).fsal = 1u;
+            if ((*sim).observed_tick != (*sim).tick) {
+                observe(sim, (*sim).tick, (*sim).y, r.aux);
+                (*sim).observed_tick = (*sim).tick;
+            } else if (pass_final_iteration() && is_final_iteration(sim)) {
+                observe_peaks(sim, (*sim).tick, (*sim).y, r.aux);
+            }
+        }
+    }
+    let tick = (*sim).tick;
+    let wanted = clamp(floor((*sim).h_ticks), 1.0, f32(p.dt_max_ticks));
+    let wanted_ticks = u32(wanted);
+    var n = min(wanted_ticks, next_time_event(sim) - tick);
+    let goal = select((*sim).cross_tick, (*sim).land_tick, (*sim).land_tick > tick);
+    if (goal > tick) {
+        n = min(n, goal - tick);
+    }
+    let crossing = goal > tick && (*sim).land_tick <= tick && tick + n == (*sim).cross_tick;
+    let clipped = n < wanted_ticks;
+    let h = f32(n) * p.tick_s;
+    let step = dp5_step((*sim).d, (*sim).y, (*sim).k1, h);
+    (*sim).out.rhs_evals += 6u;
+    let err = step.err;
+    var crossing_here = crossing;
+    if (!crossing && is_finite_f32(err) && state_event(sim, step.y1) >= 0.0) {
+        let b = locate_event(sim, step.dense);
+        let last_before = u32(floor(b.x * f32(n)));
+        let first_after = clamp(u32(ceil(b.y * f32(n))), last_before + 1u, n);
+        if (last_before >= 1u || first_after < n) {
+            (*sim).out.steps_rejected += 1u;
+            (*sim).land_tick = select(0u, tick + last_before, last_before >= 1u);
+            (*sim).cross_tick = tick + first_after;
+            return;
+        }
+        crossing_here = true;
+    }
+    let forced = crossing_here || n == 1u;
+    if (!(err <= 1.0) && !forced) {
+        (*sim).out.steps_rejected += 1u;
+        let shrink = select(pi_shrink(err), 0.2, !is_finite_f32(err));
+        (*sim).h_ticks = max(f32(n) * shrink, 1.0);
+        return;
+    }
+    if (tick + n >= (*sim).cross_tick) {
+        (*sim).land_tick = 0u;
+        (*sim).cross_tick = 0u;
+    }
+    if (pass_final_iteration() && is_final_iteration(sim)) {
+        let record = RECORD_HISTORY && scenario < ctl.record_count;
+        var g = next_grid_tick(tick, record);
+        while (g < tick + n) {
+            let theta = f32(g - tick) / f32(n);
+            if (in_occupant_window(sim, g) || (record && g % p.output_ticks == 0u)) {
+                let y = dense_at(step.dense, theta);
+                let r = scenario_rhs((*sim).d, y);
+                (*sim).out.rhs_evals += 1u;
+                observe(sim, g, y, r.aux);
+            } else {
+                let decel = -dense_rate(step.dense, theta).vx / h;
+                var cr = (*sim).cr;
+                asi_sample(&cr, decel / p.gravity_unit_mps2);
+                (*sim).cr = cr;
+            }
+            g = next_grid_tick(g, record);
+        }
+    }
+    let t = time_at(tick);
+    if (pass_final_iteration() && is_final_iteration(sim)) {
+        observe_extrema(sim, tick + n, step.k7, step.dense, t, h, !crossing_here);
+    }
+    let vx_before = (*sim).y.vx;
+    let was_stopped = (*sim).d.stopped;
+    (*sim).y = step.y1;
+    (*sim).tick = tick + n;
+    (*sim).out.steps += 1u;
+    (*sim).k1 = step.k7;
+    if (!((*sim).phase == PHASE_PRECRASH && (*sim).tick == p.precrash_ticks)) {
+        observe(sim, (*sim).tick, (*sim).y, step.aux7);
+        (*sim).observed_tick = (*sim).tick;
+    }
+    let grow = pi_grow(err, (*sim).err_prev);
+    let proposal = f32(n) * grow;
+    (*sim).h_ticks = select(proposal, max(proposal, (*sim).h_ticks), clipped && grow >= 1.0);
+    (*sim).err_prev = max(err, ERR_FLOOR);
+    let y_before = (*sim).y;
+    let d_before = (*sim).d;
+    after_step(sim, t, vx_before);
+    if (was_stopped == 0u && (*sim).d.stopped != 0u) {
+        let theta = locate_stop(step.dense);
+        (*sim).out.t_zero_velocity_s = t + theta * h;
+        (*sim).d.stop_tick = tick + max(u32(ceil(theta * f32(n))), 1u);
+    }
+    (*sim).fsal = select(0u, 1u, rhs_unchanged(d_before, (*sim).d) && state_equal(y_before, (*sim).y));
+    (*sim).fresh = 1u;
+}
+
+// The extrema `observe_extrema` locates (WHICH_*: local to this file).
+const WHICH_X: u32 = 0u;
+const WHICH_TH: u32 = 1u;
+const WHICH_XI: u32 = 2u;
+const WHICH_CHEST: u32 = 3u;
+const WHICH_HEAD: u32 = 4u;
+const WHICH_OM3: u32 = 5u;
+
+fn turn_value(y: State, which: u32) -> f32 {
+    switch which {
+        case 0u: { return y.x; }
+        case 1u: { return y.th; }
+        case 2u: { return y.xi; }
+        case 3u: { return y.th2 - y.th; }
+        case 4u: { return y.th3 - y.th2; }
+        default: { return y.om3; }
+    }
+}
+
+fn turn_rate(dy: State, which: u32) -> f32 {
+    switch which {
+        case 0u: { return dy.x; }
+        case 1u: { return dy.th; }
+        case 2u: { return dy.xi; }
+        case 3u: { return dy.th2 - dy.th; }
+        case 4u: { return dy.th3 - dy.th2; }
+        default: { return dy.om3; }
+    }
+}
+
+// The turning point inside the step: (found, θ, value).
+fn turn(k1: State, k7: State, dn: Dense, which: u32) -> vec3<f32> {
+    let r0 = turn_rate(k1, which);
+    let r1 = turn_rate(k7, which);
+    if (r0 == 0.0 || (r0 > 0.0) == (r1 > 0.0)) {
+        return vec3<f32>(0.0, 0.0, 0.0);
+    }
+    let sign = select(1.0, -1.0, r0 > 0.0);
+    var lo = 0.0;
+    var hi = 1.0;
+    for (var i = 0u; i < EVENT_BISECTIONS; i++) {
+        let mid = (lo + hi) * 0.5;
+        let crossed = sign * turn_rate(dense_rate(dn, mid), which) >= 0.0;
+        hi = select(hi, mid, crossed);
+        lo = select(mid, lo, crossed);
+    }
+    return vec3<f32>(1.0, hi, turn_value(dense_at(dn, hi), which));
+}
+
+fn observe_extrema(sim: ptr<function, Sim>, end_tick: u32, k7: State, dn: Dense, t: f32, h: f32, smooth_step: bool) {
+    let k1 = (*sim).k1;
+    let window = in_occupant_window(sim, end_tick);
+    if (pass_contact() && (*sim).d.crash != 0u && smooth_step) {
+        let dec = step_peak_located(dn);
+        if (dec.y / h > (*sim).out.peak_decel_mps2) {
+            (*sim).out.peak_decel_mps2 = dec.y / h;
+            (*sim).out.t_peak_decel_s = t + dec.x * h;
+        }
+        let pa = step_peak(dn, PEAK_PITCH);
+        (*sim).out.peak_pitch_acc_radps2 = max((*sim).out.peak_pitch_acc_radps2, pa.y / h);
+    }
+    if (pass_contact() && (*sim).d.crash != 0u) {
+        let x = turn(k1, k7, dn, WHICH_X);
+        if (x.x != 0.0 && x.z > (*sim).out.max_deformation_m) {
+            (*sim).out.max_deformation_m = x.z;
+            (*sim).out.t_max_deformation_s = t + x.y * h;
+        }
+    }
+    let th = turn(k1, k7, dn, WHICH_TH);
+    if (th.x != 0.0) {
+        if (th.z > (*sim).out.max_pitch_rad) {
+            (*sim).out.max_pitch_rad = th.z;
+            (*sim).out.t_max_pitch_s = t + th.y * h;
+        }
+        (*sim).out.min_pitch_rad = min((*sim).out.min_pitch_rad, th.z);
+    }
+    if (!window) {
+        return;
+    }
+    let xi = turn(k1, k7, dn, WHICH_XI);
+    if (xi.x != 0.0) {
+        (*sim).out.max_pelvis_disp_m = max((*sim).out.max_pelvis_disp_m, xi.z);
+    }
+    let chest = turn(k1, k7, dn, WHICH_CHEST);
+    if (chest.x != 0.0) {
+        (*sim).out.max_chest_angle_rad = max((*sim).out.max_chest_angle_rad, chest.z);
+    }
+    let head = turn(k1, k7, dn, WHICH_HEAD);
+    if (head.x != 0.0) {
+        (*sim).out.max_head_angle_rad = max((*sim).out.max_head_angle_rad, head.z);
+    }
+    let om3 = turn(k1, k7, dn, WHICH_OM3);
+    if (om3.x != 0.0) {
+        (*sim).out.peak_head_omega_radps = max((*sim).out.peak_head_omega_radps, abs(om3.z));
+    }
+    if (!smooth_step) {
+        return;
+    }
+    (*sim).out.peak_head_acc_radps2 = max((*sim).out.peak_head_acc_radps2, step_peak(dn, PEAK_HEAD).y / h);
+    (*sim).out.peak_head_rel_acc_radps2 = max((*sim).out.peak_head_rel_acc_radps2, step_peak(dn, PEAK_HEAD_REL).y / h);
+    (*sim).out.peak_chest_acc_radps2 = max((*sim).out.peak_chest_acc_radps2, step_peak(dn, PEAK_CHEST_HI).y / h);
+    (*sim).out.min_chest_acc_radps2 = min((*sim).out.min_chest_acc_radps2, -step_peak(dn, PEAK_CHEST_LO).y / h);
+}
+
+// The quantities `step_peak` searches (PEAK_*: local to this file).
+const PEAK_DECEL: u32 = 0u;
+const PEAK_PITCH: u32 = 1u;
+const PEAK_HEAD: u32 = 2u;
+const PEAK_HEAD_REL: u32 = 3u;
+const PEAK_CHEST_HI: u32 = 4u;
+const PEAK_CHEST_LO: u32 = 5u;
+
+fn peak_of(r: State, which: u32) -> f32 {
+    switch which {
+        case 0u: { return -r.vx; }
+        case 1u: { return abs(r.om); }
+        case 2u: { return abs(r.om3); }
+        case 3u: { return abs(r.om3 - r.om2); }
+        case 4u: { return r.om2 - r.om; }
+        default: { return r.om - r.om2; }
+    }
+}
+
+// PEAK_SAMPLES, PEAK_GOLDEN_STEPS: constants.wgsl (generated). (θ, value).
+fn step_peak(dn: Dense, which: u32) -> vec2<f32> {
+    let dt = 1.0 / f32(PEAK_SAMPLES);
+    var best_k = 0u;
+    var best = peak_of(dense_rate(dn, 0.0), which);
+    var before = best;
+    var after = best;
+    var prev = best;
+    for (var k = 1u; k <= PEAK_SAMPLES; k++) {
+        let v = peak_of(dense_rate(dn, f32(k) * dt), which);
+        if (v > best) {
+            best_k = k;
+            best = v;
+            before = prev;
+            after = v;
+        } else if (best_k == k - 1u) {
+            after = v;
+        }
+        prev = v;
+    }
+    let theta = f32(best_k) * dt;
+    if (best_k == 0u || best_k == PEAK_SAMPLES) {
+        return vec2<f32>(theta, best);
+    }
+    let curve = before - 2.0 * best + after;
+    if (curve >= 0.0) {
+        return vec2<f32>(theta, best);
+    }
+    let delta = (before - after) / (2.0 * curve);
+    return vec2<f32>(theta + delta * dt, best - 0.25 * (before - after) * delta);
+}
+
+// The deceleration's peak, its time by golden section around the largest sample.
+fn step_peak_located(dn: Dense) -> vec2<f32> {
+    let first = step_peak(dn, PEAK_DECEL);
+    let dt = 1.0 / f32(PEAK_SAMPLES);
+    var a = max(first.x - dt, 0.0);
+    var b = min(first.x + dt, 1.0);
+    let g = 0.38196602;
+    var x1 = a + g * (b - a);
+    var x2 = b - g * (b - a);
+    var f1 = -dense_rate(dn, x1).vx;
+    var f2 = -dense_rate(dn, x2).vx;
+    for (var i = 0u; i < PEAK_GOLDEN_STEPS; i++) {
+        if (f1 >= f2) {
+            b = x2;
+            x2 = x1;
+            f2 = f1;
+            x1 = a + g * (b - a);
+            f1 = -dense_rate(dn, x1).vx;
+        } else {
+            a = x1;
+            x1 = x2;
+            f1 = f2;
+            x2 = b - g * (b - a);
+            f2 = -dense_rate(dn, x2).vx;
+        }
+    }
+    let at = select(x2, x1, f1 >= f2);
+    let v = select(f2, f1, f1 >= f2);
+    return select(first, vec2<f32>(at, v), v > first.y);
+}
+
+fn rhs_unchanged(a: Discrete, b: Discrete) -> bool {
+    return a.crash == b.crash && a.rails_on == b.rails_on && a.bottomed == b.bottomed
+        && a.front_at_barrier == b.front_at_barrier && a.locked_front == b.locked_front
+        && a.locked_rear == b.locked_rear && a.occupant_on == b.occupant_on;
+}
+
 fn finish(sim: ptr<function, Sim>) {
-    let t = time_at((*sim).tick);
-    let r = scenario_rhs((*sim).d, (*sim).y);
-    observe(sim, t, r.aux);
+    if ((*sim).observed_tick != (*sim).tick) {
+        let r = scenario_rhs((*sim).d, (*sim).y);
+        observe(sim, (*sim).tick, (*sim).y, r.aux);
+    }
     let y = (*sim).y;
     let ke = kinetic_energy((*sim).d, y);
     let e_in = (*sim).energy_initial_j + (*sim).d.energy_released_j;
@@ -348,12 +862,22 @@ fn finish(sim: ptr<function, Sim>) {
 // costs every step (a large loop body is slow on lavapipe).
 fn sim_advance(sim: ptr<function, Sim>, max_steps: u32) -> bool {
     var taken = 0u;
-    while (taken < max_steps && (*sim).phase != PHASE_DONE && (*sim).tick < p.total_ticks) {
+    while (taken < max_steps && (*sim).phase != PHASE_DONE && (*sim).tick < p.total_ticks
+        && ((*sim).out.status & STATUS_STEP_CAP) == 0u) {
         if (!pass_wants(sim)) {
             break;
         }
         if (pass_precrash() && (*sim).phase == PHASE_PRECRASH && (*sim).tick == p.precrash_ticks) {
             precrash_end(sim);
+            continue;
+        }
+        if (ADAPTIVE) {
+            taken += 1u;
+            dp5_attempt(sim);
+            if ((*sim).out.steps + (*sim).out.steps_rejected >= p.max_attempts) {
+                (*sim).out.status |= STATUS_STEP_CAP;
+                break;
+            }
             continue;
         }
         if ((*sim).tick % p.controller_ticks == 0u) {
@@ -363,16 +887,18 @@ fn sim_advance(sim: ptr<function, Sim>, max_steps: u32) -> bool {
         let t = time_at((*sim).tick);
         let h = f32(n) * p.tick_s;
         let k1 = scenario_rhs((*sim).d, (*sim).y);
-        observe(sim, t, k1.aux);
+        observe(sim, (*sim).tick, (*sim).y, k1.aux);
         let y_new = rk4_rest((*sim).d, (*sim).y, k1.dy, h);
         let vx_before = (*sim).y.vx;
         (*sim).y = y_new;
         (*sim).tick += n;
         (*sim).out.steps += 1u;
+        (*sim).out.rhs_evals += 4u;
         taken += 1u;
         after_step(sim, t, vx_before);
     }
-    if (pass_contact() && (*sim).phase != PHASE_DONE && (*sim).tick >= p.total_ticks) {
+    let capped = ((*sim).out.status & STATUS_STEP_CAP) != 0u;
+    if (pass_contact() && (*sim).phase != PHASE_DONE && ((*sim).tick >= p.total_ticks || capped)) {
         finish(sim);
     }
     return (*sim).phase == PHASE_DONE;

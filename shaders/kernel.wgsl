@@ -46,8 +46,17 @@ fn pass_precrash() -> bool {
     return PASS != PASS_CONTACT;
 }
 
-// The scenario has steps left in this pass.
+// Which integrator this pipeline runs: a pipeline constant (the host builds the pipelines for
+// the batch's `Params::method`), so the RK4 kernel carries none of the adaptive solver's work
+// and the adaptive one none of RK4's (lavapipe would run both under a lane mask).
+override ADAPTIVE: bool = false;
+
+// The scenario has steps left in this pass. One cut short at the step cap is left to the pass
+// that finishes scenarios.
 fn pass_wants(sim: ptr<function, Sim>) -> bool {
+    if (((*sim).out.status & STATUS_STEP_CAP) != 0u) {
+        return pass_contact() && (*sim).phase != PHASE_DONE;
+    }
     let precrash = (*sim).phase == PHASE_PRECRASH;
     if (PASS == PASS_SOLVE) {
         return precrash && (*sim).d.occupant_on == 0u;

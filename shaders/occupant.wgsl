@@ -97,6 +97,26 @@ fn restraint_force(k: f32, cd: f32, slack: f32, def: Deflection, rate: f32) -> f
     return select(contact_force(k, cd, pen, rate), two_sided, paper_restraints());
 }
 
+// Penetrations of the one-sided contacts (CONTACTS: lap, shoulder, airbag, seat pan, seat
+// back, head restraint); the adaptive solver lands on their engagement.
+fn contact_penetrations(th: f32, q: vec3<f32>, crash: bool) -> array<f32, CONTACTS> {
+    let pitch = sincos(th);
+    let t2 = sincos(q.y);
+    let t3 = sincos(q.z);
+    let one_sided = !paper_restraints();
+    let lap = lap_deflection(q).delta - p.lap_slack_m;
+    let sh = shoulder_deflection(pitch, q, t2).delta - p.shoulder_slack_m;
+    let ab = airbag_deflection(pitch, q, t2, t3).delta - p.airbag_slack_m;
+    return array<f32, CONTACTS>(
+        select(-1.0, lap, one_sided),
+        select(-1.0, sh, one_sided),
+        select(-1.0, ab, one_sided && crash),
+        -q.x,
+        th - q.y,
+        th - q.z,
+    );
+}
+
 fn mass_matrix(t2: vec2<f32>, t3: vec2<f32>) -> mat3x3<f32> {
     let m1 = p.occ_m1_kg;
     let m2 = p.occ_m2_kg;

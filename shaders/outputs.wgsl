@@ -5,11 +5,14 @@
 const STATUS_NAN: u32 = 1u;
 const STATUS_V0_NOT_CONVERGED: u32 = 2u;
 const STATUS_ENERGY_RESIDUAL: u32 = 4u;
+const STATUS_STEP_CAP: u32 = 16u;
 
 // The flat struct of src/model/outputs.rs, member for member.
 struct Outputs {
     status: u32,
     steps: u32,
+    steps_rejected: u32,
+    rhs_evals: u32,
     front_wheels_reached_barrier: u32,
     rear_wheel_lifted: u32,
     bumper_bottomed: u32,

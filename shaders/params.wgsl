@@ -4,6 +4,7 @@
 // sizes (src/model/params.rs)
 const CURVE_POINTS: u32 = 8u;
 const RISK_SLOTS: u32 = 4u;
+const STATE_GROUPS: u32 = 5u;
 
 // option values (src/model/params.rs)
 const ABS_MODEL_SLIP: u32 = 0u;
@@ -12,6 +13,8 @@ const D1_MODE_FIX: u32 = 0u;
 const D1_MODE_PAPER: u32 = 1u;
 const RESTRAINT_MODE_CONSISTENT: u32 = 0u;
 const RESTRAINT_MODE_PAPER: u32 = 1u;
+const METHOD_RK4: u32 = 0u;
+const METHOD_DP5: u32 = 1u;
 
 // The flat struct of src/model/params.rs, member for member.
 struct Params {
@@ -34,6 +37,10 @@ struct Params {
     upc_grid_points: u32,
     occupant_window_end_tick: u32,
     criteria_ticks: u32,
+    method: u32,
+    dt_max_ticks: u32,
+    dt_initial_ticks: u32,
+    max_attempts: u32,
     hic_window_samples: u32,
     clip_window_samples: u32,
     asi_window_samples: u32,
@@ -43,6 +50,8 @@ struct Params {
     risk_criterion: array<u32, RISK_SLOTS>,
     limit_criterion: array<u32, RISK_SLOTS>,
     tick_s: f32,
+    rtol: array<f32, STATE_GROUPS>,
+    atol: array<f32, STATE_GROUPS>,
     t0_s: f32,
     controller_period_s: f32,
     impact_speed_mps: f32,

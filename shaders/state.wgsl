@@ -136,6 +136,39 @@ fn state_is_finite(y: State) -> bool {
     return ok;
 }
 
+// a == b component by component (Rust compares the vectors).
+fn state_equal(a: State, b: State) -> bool {
+    var same = true;
+    same = same & (a.x == b.x);
+    same = same & (a.vx == b.vx);
+    same = same & (a.z == b.z);
+    same = same & (a.vz == b.vz);
+    same = same & (a.th == b.th);
+    same = same & (a.om == b.om);
+    same = same & (a.xcl == b.xcl);
+    same = same & (a.vcl == b.vcl);
+    same = same & (a.wf == b.wf);
+    same = same & (a.wr == b.wr);
+    same = same & (a.tbf == b.tbf);
+    same = same & (a.tbr == b.tbr);
+    same = same & (a.uf == b.uf);
+    same = same & (a.ur == b.ur);
+    same = same & (a.e_rail_u == b.e_rail_u);
+    same = same & (a.e_rail_l == b.e_rail_l);
+    same = same & (a.e_bumper == b.e_bumper);
+    same = same & (a.e_tyre_f == b.e_tyre_f);
+    same = same & (a.e_tyre_r == b.e_tyre_r);
+    same = same & (a.e_susp == b.e_susp);
+    same = same & (a.e_active == b.e_active);
+    same = same & (a.xi == b.xi);
+    same = same & (a.th2 == b.th2);
+    same = same & (a.th3 == b.th3);
+    same = same & (a.vxi == b.vxi);
+    same = same & (a.om2 == b.om2);
+    same = same & (a.om3 == b.om3);
+    return same;
+}
+
 // Finite without relying on NaN comparisons (WGSL lets compilers assume finite floats).
 fn is_finite_f32(v: f32) -> bool {
     return (bitcast<u32>(v) & 0x7f800000u) != 0x7f800000u;

@@ -5,7 +5,6 @@
 struct AxleOut {
     force_n: f32,
     omega_dot: f32,
-    torque_dot: f32,
     power_w: f32,
     slip: f32,
 }
@@ -20,8 +19,8 @@ fn axle_regime(d: Discrete, front: bool) -> u32 {
     return AXLE_WHEEL;
 }
 
-fn axle_tyre(regime: u32, locked: bool, vx: f32, v_contact: f32, omega: f32, torque_nm: f32, torque_cmd_nm: f32, normal_n: f32) -> AxleOut {
-    var out = AxleOut(0.0, 0.0, 0.0, 0.0, 0.0);
+fn axle_tyre(regime: u32, locked: bool, vx: f32, v_contact: f32, omega: f32, torque_nm: f32, normal_n: f32) -> AxleOut {
+    var out = AxleOut(0.0, 0.0, 0.0, 0.0);
     if (regime == AXLE_SLIDE) {
         let mu = select(p.mu_abs_ideal, p.mu_slide, locked);
         out.force_n = sliding_force(mu, normal_n, vx);
@@ -32,7 +31,6 @@ fn axle_tyre(regime: u32, locked: bool, vx: f32, v_contact: f32, omega: f32, tor
         out.force_n = burckhardt_mu(out.slip) * normal_n;
         let t_eff = effective_brake_torque(torque_nm, omega);
         out.omega_dot = wheel_spin_acc(out.force_n, t_eff);
-        out.torque_dot = (torque_cmd_nm - torque_nm) / p.brake_lag_s;
         out.power_w = out.force_n * (v_contact - omega * p.wheel_radius_m) + t_eff * omega;
     }
     return out;
@@ -47,6 +45,19 @@ fn kinetic_energy(d: Discrete, y: State) -> f32 {
     let wheels = p.wheel_inertia_kgm2 * (y.wf * y.wf + y.wr * y.wr);
     let cl = select(0.0, p.cross_member_mass_kg * y.vcl * y.vcl, cross_member_free(d));
     return 0.5 * (body + wheels + cl);
+}
+
+// The actuators' lags towards the held controller outputs (the terms a controller sample
+// changes), written into dy.
+fn actuator_rates(d: Discrete, y: State, dy_in: State) -> State {
+    var dy = dy_in;
+    let front = axle_regime(d, true) == AXLE_WHEEL;
+    let rear = axle_regime(d, false) == AXLE_WHEEL;
+    dy.tbf = select(0.0, (d.abs_front.torque_cmd_nm - y.tbf) / p.brake_lag_s, front);
+    dy.tbr = select(0.0, (d.abs_rear.torque_cmd_nm - y.tbr) / p.brake_lag_s, rear);
+    dy.uf = (d.upc_demand_front_n - y.uf) / p.upc_lag_s;
+    dy.ur = (d.upc_demand_rear_n - y.ur) / p.upc_lag_s;
+    return dy;
 }
 
 fn vehicle_rhs(d: Discrete, y: State) -> Deriv {
@@ -90,8 +101,8 @@ fn vehicle_rhs(d: Discrete, y: State) -> Deriv {
     // Tyres, wheels, brakes.
     let arm = p.cg_height_m + z;
     let v_contact = vx - arm * om;
-    let front = axle_tyre(axle_regime(d, true), d.locked_front != 0u, vx, v_contact, y.wf, y.tbf, d.abs_front.torque_cmd_nm, aux.normal_front_n);
-    let rear = axle_tyre(axle_regime(d, false), d.locked_rear != 0u, vx, v_contact, y.wr, y.tbr, d.abs_rear.torque_cmd_nm, aux.normal_rear_n);
+    let front = axle_tyre(axle_regime(d, true), d.locked_front != 0u, vx, v_contact, y.wf, y.tbf, aux.normal_front_n);
+    let rear = axle_tyre(axle_regime(d, false), d.locked_rear != 0u, vx, v_contact, y.wr, y.tbr, aux.normal_rear_n);
     aux.tyre_front_n = front.force_n;
     aux.tyre_rear_n = rear.force_n;
     aux.slip_front = front.slip;
@@ -116,10 +127,7 @@ fn vehicle_rhs(d: Discrete, y: State) -> Deriv {
     dy.vcl = select(0.0, (fl - damper) / p.cross_member_mass_kg, free_cl);
     dy.wf = front.omega_dot;
     dy.wr = rear.omega_dot;
-    dy.tbf = front.torque_dot;
-    dy.tbr = rear.torque_dot;
-    dy.uf = (d.upc_demand_front_n - y.uf) / p.upc_lag_s;
-    dy.ur = (d.upc_demand_rear_n - y.ur) / p.upc_lag_s;
+    dy = actuator_rates(d, y, dy);
 
     // Powers absorbed.
     let vf = vz - lf * om;

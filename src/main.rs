@@ -9,7 +9,9 @@ use crashsweep::gpu::RunOptions;
 use crashsweep::io::output_dir::OutputDir;
 use crashsweep::io::progress::ProgressMode;
 use crashsweep::jobs::sweep::{JobOutcome, ProgressOptions};
-use crashsweep::jobs::{cases, merge, open_runner, sensitivity, sensitivity_merge, sweep, verify};
+use crashsweep::jobs::{
+    accuracy, cases, merge, open_runner, sensitivity, sensitivity_merge, sweep, verify,
+};
 use crashsweep::sweep::run::Shard;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -67,6 +69,15 @@ struct BackendArgs {
 }
 
 impl BackendArgs {
+    /// Nothing given on the command line.
+    fn is_default(&self) -> bool {
+        self.backend.is_none()
+            && self.adapter.is_none()
+            && self.precision.is_none()
+            && self.batch_size.is_none()
+            && self.steps_per_dispatch == crashsweep::gpu::batch::DEFAULT_STEPS_PER_DISPATCH
+    }
+
     fn or_default(mut self, choice: BackendChoice) -> Self {
         self.backend.get_or_insert(choice);
         self
@@ -270,6 +281,13 @@ enum Command {
         /// Override a config value (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
+        /// Instead of GPU against CPU: the integrators' accuracy gate, on the CPU in f64. RK4 at
+        /// a quarter of the configured steps is the reference; the adaptive solver (the
+        /// config's tolerances) must hold every metric within 0.1 % at the 99.9th percentile on
+        /// the config's cases and on the --n random scenarios; RK4 on the configured steps is
+        /// shown beside it. No GPU needed.
+        #[arg(long)]
+        accuracy: bool,
         #[command(flatten)]
         backend: BackendArgs,
     },
@@ -371,6 +389,7 @@ fn main_inner() -> Result<bool, AppError> {
             seed,
             config,
             sets,
+            accuracy,
             backend,
         } => {
             if !(1..=MAX_VERIFY_N).contains(&n) {
@@ -379,6 +398,16 @@ fn main_inner() -> Result<bool, AppError> {
                 )));
             }
             let cfg = load_config(&config, &sets)?;
+            if accuracy {
+                if !backend.is_default() {
+                    return Err(AppError::Refused(
+                        "--accuracy runs on the CPU in f64 only: it takes no --backend, \
+                         --adapter, --precision or GPU option"
+                            .into(),
+                    ));
+                }
+                return accuracy::accuracy_job(&cfg, n, seed);
+            }
             let gpu_args = backend.clone().or_default(BackendChoice::Gpu);
             if gpu_args.backend == Some(BackendChoice::Cpu) {
                 return Err(AppError::Refused(

@@ -267,14 +267,15 @@ pub(super) struct CriteriaSamples {
 pub(super) fn criteria_samples(k: &Check, c: &Config) -> Result<CriteriaSamples, InputError> {
     let cr = &c.criteria;
     let s = &c.schedule;
+    let (tick, tick_key) = s.tick();
     let ticks = k.ticks(
         "criteria.sample_period_s",
         cr.sample_period_s,
-        s.dt_crash_s,
-        "schedule.dt_crash_s",
+        tick,
+        tick_key,
     )?;
-    let pre = (s.dt_precrash_s / s.dt_crash_s).round() as u32;
-    let post = (s.dt_post_s / s.dt_crash_s).round() as u32;
+    let pre = (s.dt_precrash_s / tick).round() as u32;
+    let post = (s.dt_post_s / tick).round() as u32;
     if ticks % pre != 0 || ticks % post != 0 {
         return Err(k.err(
             "criteria.sample_period_s",
@@ -314,7 +315,7 @@ pub(super) fn criteria_samples(k: &Check, c: &Config) -> Result<CriteriaSamples,
     })
 }
 
-/// The step schedule in ticks of `dt_crash_s`, checked to nest exactly.
+/// The step schedule in ticks (`Schedule::tick`), checked to nest exactly.
 pub(super) struct Ticks {
     pub(super) pre_step: u32,
     pub(super) post_step: u32,
@@ -323,11 +324,12 @@ pub(super) struct Ticks {
     pub(super) controller: u32,
     pub(super) output: u32,
     pub(super) fine_hold: u32,
+    pub(super) dt_max: u32,
+    pub(super) dt_initial: u32,
 }
 
 pub(super) fn schedule_ticks(k: &Check, s: &Schedule) -> Result<Ticks, InputError> {
-    let tick = s.dt_crash_s;
-    let unit = "schedule.dt_crash_s";
+    let (tick, unit) = s.tick();
     let pre_step = k.ticks("schedule.dt_precrash_s", s.dt_precrash_s, tick, unit)?;
     let post_step = k.ticks("schedule.dt_post_s", s.dt_post_s, tick, unit)?;
     let precrash = k.ticks(
@@ -359,7 +361,13 @@ pub(super) fn schedule_ticks(k: &Check, s: &Schedule) -> Result<Ticks, InputErro
         }
     }
     let fine_hold = (s.fine_hold_s / tick).round() as u32;
+    // The adaptive solver's steps are whole ticks too (events then fall on exact ticks): its
+    // largest and first step round down to ticks, at least one.
+    let dt_max = ((s.dt_max_s / tick + 1e-9).floor() as u32).max(1);
+    let dt_initial = ((s.dt_initial_s / tick + 1e-9).floor() as u32).clamp(1, dt_max);
     Ok(Ticks {
+        dt_max,
+        dt_initial,
         pre_step,
         post_step,
         precrash,

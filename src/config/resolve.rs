@@ -117,8 +117,37 @@ pub fn resolve_config(source: &str, c: &Config, case_id: u32) -> Result<Params, 
             RestraintMode::Paper => RESTRAINT_MODE_PAPER,
         },
         occupant_window_end_tick: t.precrash
-            + (c.criteria.occupant_window_s / c.schedule.dt_crash_s).round() as u32,
+            + (c.criteria.occupant_window_s / c.schedule.tick().0).round() as u32,
         criteria_ticks: cs.ticks,
+        method: match c.schedule.method {
+            Method::Rk4 => METHOD_RK4,
+            Method::Dp5 => METHOD_DP5,
+        },
+        dt_max_ticks: t.dt_max,
+        dt_initial_ticks: t.dt_initial,
+        max_attempts: c.schedule.max_attempts,
+        rtol: {
+            let s = &c.schedule;
+            [
+                s.rtol_vehicle,
+                s.rtol_wheels,
+                s.rtol_actuators,
+                s.rtol_energy,
+                s.rtol_occupant,
+            ]
+            .map(|v| v as f32)
+        },
+        atol: {
+            let s = &c.schedule;
+            [
+                s.atol_vehicle,
+                s.atol_wheels,
+                s.atol_actuators,
+                s.atol_energy,
+                s.atol_occupant,
+            ]
+            .map(|v| v as f32)
+        },
         hic_window_samples: cs.hic,
         clip_window_samples: cs.clip,
         asi_window_samples: cs.asi,
@@ -189,11 +218,11 @@ pub fn resolve_config(source: &str, c: &Config, case_id: u32) -> Result<Params, 
         pre_step_ticks: t.pre_step,
         post_step_ticks: t.post_step,
         fine_hold_ticks: t.fine_hold,
-        rebound_ticks: (c.rails.rebound_time_s / c.schedule.dt_crash_s).round() as u32,
+        rebound_ticks: (c.rails.rebound_time_s / c.schedule.tick().0).round() as u32,
         controller_ticks: t.controller,
         output_ticks: t.output,
         upc_grid_points: c.upc.grid_points,
-        tick_s: c.schedule.dt_crash_s as f32,
+        tick_s: c.schedule.tick().0 as f32,
         t0_s: c.schedule.t0_s as f32,
         controller_period_s: c.schedule.controller_period_s as f32,
         impact_speed_mps: (c.scenario.impact_speed_kmh / 3.6) as f32,

@@ -240,7 +240,44 @@ pub struct Schedule in schedule {
     pub v0_guess_decel_mps2: f64 [ge 0.0, le 30.0, "m/s^2"],
     pub v0_tolerance_mps: f64 [gt 0.0, le 1.0, "m/s"],
     pub energy_residual_tolerance: f64 [gt 0.0, le 1.0, "-"],
+    pub method: Method,
+    pub rtol_vehicle: f64 [ge 1e-10, le 1e-2, "-"],
+    pub atol_vehicle: f64 [gt 0.0, le 1.0, "m, m/s, rad, rad/s"],
+    pub rtol_wheels: f64 [ge 1e-10, le 1e-2, "-"],
+    pub atol_wheels: f64 [gt 0.0, le 100.0, "rad/s, N m"],
+    pub rtol_actuators: f64 [ge 1e-10, le 1e-2, "-"],
+    pub atol_actuators: f64 [gt 0.0, le 1e4, "N"],
+    pub rtol_energy: f64 [ge 1e-10, le 1e-2, "-"],
+    pub atol_energy: f64 [gt 0.0, le 1e4, "J"],
+    pub rtol_occupant: f64 [ge 1e-10, le 1e-2, "-"],
+    pub atol_occupant: f64 [gt 0.0, le 1.0, "m, m/s, rad, rad/s"],
+    pub time_quantum_s: f64 [ge 1e-8, le 1e-4, "s"],
+    pub dt_max_s: f64 [gt 0.0, le 0.1, "s"],
+    pub dt_initial_s: f64 [gt 0.0, le 0.1, "s"],
+    pub max_attempts: u32 [int ge 100.0, le 4e9, "-"],
 }
+}
+
+impl Schedule {
+    /// The tick every schedule time is a whole number of, and the key that sets it: RK4's
+    /// crash step (its schedule nests in it), or the adaptive solver's time quantum.
+    pub fn tick(&self) -> (f64, &'static str) {
+        match self.method {
+            Method::Rk4 => (self.dt_crash_s, "schedule.dt_crash_s"),
+            Method::Dp5 => (self.time_quantum_s, "schedule.time_quantum_s"),
+        }
+    }
+}
+
+/// The integrator: `schedule.method`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Method {
+    /// Classical RK4 on the fixed step schedule (dt_precrash_s, dt_crash_s, dt_post_s): the
+    /// regression reference.
+    Rk4,
+    /// Dormand–Prince 5(4), error-controlled, with exact events.
+    Dp5,
 }
 
 crate::config_section! {

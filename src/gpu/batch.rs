@@ -7,6 +7,7 @@ use super::context::{GpuContext, GpuError};
 use super::shader::{kernel_source, struct_layout, validate_wgsl};
 use crate::model::history::HISTORY_CHANNELS;
 use crate::model::integrate::solve_iterations;
+use crate::model::params::METHOD_DP5;
 use crate::model::{Outputs, Params};
 use std::time::Duration;
 use wgpu::util::DeviceExt;
@@ -16,6 +17,12 @@ const SUBMIT_TIMEOUT: Duration = Duration::from_secs(120);
 
 /// See `RunOptions::steps_per_dispatch`.
 pub const DEFAULT_STEPS_PER_DISPATCH: u32 = 250;
+
+/// RK4 steps an adaptive attempt counts as against `steps_per_dispatch` (see `run_batch`):
+/// the default 250 gives 15 attempts per dispatch, about 30,000 shader loop iterations at the
+/// worst (a controller sample's 530 fuzzy iterations, 12-step event bisections over the rail
+/// curves and contacts, the peak searches), half lavapipe's 65,535.
+pub const DP5_ATTEMPT_WEIGHT: u32 = 16;
 
 /// How a batch run is cut up and what it records.
 #[derive(Debug, Clone)]
@@ -111,7 +118,12 @@ struct Pipelines {
 
 pub struct GpuEngine {
     pub ctx: GpuContext,
+    /// The RK4 kernels, and the adaptive ones once a batch asks for them (`Params::method`;
+    /// built on first use: each set costs seconds of shader compilation on lavapipe).
     pipelines: Pipelines,
+    adaptive: Option<Pipelines>,
+    shader: wgpu::ShaderModule,
+    pipeline_layout: wgpu::PipelineLayout,
     layout: wgpu::BindGroupLayout,
     sim_bytes: u64,
     rings_bytes: u64,
@@ -125,6 +137,50 @@ fn workgroup_for(device_type: wgpu::DeviceType) -> u32 {
         16
     } else {
         64
+    }
+}
+
+/// Every kernel of one integrator (`ADAPTIVE`), specialised by pass and recording.
+fn build_pipelines(
+    ctx: &GpuContext,
+    shader: &wgpu::ShaderModule,
+    pl: &wgpu::PipelineLayout,
+    workgroup: u32,
+    adaptive: bool,
+) -> Pipelines {
+    let flag = |on: bool| if on { 1.0 } else { 0.0 };
+    let pipeline = |entry: &str, record: bool, pass: u32| {
+        let constants = [
+            ("RECORD_HISTORY", flag(record)),
+            ("PASS", pass as f64),
+            ("WORKGROUP_SIZE", workgroup as f64),
+            ("ADAPTIVE", flag(adaptive)),
+        ];
+        ctx.device
+            .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(entry),
+                layout: Some(pl),
+                module: shader,
+                entry_point: Some(entry),
+                compilation_options: wgpu::PipelineCompilationOptions {
+                    constants: &constants,
+                    ..Default::default()
+                },
+                cache: None,
+            })
+    };
+    let pair = |pass| {
+        [
+            pipeline("advance", false, pass),
+            pipeline("advance", true, pass),
+        ]
+    };
+    Pipelines {
+        init: pipeline("init", false, PASS_ALL),
+        all: pair(PASS_ALL),
+        solve: pipeline("advance", false, PASS_SOLVE),
+        precrash: pair(PASS_PRECRASH),
+        contact: pair(PASS_CONTACT),
     }
 }
 
@@ -154,7 +210,7 @@ impl GpuEngine {
         };
         let (sim_bytes, rings_bytes) = (span("Sim")?, span("Rings")?);
         let workgroup = workgroup_for(ctx.summary.device_type);
-        let ((shader, layout, pipelines), err) =
+        let ((shader, (layout, pipeline_layout), pipelines), err) =
             scoped(&ctx, wgpu::ErrorFilter::Validation, || {
                 let shader = ctx
                     .device
@@ -176,42 +232,9 @@ impl GpuEngine {
                         bind_group_layouts: &[Some(&layout)],
                         immediate_size: 0,
                     });
-                let flag = |on: bool| if on { 1.0 } else { 0.0 };
-                let pipeline = |entry: &str, record: bool, pass: u32| {
-                    let constants = [
-                        ("RECORD_HISTORY", flag(record)),
-                        ("PASS", pass as f64),
-                        ("WORKGROUP_SIZE", workgroup as f64),
-                    ];
-                    ctx.device
-                        .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                            label: Some(entry),
-                            layout: Some(&pl),
-                            module: &shader,
-                            entry_point: Some(entry),
-                            compilation_options: wgpu::PipelineCompilationOptions {
-                                constants: &constants,
-                                ..Default::default()
-                            },
-                            cache: None,
-                        })
-                };
-                let pair = |pass| {
-                    [
-                        pipeline("advance", false, pass),
-                        pipeline("advance", true, pass),
-                    ]
-                };
-                let pipelines = Pipelines {
-                    init: pipeline("init", false, PASS_ALL),
-                    all: pair(PASS_ALL),
-                    solve: pipeline("advance", false, PASS_SOLVE),
-                    precrash: pair(PASS_PRECRASH),
-                    contact: pair(PASS_CONTACT),
-                };
-                (shader, layout, pipelines)
+                let pipelines = build_pipelines(&ctx, &shader, &pl, workgroup, false);
+                (shader, (layout, pl), pipelines)
             });
-        drop(shader);
         if let Some(e) = err {
             return Err(GpuError::Shader(e.to_string()));
         }
@@ -219,6 +242,9 @@ impl GpuEngine {
         Ok(Self {
             ctx,
             pipelines,
+            adaptive: None,
+            shader,
+            pipeline_layout,
             layout,
             sim_bytes,
             rings_bytes,
@@ -382,6 +408,27 @@ impl GpuEngine {
         opts: &RunOptions,
         progress: &mut dyn FnMut(f64),
     ) -> Result<GpuRun, GpuError> {
+        let adaptive = params.first().is_some_and(|p| p.method == METHOD_DP5);
+        if params.iter().any(|p| (p.method == METHOD_DP5) != adaptive) {
+            return Err(GpuError::Unfinished(
+                "a batch mixes integrators (schedule.method): run one method per call".into(),
+            ));
+        }
+        if adaptive && self.adaptive.is_none() {
+            let (set, err) = scoped(&self.ctx, wgpu::ErrorFilter::Validation, || {
+                build_pipelines(
+                    &self.ctx,
+                    &self.shader,
+                    &self.pipeline_layout,
+                    self.workgroup,
+                    true,
+                )
+            });
+            if let Some(e) = err {
+                return Err(GpuError::Shader(e.to_string()));
+            }
+            self.adaptive = Some(set);
+        }
         let mut batch = opts
             .batch_size
             .unwrap_or(usize::MAX)
@@ -445,9 +492,18 @@ impl GpuEngine {
         let n = params.len();
         let q = &self.ctx.queue;
         q.write_buffer(&b.params, 0, bytemuck::cast_slice(params));
+        let adaptive = params.first().is_some_and(|p| p.method == METHOD_DP5);
+        // An adaptive attempt weighs about DP5_ATTEMPT_WEIGHT RK4 steps in lavapipe's loop
+        // budget (seven right-hand sides, a controller sample, event, extremum and peak
+        // searches, the grid samples inside the step).
+        let per_dispatch = if adaptive {
+            (opts.steps_per_dispatch / DP5_ATTEMPT_WEIGHT).max(1)
+        } else {
+            opts.steps_per_dispatch.max(1)
+        };
         let control = Control {
             count: n as u32,
-            max_steps: opts.steps_per_dispatch.max(1),
+            max_steps: per_dispatch,
             record_count: record as u32,
             record_every: opts.record_every.max(1),
             record_rows: rows,
@@ -518,7 +574,13 @@ impl GpuEngine {
                 estimate.max(floor)
             });
         };
-        let pl = &self.pipelines;
+        let pl = if adaptive {
+            self.adaptive
+                .as_ref()
+                .expect("adaptive pipelines built in run")
+        } else {
+            &self.pipelines
+        };
         let rec = (record > 0) as usize;
         let mut solve_dispatches = 0;
         let mut dispatches = 0;
@@ -592,10 +654,27 @@ pub fn record_rows(p: &Params, every: u32) -> u32 {
     samples.div_ceil(every.max(1))
 }
 
-/// The RK4 steps a scenario is expected to take, for progress reports only: every solve
+/// The RK4 steps (adaptive attempts) a scenario is expected to take, for progress reports only: every solve
 /// iteration's pre-crash steps, then the fine step through the occupant window (or the fine
 /// hold after a typical 0.1 s of rail contact, if longer), the post step after.
 pub fn expected_steps(p: &Params) -> u64 {
+    if p.method == METHOD_DP5 {
+        // Adaptive attempts, roughly: the controllers' samples are landed on while they act,
+        // about 800 steps through the crash otherwise (progress reports only).
+        let controlled = p.abs_on != 0 || p.upc_on != 0;
+        let runs = solve_iterations(p).min(3) as u64;
+        let pre = if controlled {
+            (p.precrash_ticks / p.controller_ticks.max(1)) as u64
+        } else {
+            50
+        };
+        let post = if controlled {
+            ((p.total_ticks - p.precrash_ticks) / p.controller_ticks.max(1)) as u64
+        } else {
+            300
+        };
+        return pre * runs + 800 + post;
+    }
     let pre = (p.precrash_ticks / p.pre_step_ticks.max(1)) as u64 * solve_iterations(p) as u64;
     let after = (p.total_ticks - p.precrash_ticks) as u64;
     let typical_rails_off = (0.1 / p.tick_s as f64) as u64;
@@ -606,8 +685,12 @@ pub fn expected_steps(p: &Params) -> u64 {
 }
 
 /// An upper bound of the RK4 steps a scenario can take (all solve iterations, the crash phase
-/// at the fine step throughout).
+/// at the fine step throughout), or of its adaptive attempts.
 pub fn max_steps(p: &Params) -> u64 {
+    if p.method == METHOD_DP5 {
+        // Attempts are capped per scenario (STATUS_STEP_CAP past it).
+        return p.max_attempts as u64 + 2;
+    }
     let pre = (p.precrash_ticks / p.pre_step_ticks) as u64 * p.v0_iterations.max(1) as u64;
     pre + (p.total_ticks - p.precrash_ticks) as u64 + 2
 }

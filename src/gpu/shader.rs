@@ -24,6 +24,7 @@ pub const SHADER_FILES: &[(&str, &str)] = &[
     ("vehicle.wgsl", include_str!("../../shaders/vehicle.wgsl")),
     ("occupant.wgsl", include_str!("../../shaders/occupant.wgsl")),
     ("scenario.wgsl", include_str!("../../shaders/scenario.wgsl")),
+    ("dopri.wgsl", include_str!("../../shaders/dopri.wgsl")),
     ("criteria.wgsl", include_str!("../../shaders/criteria.wgsl")),
     ("risk.wgsl", include_str!("../../shaders/risk.wgsl")),
     ("history.wgsl", include_str!("../../shaders/history.wgsl")),

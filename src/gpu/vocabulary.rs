@@ -11,11 +11,13 @@ use super::bindings::{Access, BINDINGS};
 use crate::model::criteria::{ASI_RING, CLIP_RING, HIC_RING};
 use crate::model::fuzzy::FUZZY_SETS;
 use crate::model::history::HISTORY_CHANNELS;
-use crate::model::integrate::PHASES;
+use crate::model::integrate::{EVENT_BISECTIONS, PEAK_GOLDEN_STEPS, PEAK_SAMPLES, PHASES};
 use crate::model::layout::FieldLayout;
+use crate::model::occupant::CONTACTS;
 use crate::model::outputs::STATUS_BITS;
 use crate::model::params::*;
 use crate::model::risk::*;
+use crate::model::state::STATE_GROUP_IDS;
 use crate::model::vehicle::AXLE_MODES;
 use crate::model::{Outputs, Params};
 use std::fmt::Write;
@@ -45,6 +47,7 @@ const PARAMS_GROUPS: &[(&str, &[(&str, u32)])] = &[
         &[
             ("CURVE_POINTS", CURVE_POINTS as u32),
             ("RISK_SLOTS", RISK_SLOTS as u32),
+            ("STATE_GROUPS", STATE_GROUPS as u32),
         ],
     ),
     ("option values (src/model/params.rs)", OPTION_VALUES),
@@ -57,6 +60,22 @@ const OUTPUTS_GROUPS: &[(&str, &[(&str, u32)])] = &[(
 
 const MODEL_GROUPS: &[(&str, &[(&str, u32)])] = &[
     ("schedule phases (src/model/integrate.rs)", PHASES),
+    (
+        "the adaptive solver's event and peak searches (src/model/integrate.rs)",
+        &[
+            ("EVENT_BISECTIONS", EVENT_BISECTIONS),
+            ("PEAK_SAMPLES", PEAK_SAMPLES),
+            ("PEAK_GOLDEN_STEPS", PEAK_GOLDEN_STEPS),
+        ],
+    ),
+    (
+        "error-control groups of the state (src/model/state.rs)",
+        STATE_GROUP_IDS,
+    ),
+    (
+        "one-sided occupant contacts (src/model/occupant.rs)",
+        &[("CONTACTS", CONTACTS as u32)],
+    ),
     (
         "how an axle meets the road (src/model/vehicle.rs)",
         AXLE_MODES,

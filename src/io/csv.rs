@@ -9,7 +9,7 @@
 //! - Non-finite values (a failed scenario's NaN) are empty cells: `inf` or `NaN` in a numeric
 //!   column turns it into text in DuckDB's detection.
 
-use crate::metrics::Value;
+use crate::metrics::{Unit, Value};
 
 /// Rust's shortest round-trip form (`{:?}`: `0.1`, `1.0`, `1e20`), with `.0` before a bare
 /// exponent so that no reader can take it for an integer.
@@ -41,6 +41,14 @@ pub fn fmt_f32(v: f32) -> String {
 }
 
 /// A per-scenario value: metrics are f32 results (see `metrics::Column::get`).
+/// A metric's cell: counts as whole numbers (exact to 2^53), the rest as `fmt_value`.
+pub fn fmt_cell(unit: Unit, v: Value) -> String {
+    match (unit, v) {
+        (Unit::Count, Value::Num(x)) if x.is_finite() => format!("{}", x as u64),
+        _ => fmt_value(v),
+    }
+}
+
 pub fn fmt_value(v: Value) -> String {
     match v {
         Value::Num(x) => fmt_f32(x as f32),

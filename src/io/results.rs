@@ -1,6 +1,6 @@
 //! Result files of single scenarios (`paper`, `run`): `summary.csv` and `histories/caseN.csv`.
 
-use super::csv::{fmt_f32, fmt_f64, fmt_value, CsvDoc};
+use super::csv::{fmt_cell, fmt_f32, fmt_f64, CsvDoc};
 use super::output_dir::OutputDir;
 use crate::cpu::Precision;
 use crate::error::AppError;
@@ -20,12 +20,11 @@ pub struct CaseResult {
 pub fn summary_csv(columns: &[Column], results: &[CaseResult]) -> String {
     let mut header = vec!["case", "name"];
     header.extend(columns.iter().map(|m| m.name.as_str()));
-    header.extend(["steps", "status"]);
+    header.push("status");
     let mut doc = CsvDoc::new(&header);
     for r in results {
         let mut cells = vec![r.case_id.to_string(), r.name.to_string()];
-        cells.extend(columns.iter().map(|m| fmt_value(m.get(&r.outputs))));
-        cells.push(r.outputs.steps.to_string());
+        cells.extend(columns.iter().map(|m| fmt_cell(m.unit, m.get(&r.outputs))));
         cells.push(status_text(&r.outputs));
         doc.row(cells);
     }

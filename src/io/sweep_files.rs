@@ -1,7 +1,7 @@
 //! The files of a sweep: summary.csv (long format), risk.csv, histograms.csv, scenarios.csv,
 //! manifest.json, and a shard's partial.json (the mergeable aggregate).
 
-use super::csv::{fmt_f64, fmt_value, CsvDoc};
+use super::csv::{fmt_cell, fmt_f64, CsvDoc};
 use crate::config::LoadedConfig;
 use crate::error::AppError;
 use crate::metrics::{Column, Kind, Source, Unit};
@@ -259,7 +259,7 @@ fn scenario_cells(columns: &[Column], keep: &[bool], d: &Draw, o: &Outputs) -> V
         // Never integrated: no value means anything.
         cells.extend(columns.iter().map(|_| String::new()));
     } else {
-        cells.extend(columns.iter().map(|c| fmt_value(c.get(o))));
+        cells.extend(columns.iter().map(|c| fmt_cell(c.unit, c.get(o))));
     }
     cells.push(crate::metrics::status_text(o));
     cells
@@ -274,6 +274,7 @@ pub struct GroupCounts {
     pub failed_v0_not_converged: u64,
     pub failed_energy_residual: u64,
     pub failed_input_rejected: u64,
+    pub failed_step_cap: u64,
 }
 
 pub fn group_counts(agg: &SweepAgg) -> std::collections::BTreeMap<String, GroupCounts> {
@@ -289,6 +290,7 @@ pub fn group_counts(agg: &SweepAgg) -> std::collections::BTreeMap<String, GroupC
                     failed_v0_not_converged: g.failed_v0,
                     failed_energy_residual: g.failed_energy,
                     failed_input_rejected: g.failed_input,
+                    failed_step_cap: g.failed_step_cap,
                 },
             )
         })

@@ -470,6 +470,7 @@ fn group_counts(state: &DesignState) -> serde_json::Value {
             "dropped_v0_not_converged": f.v0_not_converged,
             "dropped_energy_residual": f.energy_residual,
             "dropped_input_rejected": f.input_rejected,
+            "dropped_step_cap": f.step_cap,
         })
     };
     let mut m = serde_json::Map::new();

@@ -40,6 +40,8 @@ pub enum Kind {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Unit {
     Dimensionless,
+    /// A whole number of things (solver steps, right-hand sides): written without a fraction.
+    Count,
     Bool,
     Probability,
     S,
@@ -60,6 +62,7 @@ impl Unit {
     pub fn as_str(self) -> &'static str {
         match self {
             Unit::Dimensionless => "-",
+            Unit::Count => "count",
             Unit::Bool => "bool",
             Unit::Probability => "probability",
             Unit::S => "s",
@@ -212,6 +215,13 @@ pub const METRICS: &[Metric] = &[
         o.energy_residual_frac
     )),
     metric!("v0_error_mps", Mps, Continuous, |o| n(o.v0_error_mps)),
+    metric!("steps", Count, Continuous, |o| Value::Num(o.steps as f64)),
+    metric!("steps_rejected", Count, Continuous, |o| Value::Num(
+        o.steps_rejected as f64
+    )),
+    metric!("rhs_evals", Count, Continuous, |o| Value::Num(
+        o.rhs_evals as f64
+    )),
     metric!("max_pelvis_disp_m", M, Continuous, |o| n(
         o.max_pelvis_disp_m
     )),
@@ -356,6 +366,9 @@ pub fn status_name(status: u32) -> String {
     }
     if status & STATUS_ENERGY_RESIDUAL != 0 {
         parts.push("energy_residual");
+    }
+    if status & STATUS_STEP_CAP != 0 {
+        parts.push("step_cap");
     }
     if status & STATUS_INPUT_REJECTED != 0 {
         parts.push("input_rejected");

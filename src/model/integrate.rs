@@ -1,21 +1,25 @@
-//! The scenario integrator: fixed-step RK4 over the step schedule of MODEL.md section 4, the
-//! initial-speed solve, the discrete updates between steps and the on-the-fly summary.
+//! The scenario integrator: fixed-step RK4 over the step schedule of MODEL.md section 4 or the
+//! error-controlled Dormand–Prince 5(4) pair (`dopri`), the initial-speed solve, the events
+//! and discrete updates between steps and the on-the-fly summary.
 //!
 //! It is a resumable state machine (`Sim` + `sim_advance(max_steps)`): the GPU runs the same
 //! machine in bounded dispatches with `Sim` kept in a buffer, the CPU runs it to the end.
 
 use super::abs::abs_sample;
 use super::criteria::{asi_sample, clip_sample, hic_sample, Criteria};
+use super::dopri::{dp5_step, pi_grow, pi_shrink, Dense, ERR_FLOOR};
 use super::fuzzy::upc_sample;
+use super::occupant::{contact_penetrations, CONTACTS};
 use super::outputs::*;
-use super::params::{Params, ABS_MODEL_SLIP};
+use super::params::{Params, ABS_MODEL_SLIP, CURVE_POINTS, METHOD_DP5, METHOD_RK4};
 use super::rails::*;
 use super::real::*;
 use super::risk::evaluate_risks;
 use super::scenario::scenario_rhs;
 use super::state::*;
 use super::suspension::suspension_forces;
-use super::vehicle::{axle_regime, kinetic_energy, AXLE_WHEEL};
+use super::vehicle::{actuator_rates, axle_regime, cross_member_free, kinetic_energy, AXLE_WHEEL};
+use nalgebra::Vector3;
 
 crate::shared_consts! {
     /// Schedule phases.
@@ -40,13 +44,39 @@ pub struct Sim<T> {
     pub v0_mps: T,
     pub v0_prev_mps: T,
     pub err_prev_mps: T,
+    /// The error of the trial before the last (DP5's convergence estimate).
+    pub err_before_mps: T,
     pub energy_initial_j: T,
     pub cr: Criteria<T>,
+    /// This integration is the last of the speed solve (the occupant is on, the summary kept).
+    pub final_run: bool,
+    // --- the adaptive solver's memory ------------------------------------------------------
+    /// The controller's proposed step, in ticks (before clipping to events).
+    pub h_ticks: T,
+    /// The last accepted step's error norm (PI control).
+    pub err_prev: T,
+    /// f(y) at the current point, valid while `fsal` (first same as last).
+    pub k1: State<T>,
+    pub fsal: bool,
+    /// At a new point: controllers still to sample, k1 and the observation still to take.
+    pub fresh: bool,
+    /// A state event located inside a trial step: the step is re-taken to end at `land_tick`,
+    /// the last tick before it, then one short step to `cross_tick`, the first after it (0:
+    /// none).
+    pub land_tick: u32,
+    pub cross_tick: u32,
+    /// The last tick whose state was observed (each point once).
+    pub observed_tick: u32,
 }
 
 /// Receives the state at output ticks of the final pre-crash iteration and the crash.
 pub trait Recorder<T> {
     fn record(&mut self, t_s: T, y: &State<T>, aux: &Aux<T>);
+    /// Whether it keeps anything: the adaptive solver evaluates the dense output at output
+    /// ticks only for a recorder that does.
+    fn wants(&self) -> bool {
+        true
+    }
 }
 
 /// Records nothing.
@@ -54,6 +84,9 @@ pub struct NoRecord;
 impl<T> Recorder<T> for NoRecord {
     #[inline(always)]
     fn record(&mut self, _t_s: T, _y: &State<T>, _aux: &Aux<T>) {}
+    fn wants(&self) -> bool {
+        false
+    }
 }
 
 /// Pre-crash integrations: a braking car needs the initial-speed solve, a rolling one keeps its
@@ -82,8 +115,18 @@ pub fn sim_new<T: Real>(p: &Params) -> Sim<T> {
         v0_mps: v0,
         v0_prev_mps: v0,
         err_prev_mps: T::zero(),
+        err_before_mps: T::zero(),
         energy_initial_j: T::zero(),
         cr: Criteria::new(),
+        final_run: false,
+        h_ticks: T::zero(),
+        err_prev: T::zero(),
+        k1: State::zeros(),
+        fsal: false,
+        fresh: true,
+        land_tick: 0,
+        cross_tick: 0,
+        observed_tick: u32::MAX,
     };
     precrash_start(&mut sim, p);
     sim
@@ -92,7 +135,7 @@ pub fn sim_new<T: Real>(p: &Params) -> Sim<T> {
 /// (Re)start the pre-crash phase at t0 with speed `sim.v0_mps`, the body at rest in pitch and
 /// heave, wheels rolling without slip.
 fn precrash_start<T: Real>(sim: &mut Sim<T>, p: &Params) {
-    let steps = sim.out.steps;
+    let (steps, rejected, evals) = (sim.out.steps, sim.out.steps_rejected, sim.out.rhs_evals);
     sim.y = State::zeros();
     sim.y[VX] = sim.v0_mps;
     let spinning = p.abs_on != 0 && p.abs_model == ABS_MODEL_SLIP;
@@ -100,10 +143,13 @@ fn precrash_start<T: Real>(sim: &mut Sim<T>, p: &Params) {
     sim.y[WF] = omega;
     sim.y[WR] = omega;
     sim.d = Discrete::new();
+    sim.final_run = final_run_next(sim, p);
     sim.d.occupant_on = is_final_iteration(sim, p);
     sim.cr = Criteria::new();
     sim.out = bytemuck::Zeroable::zeroed();
     sim.out.steps = steps;
+    sim.out.steps_rejected = rejected;
+    sim.out.rhs_evals = evals;
     sim.out.t_zero_velocity_s = NEVER_S;
     sim.out.t_rails_off_s = NEVER_S;
     sim.out.bumper_bottom_time_s = NEVER_S;
@@ -112,19 +158,57 @@ fn precrash_start<T: Real>(sim: &mut Sim<T>, p: &Params) {
     sim.energy_initial_j = kinetic_energy(p, &sim.d, &sim.y);
     sim.tick = 0;
     sim.phase = PHASE_PRECRASH;
+    adaptive_restart(sim, p);
+}
+
+/// A new integration (or contact, where the rails load at once): the first step is
+/// `dt_initial_s`, no PI memory, no k1.
+fn adaptive_restart<T: Real>(sim: &mut Sim<T>, p: &Params) {
+    sim.h_ticks = T::of_u32(p.dt_initial_ticks);
+    sim.err_prev = c(ERR_FLOOR as f32);
+    sim.fsal = false;
+    sim.fresh = true;
+    sim.land_tick = 0;
+    sim.cross_tick = 0;
+    sim.observed_tick = u32::MAX;
+}
+
+/// Whether the integration about to start is the speed solve's last. RK4: the fixed count.
+/// DP5: a rolling car needs one; a braking one runs vehicle-only trials until the secant's
+/// next error, estimated as |e_k|² / |e_(k−1)| (what both a linear and a superlinear
+/// convergence give; on the paper cases it overestimates 10–100×), is within the tolerance, at
+/// most `v0_iterations` in all; a final run that misses the tolerance after all is followed by
+/// another (see `precrash_end`).
+fn final_run_next<T: Real>(sim: &Sim<T>, p: &Params) -> bool {
+    let fixed = sim.iteration + 1 >= solve_iterations(p);
+    if p.method == METHOD_RK4 {
+        return fixed;
+    }
+    let predicted = sim.err_prev_mps * sim.err_prev_mps / abs(sim.err_before_mps);
+    let close = sim.iteration >= 2 && predicted <= c::<T>(p.v0_tolerance_mps);
+    fixed || close || sim.final_run
 }
 
 /// End of a pre-crash integration at t = 0: next secant guess, or contact.
 fn precrash_end<T: Real>(sim: &mut Sim<T>, p: &Params) {
     let err = sim.y[VX] - c::<T>(p.impact_speed_mps);
     sim.iteration += 1;
-    if sim.iteration < solve_iterations(p) {
+    let again = if p.method == METHOD_RK4 {
+        sim.iteration < solve_iterations(p)
+    } else {
+        // A trial always leads on; a final run that missed the tolerance is run again (with
+        // the occupant), while the iteration cap allows.
+        let missed = abs(err) > c(p.v0_tolerance_mps) && sim.iteration < p.v0_iterations.max(1);
+        !sim.final_run || missed
+    };
+    if again {
         // ẋ(0) depends on v0 with a slope near 1: a first fixed-point step, then secant.
         let denom = err - sim.err_prev_mps;
         let secant = sim.v0_mps - err * (sim.v0_mps - sim.v0_prev_mps) / denom;
         let use_secant = sim.iteration > 1 && denom != T::zero();
         let next = select(sim.v0_mps - err, secant, use_secant);
         sim.v0_prev_mps = sim.v0_mps;
+        sim.err_before_mps = sim.err_prev_mps;
         sim.err_prev_mps = err;
         sim.v0_mps = next;
         precrash_start(sim, p);
@@ -153,6 +237,7 @@ fn impact_start<T: Real>(sim: &mut Sim<T>, p: &Params) {
     sim.out.pitch_at_impact_rad = sim.y[TH].to_f32();
     sim.out.energy_impact_j = kinetic_energy(p, &sim.d, &sim.y).to_f32();
     sim.phase = PHASE_CRASH;
+    adaptive_restart(sim, p);
 }
 
 /// Sampled controllers (ABS, UPC): evaluated between steps, outputs held until the next sample.
@@ -217,16 +302,50 @@ fn step_ticks<T: Real>(sim: &Sim<T>, p: &Params) -> u32 {
     n.min(p.total_ticks - sim.tick)
 }
 
-fn is_final_iteration<T: Real>(sim: &Sim<T>, p: &Params) -> bool {
-    sim.iteration + 1 >= solve_iterations(p)
+fn is_final_iteration<T: Real>(sim: &Sim<T>, _p: &Params) -> bool {
+    sim.final_run
 }
 
-/// Fold the state at the start of a step into the summary (final iteration only).
-fn observe<T: Real, R: Recorder<T>>(sim: &mut Sim<T>, p: &Params, t: T, aux: &Aux<T>, rec: &mut R) {
+/// Fold the state y at `tick` into the summary (final iteration only): at the start of every
+/// RK4 step; at every adaptive step point and, through the dense output, every grid tick.
+fn observe<T: Real, R: Recorder<T>>(
+    sim: &mut Sim<T>,
+    p: &Params,
+    tick: u32,
+    y: &State<T>,
+    aux: &Aux<T>,
+    rec: &mut R,
+) {
     if !is_final_iteration(sim, p) {
         return;
     }
-    let y = &sim.y;
+    observe_peaks(sim, p, tick, y, aux);
+    if tick.is_multiple_of(p.criteria_ticks) {
+        let decel_g = aux.decel_mps2 / c::<T>(p.gravity_unit_mps2);
+        asi_sample(p, &mut sim.cr, decel_g);
+        if in_occupant_window(sim, p, tick) {
+            hic_sample(
+                p,
+                &mut sim.cr,
+                aux.occ.head_acc_mps2 / c::<T>(p.gravity_unit_mps2),
+            );
+            clip_sample(
+                p,
+                &mut sim.cr,
+                aux.occ.chest_acc_mps2 / c::<T>(p.gravity_unit_mps2),
+            );
+        }
+    }
+    if tick.is_multiple_of(p.output_ticks) {
+        rec.record(time_at::<T>(p, tick), y, aux);
+    }
+}
+
+/// The peaks, first times and flags of `observe`: also taken a second time at an adaptive step
+/// point whose discrete update changed what the right-hand side gives (bumper bottoming: the
+/// deceleration jumps there), where the grid samples are not repeated.
+fn observe_peaks<T: Real>(sim: &mut Sim<T>, p: &Params, tick: u32, y: &State<T>, aux: &Aux<T>) {
+    let t = time_at::<T>(p, tick);
     let o = &mut sim.out;
     let th = y[TH].to_f32();
     if th > o.max_pitch_rad {
@@ -262,37 +381,17 @@ fn observe<T: Real, R: Recorder<T>>(sim: &mut Sim<T>, p: &Params, t: T, aux: &Au
             o.rebound_speed_mps = o.rebound_speed_mps.max(-y[VX].to_f32());
         }
     }
-    observe_occupant(sim, p, aux);
-    if sim.tick.is_multiple_of(p.criteria_ticks) {
-        let decel_g = aux.decel_mps2 / c::<T>(p.gravity_unit_mps2);
-        asi_sample(p, &mut sim.cr, decel_g);
-        if in_occupant_window(sim, p) {
-            hic_sample(
-                p,
-                &mut sim.cr,
-                aux.occ.head_acc_mps2 / c::<T>(p.gravity_unit_mps2),
-            );
-            clip_sample(
-                p,
-                &mut sim.cr,
-                aux.occ.chest_acc_mps2 / c::<T>(p.gravity_unit_mps2),
-            );
-        }
-    }
-    if sim.tick.is_multiple_of(p.output_ticks) {
-        rec.record(t, &sim.y, aux);
-    }
+    observe_occupant(sim, p, tick, y, aux);
 }
 
 /// Contact (t = 0) to the end of the occupant window: primary and secondary impact.
-fn in_occupant_window<T: Real>(sim: &Sim<T>, p: &Params) -> bool {
-    sim.d.crash && sim.tick <= p.occupant_window_end_tick
+fn in_occupant_window<T: Real>(sim: &Sim<T>, p: &Params, tick: u32) -> bool {
+    sim.d.crash && tick <= p.occupant_window_end_tick
 }
 
 /// Occupant peaks: kinematics over the occupant window, staying in the seat over the run.
-fn observe_occupant<T: Real>(sim: &mut Sim<T>, p: &Params, aux: &Aux<T>) {
-    let window = in_occupant_window(sim, p);
-    let y = &sim.y;
+fn observe_occupant<T: Real>(sim: &mut Sim<T>, p: &Params, tick: u32, y: &State<T>, aux: &Aux<T>) {
+    let window = in_occupant_window(sim, p, tick);
     let o = &mut sim.out;
     let f = |v: T| v.to_f32();
     o.min_pelvis_disp_m = o.min_pelvis_disp_m.min(f(y[XI]));
@@ -404,11 +503,524 @@ fn after_step<T: Real>(sim: &mut Sim<T>, p: &Params, t_before: T, vx_before: T) 
     }
 }
 
+/// The controllers do something at their next sample: the ABS on an axle that still rolls on
+/// its wheel model, or the UPC. Only then are their sample instants landed on.
+fn controllers_active<T: Real>(sim: &Sim<T>, p: &Params) -> bool {
+    let abs_wheel = p.abs_on != 0
+        && p.abs_model == ABS_MODEL_SLIP
+        && (axle_regime(p, &sim.d, true) == AXLE_WHEEL
+            || axle_regime(p, &sim.d, false) == AXLE_WHEEL);
+    abs_wheel || p.upc_on != 0
+}
+
+/// The next multiple of `period` after `tick`.
+#[inline]
+fn next_multiple(tick: u32, period: u32) -> u32 {
+    (tick / period + 1) * period
+}
+
+/// The first tick after the current one that a step must end on: the end of the phase, the
+/// next controller sample (while they act), the end of the occupant window, the rails'
+/// rebound timer.
+fn next_time_event<T: Real>(sim: &Sim<T>, p: &Params) -> u32 {
+    let tick = sim.tick;
+    let mut next = select(p.total_ticks, p.precrash_ticks, sim.phase == PHASE_PRECRASH);
+    if controllers_active(sim, p) {
+        next = next.min(next_multiple(tick, p.controller_ticks));
+    }
+    if sim.d.crash && tick < p.occupant_window_end_tick {
+        next = next.min(p.occupant_window_end_tick);
+    }
+    let timer = sim.d.stop_tick + p.rebound_ticks;
+    if sim.d.crash && sim.d.rails_on && sim.d.stopped && timer > tick {
+        next = next.min(timer);
+    }
+    next
+}
+
+/// The next tick after `tick` the summary samples: the criteria grid, and the output grid for
+/// a recorder that keeps it.
+#[inline]
+fn next_grid_tick(tick: u32, p: &Params, record: bool) -> u32 {
+    let criteria = next_multiple(tick, p.criteria_ticks);
+    select(
+        criteria,
+        criteria.min(next_multiple(tick, p.output_ticks)),
+        record,
+    )
+}
+
+/// The state events that change the discrete state at a step's end, as g(y) that turns ≥ 0:
+/// bumper bottoming, front wheels at the barrier, wheels locking below the ABS's speed. The
+/// largest one (≥ 0 once any has happened).
+fn state_event<T: Real>(sim: &Sim<T>, p: &Params, y: &State<T>) -> T {
+    let d = &sim.d;
+    let never = c::<T>(-1.0);
+    let bottom = select(
+        never,
+        y[XCL] - c::<T>(p.bumper_stroke_m),
+        d.crash && p.eb_on != 0 && !d.bottomed,
+    );
+    let reach = c::<T>(p.wheel_reach_m) + select(T::zero(), c(p.bumper_stroke_m), p.eb_on != 0);
+    let wheels = select(never, y[X] - reach, d.crash && !d.front_at_barrier);
+    let lock = select(
+        never,
+        c::<T>(p.low_speed_mps) - abs(y[VX]),
+        p.abs_on != 0 && !(d.locked_front && d.locked_rear),
+    );
+    // A rail on its loading curve that turns back: its deflection memory must take the peak,
+    // or the stages after it would still load it (the unloading line is 40x stiffer).
+    let (loading_u, loading_l) = rails_loading(sim, p);
+    let (rate_u, rate_l) = rail_rates(p, d, y);
+    let turn_u = select(never, -rate_u, loading_u);
+    let turn_l = select(never, -rate_l, loading_l);
+    // A rail on its loading curve reaching its next breakpoint: the force's slope changes there
+    // (the deceleration's peaks sit on these kinks).
+    let pitch = sincos(y[TH]);
+    let du = upper_rail_deflection(p, y[X], pitch, upper_rail_gap(p));
+    let dl = lower_rail_deflection(p, y[X], y[XCL], pitch);
+    let (next_u, next_l) = next_breakpoints(sim, p);
+    let kink_u = select(never, du - next_u, loading_u && next_u.is_finite());
+    let kink_l = select(never, dl - next_l, loading_l && next_l.is_finite());
+    // A rail that first touches: its force jumps to the curve's initial crush force.
+    let (open_u, open_l) = rails_open(sim, p);
+    let onset = max(select(never, du, open_u), select(never, dl, open_l));
+    // Both rails unloaded after the stop: they switch off there.
+    let force = max(
+        upper_rail_force(p, du, d.max_defl_upper_m),
+        lower_rail_force(p, dl, d.max_defl_lower_m),
+    );
+    let unload = select(never, -force, rails_loaded_after_stop(sim, p));
+    let mut g = max(max(bottom, max(wheels, lock)), max(turn_u, turn_l));
+    g = max(g, max(max(kink_u, kink_l), max(unload, onset)));
+    if d.occupant_on {
+        // Occupant contacts that engage: those open at the current point (a contact at
+        // exactly 0, as the seat at t0, starts closed: no damper jump there).
+        let q0 = Vector3::new(sim.y[XI], sim.y[TH2], sim.y[TH3]);
+        let open = contact_penetrations(p, sim.y[TH], &q0, d.crash);
+        let q = Vector3::new(y[XI], y[TH2], y[TH3]);
+        let pen = contact_penetrations(p, y[TH], &q, d.crash);
+        for i in 0..CONTACTS {
+            g = max(g, select(never, pen[i], open[i] < T::zero()));
+        }
+    }
+    g
+}
+
+/// Whether each rail is being crushed on its loading curve at the current point (deflection at
+/// its maximum and growing).
+fn rails_loading<T: Real>(sim: &Sim<T>, p: &Params) -> (bool, bool) {
+    let (d, y) = (&sim.d, &sim.y);
+    let on = d.crash && d.rails_on;
+    let pitch = sincos(y[TH]);
+    let du = upper_rail_deflection(p, y[X], pitch, upper_rail_gap(p));
+    let dl = lower_rail_deflection(p, y[X], y[XCL], pitch);
+    let (rate_u, rate_l) = rail_rates(p, d, y);
+    (
+        on && du > T::zero() && du >= d.max_defl_upper_m && rate_u > T::zero(),
+        on && dl > T::zero() && dl >= d.max_defl_lower_m && rate_l > T::zero(),
+    )
+}
+
+/// The next breakpoint of each rail's loading curve above its deflection at the current point
+/// (infinite past the last).
+fn next_breakpoints<T: Real>(sim: &Sim<T>, p: &Params) -> (T, T) {
+    let y = &sim.y;
+    let pitch = sincos(y[TH]);
+    let du = upper_rail_deflection(p, y[X], pitch, upper_rail_gap(p));
+    let dl = lower_rail_deflection(p, y[X], y[XCL], pitch);
+    let above = |defl: &[f32; CURVE_POINTS], d: T| {
+        let mut next = T::one() / T::zero();
+        for b in defl.iter() {
+            let b = c::<T>(*b);
+            next = select(next, min(next, b), b > d);
+        }
+        next
+    };
+    (
+        above(&p.rail_upper_defl_m, du),
+        above(&p.rail_lower_defl_m, dl),
+    )
+}
+
+/// Whether each rail is still short of the barrier (or the cross member) at the current point,
+/// in the crash with the rails on.
+fn rails_open<T: Real>(sim: &Sim<T>, p: &Params) -> (bool, bool) {
+    let (d, y) = (&sim.d, &sim.y);
+    let on = d.crash && d.rails_on;
+    let pitch = sincos(y[TH]);
+    let du = upper_rail_deflection(p, y[X], pitch, upper_rail_gap(p));
+    let dl = lower_rail_deflection(p, y[X], y[XCL], pitch);
+    (on && du < T::zero(), on && dl < T::zero())
+}
+
+/// After the stop, with the rails still on and either loaded at the current point.
+fn rails_loaded_after_stop<T: Real>(sim: &Sim<T>, p: &Params) -> bool {
+    let (d, y) = (&sim.d, &sim.y);
+    if !(d.crash && d.rails_on && d.stopped) {
+        return false;
+    }
+    let pitch = sincos(y[TH]);
+    let du = upper_rail_deflection(p, y[X], pitch, upper_rail_gap(p));
+    let dl = lower_rail_deflection(p, y[X], y[XCL], pitch);
+    upper_rail_force(p, du, d.max_defl_upper_m) > T::zero()
+        || lower_rail_force(p, dl, d.max_defl_lower_m) > T::zero()
+}
+
+/// The rails' deflection rates, d/dt of `upper_rail_deflection` and `lower_rail_deflection`.
+fn rail_rates<T: Real>(p: &Params, d: &Discrete<T>, y: &State<T>) -> (T, T) {
+    let a = sincos(y[TH]);
+    let vcl = select(T::zero(), y[VCL], cross_member_free(p, d));
+    let lf = c::<T>(p.l_f_m);
+    let up = y[VX] + y[OM] * (c::<T>(p.e1_m) * a.c - lf * a.s);
+    let low = y[VX] - vcl - y[OM] * (c::<T>(p.e2_m) * a.c + lf * a.s);
+    (up, low)
+}
+
+/// Bisections of the dense output that locate an event: 2^-12 of the step, finer than the
+/// one-tick step the landing rounds to for any step up to 4,096 ticks.
+pub const EVENT_BISECTIONS: u32 = 12;
+
+/// The first θ ∈ (0, 1] with g(y(θ)) ≥ 0, bracketed to 2^-EVENT_BISECTIONS as (lo, hi) with
+/// g(lo) < 0 ≤ g(hi), given g(y(1)) ≥ 0 > g(y(0)).
+fn locate<T: Real, G: Fn(&State<T>) -> T>(dense: &Dense<T>, g: G) -> (T, T) {
+    bisect(|theta| g(&dense.at(theta)))
+}
+
+/// `locate` of a function of θ.
+fn bisect<T: Real, G: Fn(T) -> T>(g: G) -> (T, T) {
+    let mut lo = T::zero();
+    let mut hi = T::one();
+    for _ in 0..EVENT_BISECTIONS {
+        let mid = (lo + hi) * c(0.5);
+        let crossed = g(mid) >= T::zero();
+        hi = select(hi, mid, crossed);
+        lo = select(mid, lo, crossed);
+    }
+    (lo, hi)
+}
+
+/// One attempted Dormand–Prince step from the current point: accepted (the summary sampled on
+/// the grid ticks inside it through the dense output, the events and discrete updates applied
+/// at its end) or rejected (error above tolerance, or a state event inside it to land on).
+fn dp5_attempt<T: Real, R: Recorder<T>>(sim: &mut Sim<T>, p: &Params, rec: &mut R) {
+    if sim.fresh {
+        sim.fresh = false;
+        if sim.tick.is_multiple_of(p.controller_ticks) && controllers_active(sim, p) {
+            controllers_sample(sim, p);
+            // Only the actuator lags see the new held outputs.
+            actuator_rates(p, &sim.d, &sim.y, &mut sim.k1);
+        }
+        if !sim.fsal {
+            let (k1, aux) = scenario_rhs(p, &sim.d, &sim.y);
+            sim.out.rhs_evals += 1;
+            sim.k1 = k1;
+            sim.fsal = true;
+            let y = sim.y;
+            if sim.observed_tick != sim.tick {
+                observe(sim, p, sim.tick, &y, &aux, rec);
+                sim.observed_tick = sim.tick;
+            } else if is_final_iteration(sim, p) {
+                observe_peaks(sim, p, sim.tick, &y, &aux);
+            }
+        }
+    }
+    let tick = sim.tick;
+    let wanted = clamp(sim.h_ticks.floor(), T::one(), T::of_u32(p.dt_max_ticks));
+    let wanted_ticks = wanted.to_f64() as u32;
+    let mut n = wanted_ticks.min(next_time_event(sim, p) - tick);
+    let target = select(sim.cross_tick, sim.land_tick, sim.land_tick > tick);
+    if target > tick {
+        n = n.min(target - tick);
+    }
+    let crossing = target > tick && sim.land_tick <= tick && tick + n == sim.cross_tick;
+    let clipped = n < wanted_ticks;
+    let h = T::of_u32(n) * c::<T>(p.tick_s);
+    let d = sim.d;
+    let step = dp5_step(p, &sim.y, &sim.k1, h, |y| scenario_rhs(p, &d, y));
+    sim.out.rhs_evals += 6;
+    let err = step.err;
+    // Events first: a step across a jump of the right-hand side (a damper engaging) has a large
+    // error however short it is, so shrinking on the error alone would creep up to the jump in
+    // dozens of rejections; the dense output places it well enough to step up to it and then
+    // across it in one short step.
+    let mut crossing_here = crossing;
+    if !crossing && err.is_finite() && state_event(sim, p, &step.y1) >= T::zero() {
+        let (lo, hi) = locate(&step.dense, |y| state_event(sim, p, y));
+        let last_before = (lo * T::of_u32(n)).to_f64().floor() as u32;
+        let first_after = ((hi * T::of_u32(n)).to_f64().ceil() as u32).clamp(last_before + 1, n);
+        if last_before >= 1 || first_after < n {
+            sim.out.steps_rejected += 1;
+            sim.land_tick = select(0, tick + last_before, last_before >= 1);
+            sim.cross_tick = tick + first_after;
+            return;
+        }
+        // This step is itself the short one across the event.
+        crossing_here = true;
+    }
+    // The short step across a located event is taken whatever its estimate (which measures the
+    // jump, not the solution); so is a one-tick step, the resolution of time.
+    let forced = crossing_here || n == 1;
+    let within = err <= T::one();
+    if !within && !forced {
+        // Too large an error (or a non-finite one): shrink, keep k1.
+        sim.out.steps_rejected += 1;
+        let shrink = select(pi_shrink(err), c(0.2), !err.is_finite());
+        sim.h_ticks = max(T::of_u32(n) * shrink, T::one());
+        return;
+    }
+    if tick + n >= sim.cross_tick {
+        sim.land_tick = 0;
+        sim.cross_tick = 0;
+    }
+    // Accepted: the grid ticks inside the step, through the dense output.
+    if is_final_iteration(sim, p) {
+        let record = rec.wants();
+        let mut g = next_grid_tick(tick, p, record);
+        while g < tick + n {
+            let theta = T::of_u32(g - tick) / T::of_u32(n);
+            if in_occupant_window(sim, p, g) || (record && g.is_multiple_of(p.output_ticks)) {
+                let y = step.dense.at(theta);
+                let (_, aux) = scenario_rhs(p, &sim.d, &y);
+                sim.out.rhs_evals += 1;
+                observe(sim, p, g, &y, &aux, rec);
+            } else {
+                // Outside the occupant window the grid feeds only ASI, whose deceleration is
+                // −dẋ/dt: the dense output's derivative, no right-hand side.
+                let decel = -step.dense.rate(theta)[VX] / h;
+                asi_sample(p, &mut sim.cr, decel / c::<T>(p.gravity_unit_mps2));
+            }
+            g = next_grid_tick(g, p, record);
+        }
+    }
+    let t = time_at::<T>(p, tick);
+    if is_final_iteration(sim, p) {
+        observe_extrema(
+            sim,
+            p,
+            tick + n,
+            &step.k7,
+            &step.dense,
+            t,
+            h,
+            !crossing_here,
+        );
+    }
+    let vx_before = sim.y[VX];
+    let was_stopped = sim.d.stopped;
+    sim.y = step.y1;
+    sim.tick = tick + n;
+    sim.out.steps += 1;
+    sim.k1 = step.k7;
+    // The end point, observed with the step's discrete state (the contact instant is observed
+    // after contact, as the crash's first point).
+    if !(sim.phase == PHASE_PRECRASH && sim.tick == p.precrash_ticks) {
+        let y = sim.y;
+        observe(sim, p, sim.tick, &y, &step.aux7, rec);
+        sim.observed_tick = sim.tick;
+    }
+    // PI control; a step clipped short to an event does not shrink the proposal.
+    let grow = pi_grow(err, sim.err_prev);
+    let proposal = T::of_u32(n) * grow;
+    sim.h_ticks = select(
+        proposal,
+        max(proposal, sim.h_ticks),
+        clipped && grow >= T::one(),
+    );
+    sim.err_prev = max(err, c(ERR_FLOOR as f32));
+    let before = (sim.y, sim.d);
+    after_step(sim, p, t, vx_before);
+    if !was_stopped && sim.d.stopped {
+        // ẋ = 0 located on the dense output, not by linear interpolation over the step.
+        let (_, theta) = locate(&step.dense, |y| -y[VX]);
+        sim.out.t_zero_velocity_s = (t + theta * h).to_f32();
+        sim.d.stop_tick = tick + ((theta * T::of_u32(n)).to_f64().ceil() as u32).max(1);
+    }
+    // f(y) at the new point is k7 unless a discrete update changed what the right-hand side
+    // sees (the rails' deflection memory does not: at y it gives the same force).
+    sim.fsal = rhs_unchanged(&before.1, &sim.d) && before.0 == sim.y;
+    sim.fresh = true;
+}
+
+/// Extrema of states inside an adaptive step, where their rate changes sign on the dense
+/// output (f at both ends tells whether it does): the deformation's maximum and the pitch's
+/// extrema (whose times are outputs), and in the occupant window the pelvis travel, the chest
+/// and head angles and the head's angular speed. Elsewhere they would be known only to the
+/// nearest step or grid point. Accelerations come from the dense output's derivative, only in
+/// a `smooth` step: across a located jump (a damper engaging) it means nothing.
+#[allow(clippy::too_many_arguments)]
+fn observe_extrema<T: Real>(
+    sim: &mut Sim<T>,
+    p: &Params,
+    end_tick: u32,
+    k7: &State<T>,
+    dense: &Dense<T>,
+    t: T,
+    h: T,
+    smooth: bool,
+) {
+    let k1 = sim.k1;
+    let window = in_occupant_window(sim, p, end_tick);
+    // The turning point of value(y), whose rate is rate(dy), inside the step: (θ, value there).
+    let turn = |value: &dyn Fn(&State<T>) -> T, rate: &dyn Fn(&State<T>) -> T| {
+        let (r0, r1) = (rate(&k1), rate(k7));
+        if r0 == T::zero() || (r0 > T::zero()) == (r1 > T::zero()) {
+            return None;
+        }
+        let sign = select(T::one(), -T::one(), r0 > T::zero());
+        let (_, theta) = bisect(|th| sign * rate(&dense.rate(th)));
+        Some((theta, value(&dense.at(theta))))
+    };
+    let o = &mut sim.out;
+    if sim.d.crash && smooth {
+        // The deceleration and pitch acceleration are −dẋ/dt and dθ̇/dt: the dense output's
+        // derivative gives them inside the step without a right-hand side.
+        let (theta, decel) = step_peak_located(dense, VX, -T::one());
+        if (decel / h).to_f32() > o.peak_decel_mps2 {
+            o.peak_decel_mps2 = (decel / h).to_f32();
+            o.t_peak_decel_s = (t + theta * h).to_f32();
+        }
+        let (_, pitch_acc) = step_peak(dense, &|r| abs(r[OM]));
+        o.peak_pitch_acc_radps2 = o.peak_pitch_acc_radps2.max((pitch_acc / h).to_f32());
+    }
+    if sim.d.crash {
+        if let Some((theta, x)) = turn(&|y| y[X], &|dy| dy[X]) {
+            if x.to_f32() > o.max_deformation_m {
+                o.max_deformation_m = x.to_f32();
+                o.t_max_deformation_s = (t + theta * h).to_f32();
+            }
+        }
+    }
+    if let Some((theta, th)) = turn(&|y| y[TH], &|dy| dy[TH]) {
+        let th = th.to_f32();
+        if th > o.max_pitch_rad {
+            o.max_pitch_rad = th;
+            o.t_max_pitch_s = (t + theta * h).to_f32();
+        }
+        o.min_pitch_rad = o.min_pitch_rad.min(th);
+    }
+    // Occupant extrema inside the window (a step never straddles its end: it is landed on).
+    if !window {
+        return;
+    }
+    if let Some((_, v)) = turn(&|y| y[XI], &|dy| dy[XI]) {
+        o.max_pelvis_disp_m = o.max_pelvis_disp_m.max(v.to_f32());
+    }
+    if let Some((_, v)) = turn(&|y| y[TH2] - y[TH], &|dy| dy[TH2] - dy[TH]) {
+        o.max_chest_angle_rad = o.max_chest_angle_rad.max(v.to_f32());
+    }
+    if let Some((_, v)) = turn(&|y| y[TH3] - y[TH2], &|dy| dy[TH3] - dy[TH2]) {
+        o.max_head_angle_rad = o.max_head_angle_rad.max(v.to_f32());
+    }
+    if let Some((_, v)) = turn(&|y| y[OM3], &|dy| dy[OM3]) {
+        o.peak_head_omega_radps = o.peak_head_omega_radps.max(abs(v).to_f32());
+    }
+    if !smooth {
+        return;
+    }
+    // Angular accelerations are the dense output's derivatives of the rates.
+    let per_s = |v: T| (v / h).to_f32();
+    let (_, head) = step_peak(dense, &|r| abs(r[OM3]));
+    o.peak_head_acc_radps2 = o.peak_head_acc_radps2.max(per_s(head));
+    let (_, head_rel) = step_peak(dense, &|r| abs(r[OM3] - r[OM2]));
+    o.peak_head_rel_acc_radps2 = o.peak_head_rel_acc_radps2.max(per_s(head_rel));
+    let (_, chest_hi) = step_peak(dense, &|r| r[OM2] - r[OM]);
+    o.peak_chest_acc_radps2 = o.peak_chest_acc_radps2.max(per_s(chest_hi));
+    let (_, chest_lo) = step_peak(dense, &|r| r[OM] - r[OM2]);
+    o.min_chest_acc_radps2 = o.min_chest_acc_radps2.min(-per_s(chest_lo));
+}
+
+/// Points per step at which `step_peak` samples the dense output's derivative.
+pub const PEAK_SAMPLES: u32 = 8;
+
+/// The largest value of f(dy/dθ) over an adaptive step: the dense output's derivative at
+/// PEAK_SAMPLES + 1 even points, the largest refined by the parabola through it and its
+/// neighbours (the step is smooth inside: events end steps). (θ, value).
+fn step_peak<T: Real>(dense: &Dense<T>, f: &dyn Fn(&State<T>) -> T) -> (T, T) {
+    let dt = T::one() / T::of_u32(PEAK_SAMPLES);
+    let at = |k: u32| f(&dense.rate(T::of_u32(k) * dt));
+    let (mut best_k, mut best) = (0, at(0));
+    let (mut before, mut after) = (best, best);
+    let mut prev = best;
+    for k in 1..=PEAK_SAMPLES {
+        let v = at(k);
+        if v > best {
+            best_k = k;
+            best = v;
+            before = prev;
+            after = v;
+        } else if best_k == k - 1 {
+            after = v;
+        }
+        prev = v;
+    }
+    let theta = T::of_u32(best_k) * dt;
+    if best_k == 0 || best_k == PEAK_SAMPLES {
+        return (theta, best);
+    }
+    let curve = before - c::<T>(2.0) * best + after;
+    if curve >= T::zero() {
+        return (theta, best);
+    }
+    let delta = (before - after) / (c::<T>(2.0) * curve);
+    (
+        theta + delta * dt,
+        best - c::<T>(0.25) * (before - after) * delta,
+    )
+}
+
+/// `step_peak` of s·dy_i/dθ, its time located by a golden-section search of the samples'
+/// bracket around the largest one (the deceleration's time is an output): (θ, value).
+fn step_peak_located<T: Real>(dense: &Dense<T>, i: usize, s: T) -> (T, T) {
+    let f = |th: T| s * dense.rate(th)[i];
+    let (theta, best) = step_peak(dense, &|r| s * r[i]);
+    let dt = T::one() / T::of_u32(PEAK_SAMPLES);
+    let (mut a, mut b) = (max(theta - dt, T::zero()), min(theta + dt, T::one()));
+    let g = c::<T>(0.381_966_02);
+    let (mut x1, mut x2) = (a + g * (b - a), b - g * (b - a));
+    let (mut f1, mut f2) = (f(x1), f(x2));
+    for _ in 0..PEAK_GOLDEN_STEPS {
+        if f1 >= f2 {
+            b = x2;
+            x2 = x1;
+            f2 = f1;
+            x1 = a + g * (b - a);
+            f1 = f(x1);
+        } else {
+            a = x1;
+            x1 = x2;
+            f1 = f2;
+            x2 = b - g * (b - a);
+            f2 = f(x2);
+        }
+    }
+    let (at, v) = select((x2, f2), (x1, f1), f1 >= f2);
+    select((theta, best), (at, v), v > best)
+}
+
+/// Golden-section steps of `step_peak_located`: the bracket of 2/PEAK_SAMPLES shrinks 0.618×
+/// each, to about 2^-16 of the step after 20.
+pub const PEAK_GOLDEN_STEPS: u32 = 20;
+
+/// The discrete state the right-hand side reads, other than the rails' deflection memory, is
+/// the same in a and b.
+fn rhs_unchanged<T: Real>(a: &Discrete<T>, b: &Discrete<T>) -> bool {
+    a.crash == b.crash
+        && a.rails_on == b.rails_on
+        && a.bottomed == b.bottomed
+        && a.front_at_barrier == b.front_at_barrier
+        && a.locked_front == b.locked_front
+        && a.locked_rear == b.locked_rear
+        && a.occupant_on == b.occupant_on
+}
+
 /// End of the run: last observation, energy balance, numerical health.
 fn finish<T: Real, R: Recorder<T>>(sim: &mut Sim<T>, p: &Params, rec: &mut R) {
-    let t = time_at::<T>(p, sim.tick);
-    let (_, aux) = scenario_rhs(p, &sim.d, &sim.y);
-    observe(sim, p, t, &aux, rec);
+    if sim.observed_tick != sim.tick {
+        let (_, aux) = scenario_rhs(p, &sim.d, &sim.y);
+        let y = sim.y;
+        observe(sim, p, sim.tick, &y, &aux, rec);
+    }
     let y = &sim.y;
     let ke = kinetic_energy(p, &sim.d, y);
     let e_in = sim.energy_initial_j + sim.d.energy_released_j;
@@ -441,7 +1053,9 @@ fn finish<T: Real, R: Recorder<T>>(sim: &mut Sim<T>, p: &Params, rec: &mut R) {
     sim.phase = PHASE_DONE;
 }
 
-/// Advance by at most `max_steps` RK4 steps; true once the scenario is complete.
+/// Advance by at most `max_steps` steps (RK4 steps, or adaptive attempts: accepted or
+/// rejected); true once the scenario is complete. A scenario at the step cap is finished as it
+/// stands and flagged.
 pub fn sim_advance<T: Real, R: Recorder<T>>(
     sim: &mut Sim<T>,
     p: &Params,
@@ -449,9 +1063,19 @@ pub fn sim_advance<T: Real, R: Recorder<T>>(
     rec: &mut R,
 ) -> bool {
     let mut taken = 0;
-    while taken < max_steps && sim.phase != PHASE_DONE && sim.tick < p.total_ticks {
+    let capped = |sim: &Sim<T>| sim.out.status & STATUS_STEP_CAP != 0;
+    while taken < max_steps && sim.phase != PHASE_DONE && sim.tick < p.total_ticks && !capped(sim) {
         if sim.phase == PHASE_PRECRASH && sim.tick == p.precrash_ticks {
             precrash_end(sim, p);
+            continue;
+        }
+        taken += 1;
+        if p.method == METHOD_DP5 {
+            dp5_attempt(sim, p, rec);
+            if sim.out.steps + sim.out.steps_rejected >= p.max_attempts {
+                sim.out.status |= STATUS_STEP_CAP;
+                break;
+            }
             continue;
         }
         if sim.tick.is_multiple_of(p.controller_ticks) {
@@ -461,16 +1085,18 @@ pub fn sim_advance<T: Real, R: Recorder<T>>(
         let t = time_at::<T>(p, sim.tick);
         let h = T::of_u32(n) * c::<T>(p.tick_s);
         let (k1, aux) = scenario_rhs(p, &sim.d, &sim.y);
-        observe(sim, p, t, &aux, rec);
+        let y = sim.y;
+        observe(sim, p, sim.tick, &y, &aux, rec);
         let y_new = rk4_rest(p, &sim.d, &sim.y, &k1, h);
         let vx_before = sim.y[VX];
         sim.y = y_new;
         sim.tick += n;
         sim.out.steps += 1;
-        taken += 1;
+        sim.out.rhs_evals += 4;
         after_step(sim, p, t, vx_before);
     }
-    if sim.phase != PHASE_DONE && sim.tick >= p.total_ticks {
+    let capped = sim.out.status & STATUS_STEP_CAP != 0;
+    if sim.phase != PHASE_DONE && (sim.tick >= p.total_ticks || capped) {
         finish(sim, p, rec);
     }
     sim.phase == PHASE_DONE

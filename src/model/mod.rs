@@ -6,6 +6,7 @@ pub mod abs;
 pub mod criteria;
 pub mod curve;
 pub mod derive;
+pub mod dopri;
 pub mod fuzzy;
 pub mod history;
 pub mod integrate;

@@ -159,6 +159,36 @@ pub fn restraint_force<T: Real>(
     )
 }
 
+/// One-sided contacts of the occupant, in `occupant_rhs`'s order.
+pub const CONTACTS: usize = 6;
+
+/// Penetrations of the one-sided contacts (engaged while > 0): lap belt, shoulder belt, airbag,
+/// seat pan, seat back, head restraint; the restraints' only with `restraint_mode =
+/// "consistent"` (the paper's are two-sided springs), the airbag's only after contact. At
+/// engagement a damper's force jumps from 0 to c·ṗen: the adaptive solver lands there.
+pub fn contact_penetrations<T: Real>(
+    p: &Params,
+    th: T,
+    q: &Vector3<T>,
+    crash: bool,
+) -> [T; CONTACTS] {
+    let pitch = sincos(th);
+    let (t2, t3) = (sincos(q[1]), sincos(q[2]));
+    let never = c::<T>(-1.0);
+    let one_sided = !paper_restraints(p);
+    let lap = lap_deflection(q).delta - c(p.lap_slack_m);
+    let sh = shoulder_deflection(p, pitch, q, t2).delta - c(p.shoulder_slack_m);
+    let ab = airbag_deflection(p, pitch, q, t2, t3).delta - c(p.airbag_slack_m);
+    [
+        select(never, lap, one_sided),
+        select(never, sh, one_sided),
+        select(never, ab, one_sided && crash),
+        -q[0],
+        th - q[1],
+        th - q[2],
+    ]
+}
+
 /// M(q): symmetric positive definite for any angles (it is a kinetic energy's Hessian).
 pub fn mass_matrix<T: Real>(p: &Params, t2: SinCos<T>, t3: SinCos<T>) -> Matrix3<T> {
     let (m1, m2, m3) = (

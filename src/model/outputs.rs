@@ -13,6 +13,8 @@ crate::shared_consts! {
         STATUS_NAN = 1,
         STATUS_V0_NOT_CONVERGED = 2,
         STATUS_ENERGY_RESIDUAL = 4,
+        /// The adaptive solver reached `max_attempts` steps: the scenario was cut short.
+        STATUS_STEP_CAP = 16,
     }
 }
 /// Set by the host, never by an integrator: the scenario's drawn inputs were refused (outside a
@@ -25,9 +27,13 @@ pub const NEVER_S: f32 = f32::INFINITY;
 flat_struct! {
     pub struct Outputs {
         pub status: u32,
-        /// RK4 steps integrated, all pre-crash solve iterations included: the GPU's count must
-        /// equal the CPU's, which proves no shader loop was cut short.
+        /// Steps accepted, all pre-crash solve iterations included. With RK4 the GPU's count
+        /// must equal the CPU's, which proves no shader loop was cut short.
         pub steps: u32,
+        /// Adaptive steps rejected (error above tolerance, or re-taken to land on an event).
+        pub steps_rejected: u32,
+        /// Right-hand-side evaluations, vehicle-only ones of the speed solve included.
+        pub rhs_evals: u32,
         pub front_wheels_reached_barrier: u32,
         pub rear_wheel_lifted: u32,
         pub bumper_bottomed: u32,

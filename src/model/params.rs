@@ -18,8 +18,12 @@ crate::shared_consts! {
         D1_MODE_PAPER = 1,
         RESTRAINT_MODE_CONSISTENT = 0,
         RESTRAINT_MODE_PAPER = 1,
+        METHOD_RK4 = 0,
+        METHOD_DP5 = 1,
     }
 }
+/// Error-control groups of the state vector (see `state::STATE_GROUP`).
+pub const STATE_GROUPS: usize = 5;
 /// Risk-curve and limit slots (see `risk`).
 pub const RISK_SLOTS: usize = 4;
 
@@ -49,6 +53,12 @@ flat_struct! {
         /// Occupant window [0, occupant_window_s] as the last tick inside it.
         pub occupant_window_end_tick: u32,
         pub criteria_ticks: u32,
+        /// The integrator (METHOD_*); the adaptive one's largest and first step, in ticks, and
+        /// its cap on attempted steps (accepted and rejected) per scenario.
+        pub method: u32,
+        pub dt_max_ticks: u32,
+        pub dt_initial_ticks: u32,
+        pub max_attempts: u32,
         pub hic_window_samples: u32,
         pub clip_window_samples: u32,
         pub asi_window_samples: u32,
@@ -58,6 +68,9 @@ flat_struct! {
         pub risk_criterion: [u32; RISK_SLOTS],
         pub limit_criterion: [u32; RISK_SLOTS],
         pub tick_s: f32,
+        /// Relative and absolute error tolerances per state group (GROUP_*).
+        pub rtol: [f32; STATE_GROUPS],
+        pub atol: [f32; STATE_GROUPS],
         pub t0_s: f32,
         pub controller_period_s: f32,
         // --- scenario ---------------------------------------------------------------------

@@ -38,6 +38,49 @@ pub const NS: usize = 27;
 
 pub type State<T> = SVector<T, NS>;
 
+crate::shared_consts! {
+    /// Error-control groups of the state: each has its own rtol and atol (`schedule.rtol_*`,
+    /// `schedule.atol_*`), in its own units.
+    pub STATE_GROUP_IDS {
+        GROUP_VEHICLE = 0,
+        GROUP_WHEELS = 1,
+        GROUP_ACTUATORS = 2,
+        GROUP_ENERGY = 3,
+        GROUP_OCCUPANT = 4,
+    }
+}
+
+/// The group of each state component, in state order.
+pub const STATE_GROUP: [u32; NS] = [
+    GROUP_VEHICLE,   // X
+    GROUP_VEHICLE,   // VX
+    GROUP_VEHICLE,   // Z
+    GROUP_VEHICLE,   // VZ
+    GROUP_VEHICLE,   // TH
+    GROUP_VEHICLE,   // OM
+    GROUP_VEHICLE,   // XCL
+    GROUP_VEHICLE,   // VCL
+    GROUP_WHEELS,    // WF
+    GROUP_WHEELS,    // WR
+    GROUP_WHEELS,    // TBF
+    GROUP_WHEELS,    // TBR
+    GROUP_ACTUATORS, // UF
+    GROUP_ACTUATORS, // UR
+    GROUP_ENERGY,    // E_RAIL_U
+    GROUP_ENERGY,    // E_RAIL_L
+    GROUP_ENERGY,    // E_BUMPER
+    GROUP_ENERGY,    // E_TYRE_F
+    GROUP_ENERGY,    // E_TYRE_R
+    GROUP_ENERGY,    // E_SUSP
+    GROUP_ENERGY,    // E_ACTIVE
+    GROUP_OCCUPANT,  // XI
+    GROUP_OCCUPANT,  // TH2
+    GROUP_OCCUPANT,  // TH3
+    GROUP_OCCUPANT,  // VXI
+    GROUP_OCCUPANT,  // OM2
+    GROUP_OCCUPANT,  // OM3
+];
+
 /// Discrete state, constant within a step.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Discrete<T> {

@@ -26,7 +26,6 @@ crate::shared_consts! {
 pub struct AxleOut<T> {
     pub force_n: T,
     pub omega_dot: T,
-    pub torque_dot: T,
     pub power_w: T,
     pub slip: T,
 }
@@ -55,13 +54,11 @@ pub fn axle_tyre<T: Real>(
     v_contact: T,
     omega: T,
     torque_nm: T,
-    torque_cmd_nm: T,
     normal_n: T,
 ) -> AxleOut<T> {
     let mut out = AxleOut {
         force_n: T::zero(),
         omega_dot: T::zero(),
-        torque_dot: T::zero(),
         power_w: T::zero(),
         slip: T::zero(),
     };
@@ -75,7 +72,6 @@ pub fn axle_tyre<T: Real>(
         out.force_n = burckhardt_mu(p, out.slip) * normal_n;
         let t_eff = effective_brake_torque(p, torque_nm, omega);
         out.omega_dot = wheel_spin_acc(p, out.force_n, t_eff);
-        out.torque_dot = (torque_cmd_nm - torque_nm) / c::<T>(p.brake_lag_s);
         out.power_w = out.force_n * (v_contact - omega * c::<T>(p.wheel_radius_m)) + t_eff * omega;
     }
     out
@@ -100,6 +96,21 @@ pub fn kinetic_energy<T: Real>(p: &Params, d: &Discrete<T>, y: &State<T>) -> T {
         cross_member_free(p, d),
     );
     half * (body + wheels + cl)
+}
+
+/// The actuators' first-order lags towards the controllers' held outputs: the only terms of the
+/// right-hand side a controller sample changes, so the adaptive solver refreshes just these
+/// after one (first same as last for the rest).
+#[inline]
+pub fn actuator_rates<T: Real>(p: &Params, d: &Discrete<T>, y: &State<T>, dy: &mut State<T>) {
+    let brake = |cmd: T, torque: T, front: bool| {
+        let rate = (cmd - torque) / c::<T>(p.brake_lag_s);
+        select(T::zero(), rate, axle_regime(p, d, front) == AXLE_WHEEL)
+    };
+    dy[TBF] = brake(d.abs_front.torque_cmd_nm, y[TBF], true);
+    dy[TBR] = brake(d.abs_rear.torque_cmd_nm, y[TBR], false);
+    dy[UF] = (d.upc_demand_front_n - y[UF]) / c::<T>(p.upc_lag_s);
+    dy[UR] = (d.upc_demand_rear_n - y[UR]) / c::<T>(p.upc_lag_s);
 }
 
 /// dy/dt of the vehicle and the observed quantities at (y, d).
@@ -153,7 +164,6 @@ pub fn vehicle_rhs<T: Real>(p: &Params, d: &Discrete<T>, y: &State<T>) -> (State
         v_contact,
         y[WF],
         y[TBF],
-        d.abs_front.torque_cmd_nm,
         aux.normal_front_n,
     );
     let rear = axle_tyre(
@@ -164,7 +174,6 @@ pub fn vehicle_rhs<T: Real>(p: &Params, d: &Discrete<T>, y: &State<T>) -> (State
         v_contact,
         y[WR],
         y[TBR],
-        d.abs_rear.torque_cmd_nm,
         aux.normal_rear_n,
     );
     aux.tyre_front_n = front.force_n;
@@ -194,10 +203,7 @@ pub fn vehicle_rhs<T: Real>(p: &Params, d: &Discrete<T>, y: &State<T>) -> (State
     );
     dy[WF] = front.omega_dot;
     dy[WR] = rear.omega_dot;
-    dy[TBF] = front.torque_dot;
-    dy[TBR] = rear.torque_dot;
-    dy[UF] = (d.upc_demand_front_n - y[UF]) / c::<T>(p.upc_lag_s);
-    dy[UR] = (d.upc_demand_rear_n - y[UR]) / c::<T>(p.upc_lag_s);
+    actuator_rates(p, d, y, &mut dy);
 
     // Powers absorbed, each the exact counterpart of its force's terms above.
     let vf = vz - lf * om;

@@ -137,6 +137,9 @@ pub struct GroupAgg {
     /// Inputs refused (never integrated).
     #[serde(default)]
     pub failed_input: u64,
+    /// Cut short at the adaptive solver's step cap.
+    #[serde(default)]
+    pub failed_step_cap: u64,
     /// One per continuous column, in column order.
     pub metrics: Vec<MetricAgg>,
     /// One per flag column, in column order.
@@ -177,6 +180,7 @@ impl GroupAgg {
             self.failed_v0 += (o.status & STATUS_V0_NOT_CONVERGED != 0) as u64;
             self.failed_energy += (o.status & STATUS_ENERGY_RESIDUAL != 0) as u64;
             self.failed_input += (o.status & STATUS_INPUT_REJECTED != 0) as u64;
+            self.failed_step_cap += (o.status & STATUS_STEP_CAP != 0) as u64;
             return;
         }
         let (mut m, mut f) = (0, 0);
@@ -204,6 +208,7 @@ impl GroupAgg {
         self.failed_v0 += o.failed_v0;
         self.failed_energy += o.failed_energy;
         self.failed_input += o.failed_input;
+        self.failed_step_cap += o.failed_step_cap;
         for (a, b) in self.metrics.iter_mut().zip(&o.metrics) {
             a.merge(b);
         }
@@ -334,8 +339,9 @@ impl SweepAgg {
             if g.metrics.len() != self.continuous.len() || g.flags.len() != self.flags.len() {
                 return Err(format!("group `{name}` has the wrong number of metrics"));
             }
-            let failed_parts = g.failed_nan + g.failed_v0 + g.failed_energy + g.failed_input;
-            if g.failed > g.scenarios || failed_parts < g.failed || failed_parts > 4 * g.failed {
+            let failed_parts =
+                g.failed_nan + g.failed_v0 + g.failed_energy + g.failed_input + g.failed_step_cap;
+            if g.failed > g.scenarios || failed_parts < g.failed || failed_parts > 5 * g.failed {
                 return Err(format!(
                     "group `{name}`: {} failed of {} scenarios, reasons counted {failed_parts}",
                     g.failed, g.scenarios
@@ -370,6 +376,7 @@ impl SweepAgg {
                 g.failed_v0,
                 g.failed_energy,
                 g.failed_input,
+                g.failed_step_cap,
             ]
         };
         if counts(&sum) != counts(all) {

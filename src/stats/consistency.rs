@@ -11,10 +11,39 @@ pub const REL_TOL: f64 = 0.005;
 /// Booleans must agree in at least this fraction of scenarios.
 pub const FLAG_AGREEMENT: f64 = 0.999;
 
+/// The accuracy gate of an integrator against a converged reference (`verify --accuracy`):
+/// the same floors and percentile, a tighter tolerance.
+pub const ACCURACY_REL_TOL: f64 = 0.001;
+
 /// Metrics that measure a float type's own error (the energy residual, the speed solve's
 /// remainder): each path checks them against its tolerance and the resulting `status` is
-/// compared, but their values differ by design (f64 round-off 1e-12, f32 1e-5).
-pub const PRECISION_DIAGNOSTICS: &[&str] = &["energy_residual_frac", "v0_error_mps"];
+/// compared, but their values differ by design (f64 round-off 1e-12, f32 1e-5). The solver's
+/// cost counters (steps, rejected steps, right-hand sides) are not compared as metrics either.
+pub const PRECISION_DIAGNOSTICS: &[&str] = &[
+    "energy_residual_frac",
+    "v0_error_mps",
+    "steps",
+    "steps_rejected",
+    "rhs_evals",
+];
+
+/// What a comparison holds the compared path to.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tolerance {
+    /// On every continuous metric's 99.9th-percentile relative difference.
+    pub rel: f64,
+    /// Whether step counts are judged (like booleans): the same fixed schedule on both paths.
+    /// An adaptive solver's counts differ between float types, and between methods, by design.
+    pub steps: bool,
+}
+
+impl Tolerance {
+    /// `verify`'s: GPU f32 against CPU f64.
+    pub const VERIFY: Tolerance = Tolerance {
+        rel: REL_TOL,
+        steps: true,
+    };
+}
 
 /// The absolute floor of a metric: differences of values below it are taken relative to it.
 pub fn floor_for(name: &str, unit: Unit) -> f64 {
@@ -69,6 +98,7 @@ pub struct Report {
     /// compared).
     pub first_step_mismatch: Option<(usize, u32, u32)>,
     pub first_status_mismatch: Option<(usize, u32, u32)>,
+    pub tolerance: Tolerance,
 }
 
 impl Report {
@@ -84,7 +114,7 @@ impl Report {
                 k as f64 / self.n as f64
             }
         };
-        frac(self.step_mismatches) <= 1.0 - FLAG_AGREEMENT
+        (!self.tolerance.steps || frac(self.step_mismatches) <= 1.0 - FLAG_AGREEMENT)
             && frac(self.status_mismatches) <= 1.0 - FLAG_AGREEMENT
             && self.metrics.iter().all(|m| m.ok)
             && self.flags.iter().all(|f| f.ok)
@@ -102,7 +132,7 @@ impl Report {
                  reference {}, compared {}",
                 m.name,
                 m.p999_rel,
-                REL_TOL,
+                self.tolerance.rel,
                 m.floor,
                 m.worst_scenario,
                 describe(m.worst_scenario),
@@ -120,21 +150,23 @@ impl Report {
         }
         let allowed = ((1.0 - FLAG_AGREEMENT) * self.n as f64).floor() as usize;
         let status = crate::metrics::status_name;
-        for (what, k, first, show) in [
+        for (what, k, first, show, judged) in [
             (
                 "step counts",
                 self.step_mismatches,
                 self.first_step_mismatch,
                 &(|v: u32| v.to_string()) as &dyn Fn(u32) -> String,
+                self.tolerance.steps,
             ),
             (
                 "statuses",
                 self.status_mismatches,
                 self.first_status_mismatch,
                 &status,
+                true,
             ),
         ] {
-            if k > allowed {
+            if judged && k > allowed {
                 let first = first
                     .map(|(i, a, b)| {
                         format!(
@@ -197,8 +229,18 @@ fn rel(a: Value, b: Value, floor: f64) -> f64 {
     }
 }
 
-/// Compare `other` against `reference`, scenario by scenario.
+/// Compare `other` against `reference`, scenario by scenario, at `verify`'s tolerance.
 pub fn compare(columns: &[Column], reference: &[Outputs], other: &[Outputs]) -> Report {
+    compare_at(columns, reference, other, Tolerance::VERIFY)
+}
+
+/// Compare `other` against `reference`, scenario by scenario, at `tolerance`.
+pub fn compare_at(
+    columns: &[Column],
+    reference: &[Outputs],
+    other: &[Outputs],
+    tolerance: Tolerance,
+) -> Report {
     assert_eq!(reference.len(), other.len());
     let n = reference.len();
     let mut metrics = Vec::new();
@@ -225,7 +267,7 @@ pub fn compare(columns: &[Column], reference: &[Outputs], other: &[Outputs]) -> 
                     worst_scenario,
                     worst_reference: col.get(&reference[worst_scenario]).num(),
                     worst_other: col.get(&other[worst_scenario]).num(),
-                    ok: p999_rel <= REL_TOL,
+                    ok: p999_rel <= tolerance.rel,
                 });
             }
             Kind::Flag => {
@@ -260,5 +302,6 @@ pub fn compare(columns: &[Column], reference: &[Outputs], other: &[Outputs]) -> 
         status_mismatches,
         first_step_mismatch: first(&|o| o.steps),
         first_status_mismatch: first(&|o| o.status),
+        tolerance,
     }
 }

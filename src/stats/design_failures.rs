@@ -26,6 +26,8 @@ pub struct DesignFailures {
     pub v0_not_converged: u64,
     pub energy_residual: u64,
     pub input_rejected: u64,
+    #[serde(default)]
+    pub step_cap: u64,
 }
 
 impl DesignFailures {
@@ -40,6 +42,7 @@ impl DesignFailures {
         self.v0_not_converged += (status & STATUS_V0_NOT_CONVERGED != 0) as u64;
         self.energy_residual += (status & STATUS_ENERGY_RESIDUAL != 0) as u64;
         self.input_rejected += (status & STATUS_INPUT_REJECTED != 0) as u64;
+        self.step_cap += (status & STATUS_STEP_CAP != 0) as u64;
         true
     }
 
@@ -49,5 +52,6 @@ impl DesignFailures {
         self.v0_not_converged += o.v0_not_converged;
         self.energy_residual += o.energy_residual;
         self.input_rejected += o.input_rejected;
+        self.step_cap += o.step_cap;
     }
 }

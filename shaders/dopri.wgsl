@@ -1,0 +1,166 @@
+// Mirror of src/model/dopri.rs: the Dormand–Prince 5(4) pair, its error norm, continuous
+// extension and PI step control. The stages call scenario_rhs (the discrete state d is
+// constant within a step); combinations chain state_axpy in the Rust sums' order.
+
+const A21: f32 = 1.0 / 5.0;
+const A31: f32 = 3.0 / 40.0;
+const A32: f32 = 9.0 / 40.0;
+const A41: f32 = 44.0 / 45.0;
+const A42: f32 = -56.0 / 15.0;
+const A43: f32 = 32.0 / 9.0;
+const A51: f32 = 19372.0 / 6561.0;
+const A52: f32 = -25360.0 / 2187.0;
+const A53: f32 = 64448.0 / 6561.0;
+const A54: f32 = -212.0 / 729.0;
+const A61: f32 = 9017.0 / 3168.0;
+const A62: f32 = -355.0 / 33.0;
+const A63: f32 = 46732.0 / 5247.0;
+const A64: f32 = 49.0 / 176.0;
+const A65: f32 = -5103.0 / 18656.0;
+const B1: f32 = 35.0 / 384.0;
+const B3: f32 = 500.0 / 1113.0;
+const B4: f32 = 125.0 / 192.0;
+const B5: f32 = -2187.0 / 6784.0;
+const B6: f32 = 11.0 / 84.0;
+const E1: f32 = 71.0 / 57600.0;
+const E3: f32 = -71.0 / 16695.0;
+const E4: f32 = 71.0 / 1920.0;
+const E5: f32 = -17253.0 / 339200.0;
+const E6: f32 = 22.0 / 525.0;
+const E7: f32 = -1.0 / 40.0;
+const D1: f32 = -12715105075.0 / 11282082432.0;
+const D3: f32 = 87487479700.0 / 32700410799.0;
+const D4: f32 = -10690763975.0 / 1880347072.0;
+const D5: f32 = 701980252875.0 / 199316789632.0;
+const D6: f32 = -1453857185.0 / 822651844.0;
+const D7: f32 = 69997945.0 / 29380423.0;
+
+const PI_BETA: f32 = 0.04;
+const PI_ALPHA: f32 = 0.2 - 0.75 * 0.04;
+const SAFETY: f32 = 0.9;
+const GROW_MAX: f32 = 10.0;
+const SHRINK_MAX: f32 = 5.0;
+const ERR_FLOOR: f32 = 1e-4;
+
+struct Dense {
+    r1: State,
+    r2: State,
+    r3: State,
+    r4: State,
+    r5: State,
+}
+
+struct Dp5Step {
+    y1: State,
+    k7: State,
+    aux7: Aux,
+    err: f32,
+    dense: Dense,
+}
+
+fn dense_at(dn: Dense, theta: f32) -> State {
+    let one_m = 1.0 - theta;
+    let inner = state_axpy(dn.r4, dn.r5, one_m);
+    let mid = state_axpy(dn.r3, inner, theta);
+    return state_axpy(dn.r1, state_axpy(dn.r2, mid, one_m), theta);
+}
+
+fn dense_rate(dn: Dense, theta: f32) -> State {
+    let u = 1.0 - theta;
+    var r = state_axpy(dn.r2, dn.r3, u - theta);
+    r = state_axpy(r, dn.r4, theta * (2.0 * u - theta));
+    return state_axpy(r, dn.r5, 2.0 * theta * u * (u - theta));
+}
+
+fn dense_curvature(dn: Dense, theta: f32) -> State {
+    let u = 1.0 - theta;
+    var r = state_axpy(state_zero(), dn.r3, -2.0);
+    r = state_axpy(r, dn.r4, 2.0 * (u - 2.0 * theta));
+    return state_axpy(r, dn.r5, 2.0 * (u * u - 4.0 * theta * u + theta * theta));
+}
+
+fn dp5_step(d: Discrete, y0: State, k1: State, h: f32) -> Dp5Step {
+    let k2 = scenario_rhs(d, state_axpy(y0, k1, h * A21)).dy;
+    let k3 = scenario_rhs(d, state_axpy(state_axpy(y0, k1, h * A31), k2, h * A32)).dy;
+    var s = state_axpy(y0, k1, h * A41);
+    s = state_axpy(s, k2, h * A42);
+    let k4 = scenario_rhs(d, state_axpy(s, k3, h * A43)).dy;
+    s = state_axpy(y0, k1, h * A51);
+    s = state_axpy(s, k2, h * A52);
+    s = state_axpy(s, k3, h * A53);
+    let k5 = scenario_rhs(d, state_axpy(s, k4, h * A54)).dy;
+    s = state_axpy(y0, k1, h * A61);
+    s = state_axpy(s, k2, h * A62);
+    s = state_axpy(s, k3, h * A63);
+    s = state_axpy(s, k4, h * A64);
+    let k6 = scenario_rhs(d, state_axpy(s, k5, h * A65)).dy;
+    s = state_axpy(y0, k1, h * B1);
+    s = state_axpy(s, k3, h * B3);
+    s = state_axpy(s, k4, h * B4);
+    s = state_axpy(s, k5, h * B5);
+    let y1 = state_axpy(s, k6, h * B6);
+    let last = scenario_rhs(d, y1);
+    let k7 = last.dy;
+    var e = state_axpy(state_zero(), k1, h * E1);
+    e = state_axpy(e, k3, h * E3);
+    e = state_axpy(e, k4, h * E4);
+    e = state_axpy(e, k5, h * E5);
+    e = state_axpy(e, k6, h * E6);
+    e = state_axpy(e, k7, h * E7);
+    let err = error_norm(y0, y1, e);
+    let r2 = state_axpy(y1, y0, -1.0);
+    let r3 = state_axpy(state_axpy(state_zero(), k1, h), r2, -1.0);
+    let r4 = state_axpy(state_axpy(r2, k7, -h), r3, -1.0);
+    var r5 = state_axpy(state_zero(), k1, h * D1);
+    r5 = state_axpy(r5, k3, h * D3);
+    r5 = state_axpy(r5, k4, h * D4);
+    r5 = state_axpy(r5, k5, h * D5);
+    r5 = state_axpy(r5, k6, h * D6);
+    r5 = state_axpy(r5, k7, h * D7);
+    return Dp5Step(y1, k7, last.aux, err, Dense(y0, r2, r3, r4, r5));
+}
+
+// Max over the components of |e_i| / (atol_g + rtol_g max(|y0_i|, |y1_i|)), g the component's
+// group (STATE_GROUP in src/model/state.rs).
+fn error_norm(y0: State, y1: State, e: State) -> f32 {
+    var m = 0.0;
+    m = max(m, abs(e.x) / (p.atol[GROUP_VEHICLE] + p.rtol[GROUP_VEHICLE] * max(abs(y0.x), abs(y1.x))));
+    m = max(m, abs(e.vx) / (p.atol[GROUP_VEHICLE] + p.rtol[GROUP_VEHICLE] * max(abs(y0.vx), abs(y1.vx))));
+    m = max(m, abs(e.z) / (p.atol[GROUP_VEHICLE] + p.rtol[GROUP_VEHICLE] * max(abs(y0.z), abs(y1.z))));
+    m = max(m, abs(e.vz) / (p.atol[GROUP_VEHICLE] + p.rtol[GROUP_VEHICLE] * max(abs(y0.vz), abs(y1.vz))));
+    m = max(m, abs(e.th) / (p.atol[GROUP_VEHICLE] + p.rtol[GROUP_VEHICLE] * max(abs(y0.th), abs(y1.th))));
+    m = max(m, abs(e.om) / (p.atol[GROUP_VEHICLE] + p.rtol[GROUP_VEHICLE] * max(abs(y0.om), abs(y1.om))));
+    m = max(m, abs(e.xcl) / (p.atol[GROUP_VEHICLE] + p.rtol[GROUP_VEHICLE] * max(abs(y0.xcl), abs(y1.xcl))));
+    m = max(m, abs(e.vcl) / (p.atol[GROUP_VEHICLE] + p.rtol[GROUP_VEHICLE] * max(abs(y0.vcl), abs(y1.vcl))));
+    m = max(m, abs(e.wf) / (p.atol[GROUP_WHEELS] + p.rtol[GROUP_WHEELS] * max(abs(y0.wf), abs(y1.wf))));
+    m = max(m, abs(e.wr) / (p.atol[GROUP_WHEELS] + p.rtol[GROUP_WHEELS] * max(abs(y0.wr), abs(y1.wr))));
+    m = max(m, abs(e.tbf) / (p.atol[GROUP_WHEELS] + p.rtol[GROUP_WHEELS] * max(abs(y0.tbf), abs(y1.tbf))));
+    m = max(m, abs(e.tbr) / (p.atol[GROUP_WHEELS] + p.rtol[GROUP_WHEELS] * max(abs(y0.tbr), abs(y1.tbr))));
+    m = max(m, abs(e.uf) / (p.atol[GROUP_ACTUATORS] + p.rtol[GROUP_ACTUATORS] * max(abs(y0.uf), abs(y1.uf))));
+    m = max(m, abs(e.ur) / (p.atol[GROUP_ACTUATORS] + p.rtol[GROUP_ACTUATORS] * max(abs(y0.ur), abs(y1.ur))));
+    m = max(m, abs(e.e_rail_u) / (p.atol[GROUP_ENERGY] + p.rtol[GROUP_ENERGY] * max(abs(y0.e_rail_u), abs(y1.e_rail_u))));
+    m = max(m, abs(e.e_rail_l) / (p.atol[GROUP_ENERGY] + p.rtol[GROUP_ENERGY] * max(abs(y0.e_rail_l), abs(y1.e_rail_l))));
+    m = max(m, abs(e.e_bumper) / (p.atol[GROUP_ENERGY] + p.rtol[GROUP_ENERGY] * max(abs(y0.e_bumper), abs(y1.e_bumper))));
+    m = max(m, abs(e.e_tyre_f) / (p.atol[GROUP_ENERGY] + p.rtol[GROUP_ENERGY] * max(abs(y0.e_tyre_f), abs(y1.e_tyre_f))));
+    m = max(m, abs(e.e_tyre_r) / (p.atol[GROUP_ENERGY] + p.rtol[GROUP_ENERGY] * max(abs(y0.e_tyre_r), abs(y1.e_tyre_r))));
+    m = max(m, abs(e.e_susp) / (p.atol[GROUP_ENERGY] + p.rtol[GROUP_ENERGY] * max(abs(y0.e_susp), abs(y1.e_susp))));
+    m = max(m, abs(e.e_active) / (p.atol[GROUP_ENERGY] + p.rtol[GROUP_ENERGY] * max(abs(y0.e_active), abs(y1.e_active))));
+    m = max(m, abs(e.xi) / (p.atol[GROUP_OCCUPANT] + p.rtol[GROUP_OCCUPANT] * max(abs(y0.xi), abs(y1.xi))));
+    m = max(m, abs(e.th2) / (p.atol[GROUP_OCCUPANT] + p.rtol[GROUP_OCCUPANT] * max(abs(y0.th2), abs(y1.th2))));
+    m = max(m, abs(e.th3) / (p.atol[GROUP_OCCUPANT] + p.rtol[GROUP_OCCUPANT] * max(abs(y0.th3), abs(y1.th3))));
+    m = max(m, abs(e.vxi) / (p.atol[GROUP_OCCUPANT] + p.rtol[GROUP_OCCUPANT] * max(abs(y0.vxi), abs(y1.vxi))));
+    m = max(m, abs(e.om2) / (p.atol[GROUP_OCCUPANT] + p.rtol[GROUP_OCCUPANT] * max(abs(y0.om2), abs(y1.om2))));
+    m = max(m, abs(e.om3) / (p.atol[GROUP_OCCUPANT] + p.rtol[GROUP_OCCUPANT] * max(abs(y0.om3), abs(y1.om3))));
+    return m;
+}
+
+fn pi_grow(err: f32, err_prev: f32) -> f32 {
+    let e = max(err, 1e-12);
+    let fac = pow(e, PI_ALPHA) / pow(err_prev, PI_BETA) / SAFETY;
+    return 1.0 / clamp(fac, 1.0 / GROW_MAX, SHRINK_MAX);
+}
+
+fn pi_shrink(err: f32) -> f32 {
+    let fac = pow(err, PI_ALPHA) / SAFETY;
+    return 1.0 / min(fac, SHRINK_MAX);
+}

@@ -1,0 +1,224 @@
+//! The Dormand–Prince 5(4) pair (Dormand & Prince 1980; Hairer, Nørsett & Wanner, *Solving
+//! ODEs I*, II.5): one step with its error estimate, the 4th-order continuous extension, the
+//! error norm over the state groups and the PI step-size controller. Model-free: the right-hand
+//! side comes in as a closure, so integrate.rs decides what a stage sees (the discrete state is
+//! constant within a step).
+
+use super::params::Params;
+use super::real::*;
+use super::state::*;
+
+/// Stage abscissae and coefficients (c_i, a_ij), the 5th-order weights (b_i = a_7i: FSAL) and
+/// the error weights e_i = b_i − b̂_i.
+const A21: f64 = 1.0 / 5.0;
+const A31: f64 = 3.0 / 40.0;
+const A32: f64 = 9.0 / 40.0;
+const A41: f64 = 44.0 / 45.0;
+const A42: f64 = -56.0 / 15.0;
+const A43: f64 = 32.0 / 9.0;
+const A51: f64 = 19372.0 / 6561.0;
+const A52: f64 = -25360.0 / 2187.0;
+const A53: f64 = 64448.0 / 6561.0;
+const A54: f64 = -212.0 / 729.0;
+const A61: f64 = 9017.0 / 3168.0;
+const A62: f64 = -355.0 / 33.0;
+const A63: f64 = 46732.0 / 5247.0;
+const A64: f64 = 49.0 / 176.0;
+const A65: f64 = -5103.0 / 18656.0;
+const B1: f64 = 35.0 / 384.0;
+const B3: f64 = 500.0 / 1113.0;
+const B4: f64 = 125.0 / 192.0;
+const B5: f64 = -2187.0 / 6784.0;
+const B6: f64 = 11.0 / 84.0;
+const E1: f64 = 71.0 / 57600.0;
+const E3: f64 = -71.0 / 16695.0;
+const E4: f64 = 71.0 / 1920.0;
+const E5: f64 = -17253.0 / 339200.0;
+const E6: f64 = 22.0 / 525.0;
+const E7: f64 = -1.0 / 40.0;
+/// Dense output (Hairer's `contd5`).
+const D1: f64 = -12715105075.0 / 11282082432.0;
+const D3: f64 = 87487479700.0 / 32700410799.0;
+const D4: f64 = -10690763975.0 / 1880347072.0;
+const D5: f64 = 701980252875.0 / 199316789632.0;
+const D6: f64 = -1453857185.0 / 822651844.0;
+const D7: f64 = 69997945.0 / 29380423.0;
+
+/// PI control (Hairer's dopri5 defaults): err^−α · err_prev^β with β = 0.04, α = 0.2 − 0.75β,
+/// safety 0.9, growth at most 10×, shrink at most 5× per step.
+const PI_BETA: f64 = 0.04;
+const PI_ALPHA: f64 = 0.2 - 0.75 * PI_BETA;
+const SAFETY: f64 = 0.9;
+const GROW_MAX: f64 = 10.0;
+const SHRINK_MAX: f64 = 5.0;
+/// Floor of the remembered error, so a near-exact step does not make the next one explode.
+pub const ERR_FLOOR: f64 = 1e-4;
+
+#[inline]
+fn k<T: Real>(v: f64) -> T {
+    T::of_f64(v)
+}
+
+/// One trial step from (y0, k1 = f(y0)) over h: the 5th-order solution, f at it (the next
+/// step's k1 when the step is accepted), what the right-hand side observed there, the error
+/// norm and the continuous extension's coefficients.
+pub struct Dp5Step<T, A> {
+    pub y1: State<T>,
+    pub k7: State<T>,
+    pub aux7: A,
+    pub err: T,
+    pub dense: Dense<T>,
+}
+
+/// The continuous extension y(θ), θ ∈ [0, 1] over the step: y0 + θ(r2 + (1−θ)(r3 + θ(r4 +
+/// (1−θ) r5))), 4th order, matching y0, y1 and their derivatives at both ends.
+#[derive(Clone, Copy, Debug)]
+pub struct Dense<T> {
+    pub r1: State<T>,
+    pub r2: State<T>,
+    pub r3: State<T>,
+    pub r4: State<T>,
+    pub r5: State<T>,
+}
+
+impl<T: Real> Dense<T> {
+    #[inline]
+    pub fn at(&self, theta: T) -> State<T> {
+        let one_m = T::one() - theta;
+        let inner = self.r4 + self.r5 * one_m;
+        let mid = self.r3 + inner * theta;
+        self.r1 + (self.r2 + mid * one_m) * theta
+    }
+
+    /// dy/dθ of `at` (divide by h for dy/dt): r2 + (u − θ) r3 + θ(2u − θ) r4 + 2θu(u − θ) r5,
+    /// u = 1 − θ.
+    #[inline]
+    pub fn rate(&self, theta: T) -> State<T> {
+        let u = T::one() - theta;
+        let two = c::<T>(2.0);
+        self.r2
+            + self.r3 * (u - theta)
+            + self.r4 * (theta * (two * u - theta))
+            + self.r5 * (two * theta * u * (u - theta))
+    }
+
+    /// d²y/dθ² of `at`: −2 r3 + 2(u − 2θ) r4 + 2(u² − 4θu + θ²) r5.
+    #[inline]
+    pub fn curvature(&self, theta: T) -> State<T> {
+        let u = T::one() - theta;
+        let two = c::<T>(2.0);
+        let four = c::<T>(4.0);
+        -(self.r3 * two)
+            + self.r4 * (two * (u - two * theta))
+            + self.r5 * (two * (u * u - four * theta * u + theta * theta))
+    }
+}
+
+/// y + h Σ a_i k_i, the sum taken in index order (the WGSL twin chains `state_axpy` the same way).
+#[inline]
+fn stage<T: Real>(y: &State<T>, h: T, terms: &[(f64, &State<T>)]) -> State<T> {
+    let mut s = *y;
+    for (a, kk) in terms {
+        s += *kk * (h * k::<T>(*a));
+    }
+    s
+}
+
+/// One Dormand–Prince step. `rhs` returns (dy/dt, observables).
+pub fn dp5_step<T: Real, A, F: FnMut(&State<T>) -> (State<T>, A)>(
+    p: &Params,
+    y0: &State<T>,
+    k1: &State<T>,
+    h: T,
+    mut rhs: F,
+) -> Dp5Step<T, A> {
+    let (k2, _) = rhs(&stage(y0, h, &[(A21, k1)]));
+    let (k3, _) = rhs(&stage(y0, h, &[(A31, k1), (A32, &k2)]));
+    let (k4, _) = rhs(&stage(y0, h, &[(A41, k1), (A42, &k2), (A43, &k3)]));
+    let (k5, _) = rhs(&stage(
+        y0,
+        h,
+        &[(A51, k1), (A52, &k2), (A53, &k3), (A54, &k4)],
+    ));
+    let (k6, _) = rhs(&stage(
+        y0,
+        h,
+        &[(A61, k1), (A62, &k2), (A63, &k3), (A64, &k4), (A65, &k5)],
+    ));
+    let y1 = stage(
+        y0,
+        h,
+        &[(B1, k1), (B3, &k3), (B4, &k4), (B5, &k5), (B6, &k6)],
+    );
+    let (k7, aux7) = rhs(&y1);
+    let zero = State::<T>::zeros();
+    let e = stage(
+        &zero,
+        h,
+        &[
+            (E1, k1),
+            (E3, &k3),
+            (E4, &k4),
+            (E5, &k5),
+            (E6, &k6),
+            (E7, &k7),
+        ],
+    );
+    let err = error_norm(p, y0, &y1, &e);
+    let r2 = y1 - y0;
+    let r3 = k1 * h - r2;
+    let r4 = r2 - k7 * h - r3;
+    let r5 = stage(
+        &zero,
+        h,
+        &[
+            (D1, k1),
+            (D3, &k3),
+            (D4, &k4),
+            (D5, &k5),
+            (D6, &k6),
+            (D7, &k7),
+        ],
+    );
+    Dp5Step {
+        y1,
+        k7,
+        aux7,
+        err,
+        dense: Dense {
+            r1: *y0,
+            r2,
+            r3,
+            r4,
+            r5,
+        },
+    }
+}
+
+/// Max over the components of |e_i| / (atol_g + rtol_g · max(|y0_i|, |y1_i|)), g the
+/// component's group. The max norm, not the RMS: a state that does not move (the occupant in
+/// the speed solve's trial runs) must not dilute one that does.
+pub fn error_norm<T: Real>(p: &Params, y0: &State<T>, y1: &State<T>, e: &State<T>) -> T {
+    let mut m = T::zero();
+    for i in 0..NS {
+        let g = STATE_GROUP[i] as usize;
+        let scale = c::<T>(p.atol[g]) + c::<T>(p.rtol[g]) * max(abs(y0[i]), abs(y1[i]));
+        m = max(m, abs(e[i]) / scale);
+    }
+    m
+}
+
+/// The step factor after an accepted step of error `err` (≤ 1), given the last accepted one's.
+#[inline]
+pub fn pi_grow<T: Real>(err: T, err_prev: T) -> T {
+    let e = max(err, k(1e-12));
+    let fac = e.powf(k(PI_ALPHA)) / err_prev.powf(k(PI_BETA)) / k::<T>(SAFETY);
+    T::one() / clamp(fac, k(1.0 / GROW_MAX), k(SHRINK_MAX))
+}
+
+/// The step factor after a rejected step of error `err` (> 1): no PI memory, shrink only.
+#[inline]
+pub fn pi_shrink<T: Real>(err: T) -> T {
+    let fac = err.powf(k(PI_ALPHA)) / k::<T>(SAFETY);
+    T::one() / min(fac, k(SHRINK_MAX))
+}
