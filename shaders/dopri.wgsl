@@ -41,6 +41,8 @@ const SAFETY: f32 = 0.9;
 const GROW_MAX: f32 = 10.0;
 const SHRINK_MAX: f32 = 5.0;
 const ERR_FLOOR: f32 = 1e-4;
+// RTOL_EPSILONS (16) times f32's epsilon: the smallest relative tolerance f32 honours.
+const RTOL_FLOOR: f32 = 16.0 * 1.1920929e-7;
 
 struct Dense {
     r1: State,
@@ -79,7 +81,7 @@ fn dense_curvature(dn: Dense, theta: f32) -> State {
     return state_axpy(r, dn.r5, 2.0 * (u * u - 4.0 * theta * u + theta * theta));
 }
 
-fn dp5_step(d: Discrete, y0: State, k1: State, h: f32) -> Dp5Step {
+fn dp5_step(d: Discrete, y0: State, k1: State, h: f32, occupant: bool) -> Dp5Step {
     let k2 = scenario_rhs(d, state_axpy(y0, k1, h * A21)).dy;
     let k3 = scenario_rhs(d, state_axpy(state_axpy(y0, k1, h * A31), k2, h * A32)).dy;
     var s = state_axpy(y0, k1, h * A41);
@@ -107,7 +109,7 @@ fn dp5_step(d: Discrete, y0: State, k1: State, h: f32) -> Dp5Step {
     e = state_axpy(e, k5, h * E5);
     e = state_axpy(e, k6, h * E6);
     e = state_axpy(e, k7, h * E7);
-    let err = error_norm(y0, y1, e);
+    let err = error_norm(y0, y1, e, occupant);
     let r2 = state_axpy(y1, y0, -1.0);
     let r3 = state_axpy(state_axpy(state_zero(), k1, h), r2, -1.0);
     let r4 = state_axpy(state_axpy(r2, k7, -h), r3, -1.0);
@@ -121,37 +123,38 @@ fn dp5_step(d: Discrete, y0: State, k1: State, h: f32) -> Dp5Step {
 }
 
 // Max over the components of |e_i| / (atol_g + rtol_g max(|y0_i|, |y1_i|)), g the component's
-// group (STATE_GROUP in src/model/state.rs).
-fn error_norm(y0: State, y1: State, e: State) -> f32 {
+// group (STATE_GROUP in src/model/state.rs), the occupant's only with `occupant`.
+fn error_norm(y0: State, y1: State, e: State, occupant: bool) -> f32 {
     var m = 0.0;
-    m = max(m, abs(e.x) / (p.atol[GROUP_VEHICLE] + p.rtol[GROUP_VEHICLE] * max(abs(y0.x), abs(y1.x))));
-    m = max(m, abs(e.vx) / (p.atol[GROUP_VEHICLE] + p.rtol[GROUP_VEHICLE] * max(abs(y0.vx), abs(y1.vx))));
-    m = max(m, abs(e.z) / (p.atol[GROUP_VEHICLE] + p.rtol[GROUP_VEHICLE] * max(abs(y0.z), abs(y1.z))));
-    m = max(m, abs(e.vz) / (p.atol[GROUP_VEHICLE] + p.rtol[GROUP_VEHICLE] * max(abs(y0.vz), abs(y1.vz))));
-    m = max(m, abs(e.th) / (p.atol[GROUP_VEHICLE] + p.rtol[GROUP_VEHICLE] * max(abs(y0.th), abs(y1.th))));
-    m = max(m, abs(e.om) / (p.atol[GROUP_VEHICLE] + p.rtol[GROUP_VEHICLE] * max(abs(y0.om), abs(y1.om))));
-    m = max(m, abs(e.xcl) / (p.atol[GROUP_VEHICLE] + p.rtol[GROUP_VEHICLE] * max(abs(y0.xcl), abs(y1.xcl))));
-    m = max(m, abs(e.vcl) / (p.atol[GROUP_VEHICLE] + p.rtol[GROUP_VEHICLE] * max(abs(y0.vcl), abs(y1.vcl))));
-    m = max(m, abs(e.wf) / (p.atol[GROUP_WHEELS] + p.rtol[GROUP_WHEELS] * max(abs(y0.wf), abs(y1.wf))));
-    m = max(m, abs(e.wr) / (p.atol[GROUP_WHEELS] + p.rtol[GROUP_WHEELS] * max(abs(y0.wr), abs(y1.wr))));
-    m = max(m, abs(e.tbf) / (p.atol[GROUP_WHEELS] + p.rtol[GROUP_WHEELS] * max(abs(y0.tbf), abs(y1.tbf))));
-    m = max(m, abs(e.tbr) / (p.atol[GROUP_WHEELS] + p.rtol[GROUP_WHEELS] * max(abs(y0.tbr), abs(y1.tbr))));
-    m = max(m, abs(e.uf) / (p.atol[GROUP_ACTUATORS] + p.rtol[GROUP_ACTUATORS] * max(abs(y0.uf), abs(y1.uf))));
-    m = max(m, abs(e.ur) / (p.atol[GROUP_ACTUATORS] + p.rtol[GROUP_ACTUATORS] * max(abs(y0.ur), abs(y1.ur))));
-    m = max(m, abs(e.e_rail_u) / (p.atol[GROUP_ENERGY] + p.rtol[GROUP_ENERGY] * max(abs(y0.e_rail_u), abs(y1.e_rail_u))));
-    m = max(m, abs(e.e_rail_l) / (p.atol[GROUP_ENERGY] + p.rtol[GROUP_ENERGY] * max(abs(y0.e_rail_l), abs(y1.e_rail_l))));
-    m = max(m, abs(e.e_bumper) / (p.atol[GROUP_ENERGY] + p.rtol[GROUP_ENERGY] * max(abs(y0.e_bumper), abs(y1.e_bumper))));
-    m = max(m, abs(e.e_tyre_f) / (p.atol[GROUP_ENERGY] + p.rtol[GROUP_ENERGY] * max(abs(y0.e_tyre_f), abs(y1.e_tyre_f))));
-    m = max(m, abs(e.e_tyre_r) / (p.atol[GROUP_ENERGY] + p.rtol[GROUP_ENERGY] * max(abs(y0.e_tyre_r), abs(y1.e_tyre_r))));
-    m = max(m, abs(e.e_susp) / (p.atol[GROUP_ENERGY] + p.rtol[GROUP_ENERGY] * max(abs(y0.e_susp), abs(y1.e_susp))));
-    m = max(m, abs(e.e_active) / (p.atol[GROUP_ENERGY] + p.rtol[GROUP_ENERGY] * max(abs(y0.e_active), abs(y1.e_active))));
-    m = max(m, abs(e.xi) / (p.atol[GROUP_OCCUPANT] + p.rtol[GROUP_OCCUPANT] * max(abs(y0.xi), abs(y1.xi))));
-    m = max(m, abs(e.th2) / (p.atol[GROUP_OCCUPANT] + p.rtol[GROUP_OCCUPANT] * max(abs(y0.th2), abs(y1.th2))));
-    m = max(m, abs(e.th3) / (p.atol[GROUP_OCCUPANT] + p.rtol[GROUP_OCCUPANT] * max(abs(y0.th3), abs(y1.th3))));
-    m = max(m, abs(e.vxi) / (p.atol[GROUP_OCCUPANT] + p.rtol[GROUP_OCCUPANT] * max(abs(y0.vxi), abs(y1.vxi))));
-    m = max(m, abs(e.om2) / (p.atol[GROUP_OCCUPANT] + p.rtol[GROUP_OCCUPANT] * max(abs(y0.om2), abs(y1.om2))));
-    m = max(m, abs(e.om3) / (p.atol[GROUP_OCCUPANT] + p.rtol[GROUP_OCCUPANT] * max(abs(y0.om3), abs(y1.om3))));
-    return m;
+    var occ = 0.0;
+    m = max(m, abs(e.x) / (p.atol[GROUP_VEHICLE] + max(p.rtol[GROUP_VEHICLE], RTOL_FLOOR) * max(abs(y0.x), abs(y1.x))));
+    m = max(m, abs(e.vx) / (p.atol[GROUP_VEHICLE] + max(p.rtol[GROUP_VEHICLE], RTOL_FLOOR) * max(abs(y0.vx), abs(y1.vx))));
+    m = max(m, abs(e.z) / (p.atol[GROUP_VEHICLE] + max(p.rtol[GROUP_VEHICLE], RTOL_FLOOR) * max(abs(y0.z), abs(y1.z))));
+    m = max(m, abs(e.vz) / (p.atol[GROUP_VEHICLE] + max(p.rtol[GROUP_VEHICLE], RTOL_FLOOR) * max(abs(y0.vz), abs(y1.vz))));
+    m = max(m, abs(e.th) / (p.atol[GROUP_VEHICLE] + max(p.rtol[GROUP_VEHICLE], RTOL_FLOOR) * max(abs(y0.th), abs(y1.th))));
+    m = max(m, abs(e.om) / (p.atol[GROUP_VEHICLE] + max(p.rtol[GROUP_VEHICLE], RTOL_FLOOR) * max(abs(y0.om), abs(y1.om))));
+    m = max(m, abs(e.xcl) / (p.atol[GROUP_VEHICLE] + max(p.rtol[GROUP_VEHICLE], RTOL_FLOOR) * max(abs(y0.xcl), abs(y1.xcl))));
+    m = max(m, abs(e.vcl) / (p.atol[GROUP_VEHICLE] + max(p.rtol[GROUP_VEHICLE], RTOL_FLOOR) * max(abs(y0.vcl), abs(y1.vcl))));
+    m = max(m, abs(e.wf) / (p.atol[GROUP_WHEELS] + max(p.rtol[GROUP_WHEELS], RTOL_FLOOR) * max(abs(y0.wf), abs(y1.wf))));
+    m = max(m, abs(e.wr) / (p.atol[GROUP_WHEELS] + max(p.rtol[GROUP_WHEELS], RTOL_FLOOR) * max(abs(y0.wr), abs(y1.wr))));
+    m = max(m, abs(e.tbf) / (p.atol[GROUP_WHEELS] + max(p.rtol[GROUP_WHEELS], RTOL_FLOOR) * max(abs(y0.tbf), abs(y1.tbf))));
+    m = max(m, abs(e.tbr) / (p.atol[GROUP_WHEELS] + max(p.rtol[GROUP_WHEELS], RTOL_FLOOR) * max(abs(y0.tbr), abs(y1.tbr))));
+    m = max(m, abs(e.uf) / (p.atol[GROUP_ACTUATORS] + max(p.rtol[GROUP_ACTUATORS], RTOL_FLOOR) * max(abs(y0.uf), abs(y1.uf))));
+    m = max(m, abs(e.ur) / (p.atol[GROUP_ACTUATORS] + max(p.rtol[GROUP_ACTUATORS], RTOL_FLOOR) * max(abs(y0.ur), abs(y1.ur))));
+    m = max(m, abs(e.e_rail_u) / (p.atol[GROUP_ENERGY] + max(p.rtol[GROUP_ENERGY], RTOL_FLOOR) * max(abs(y0.e_rail_u), abs(y1.e_rail_u))));
+    m = max(m, abs(e.e_rail_l) / (p.atol[GROUP_ENERGY] + max(p.rtol[GROUP_ENERGY], RTOL_FLOOR) * max(abs(y0.e_rail_l), abs(y1.e_rail_l))));
+    m = max(m, abs(e.e_bumper) / (p.atol[GROUP_ENERGY] + max(p.rtol[GROUP_ENERGY], RTOL_FLOOR) * max(abs(y0.e_bumper), abs(y1.e_bumper))));
+    m = max(m, abs(e.e_tyre_f) / (p.atol[GROUP_ENERGY] + max(p.rtol[GROUP_ENERGY], RTOL_FLOOR) * max(abs(y0.e_tyre_f), abs(y1.e_tyre_f))));
+    m = max(m, abs(e.e_tyre_r) / (p.atol[GROUP_ENERGY] + max(p.rtol[GROUP_ENERGY], RTOL_FLOOR) * max(abs(y0.e_tyre_r), abs(y1.e_tyre_r))));
+    m = max(m, abs(e.e_susp) / (p.atol[GROUP_ENERGY] + max(p.rtol[GROUP_ENERGY], RTOL_FLOOR) * max(abs(y0.e_susp), abs(y1.e_susp))));
+    m = max(m, abs(e.e_active) / (p.atol[GROUP_ENERGY] + max(p.rtol[GROUP_ENERGY], RTOL_FLOOR) * max(abs(y0.e_active), abs(y1.e_active))));
+    occ = max(occ, abs(e.xi) / (p.atol[GROUP_OCCUPANT] + max(p.rtol[GROUP_OCCUPANT], RTOL_FLOOR) * max(abs(y0.xi), abs(y1.xi))));
+    occ = max(occ, abs(e.th2) / (p.atol[GROUP_OCCUPANT] + max(p.rtol[GROUP_OCCUPANT], RTOL_FLOOR) * max(abs(y0.th2), abs(y1.th2))));
+    occ = max(occ, abs(e.th3) / (p.atol[GROUP_OCCUPANT] + max(p.rtol[GROUP_OCCUPANT], RTOL_FLOOR) * max(abs(y0.th3), abs(y1.th3))));
+    occ = max(occ, abs(e.vxi) / (p.atol[GROUP_OCCUPANT] + max(p.rtol[GROUP_OCCUPANT], RTOL_FLOOR) * max(abs(y0.vxi), abs(y1.vxi))));
+    occ = max(occ, abs(e.om2) / (p.atol[GROUP_OCCUPANT] + max(p.rtol[GROUP_OCCUPANT], RTOL_FLOOR) * max(abs(y0.om2), abs(y1.om2))));
+    occ = max(occ, abs(e.om3) / (p.atol[GROUP_OCCUPANT] + max(p.rtol[GROUP_OCCUPANT], RTOL_FLOOR) * max(abs(y0.om3), abs(y1.om3))));
+    return select(m, max(m, occ), occupant);
 }
 
 fn pi_grow(err: f32, err_prev: f32) -> f32 {

@@ -422,8 +422,13 @@ fn state_event(sim: ptr<function, Sim>, y: State) -> f32 {
     let unload = select(never, -force, rails_loaded_after_stop(sim));
     var g = max(max(bottom, max(wheels, lock)), max(turn_u, turn_l));
     g = max(g, max(max(kink_u, kink_l), max(unload, onset)));
+    let y0 = (*sim).y;
+    let m0 = lift_margins(y0.z, y0.vz, sincos(y0.th), y0.om, y0.uf, y0.ur);
+    let m = lift_margins(y.z, y.vz, pitch, y.om, y.uf, y.ur);
+    let lift_f = select(select(m.x, -m.x, m0.x > 0.0), never, m0.x == 0.0);
+    let lift_r = select(select(m.y, -m.y, m0.y > 0.0), never, m0.y == 0.0);
+    g = max(g, max(lift_f, lift_r));
     if (d.occupant_on != 0u) {
-        let y0 = (*sim).y;
         let shut = contact_penetrations(y0.th, vec3<f32>(y0.xi, y0.th2, y0.th3), d.crash != 0u);
         let pen = contact_penetrations(y.th, vec3<f32>(y.xi, y.th2, y.th3), d.crash != 0u);
         for (var i = 0u; i < CONTACTS; i++) {
@@ -552,7 +557,7 @@ fn dp5_attempt(sim: ptr<function, Sim>) {
     let crossing = goal > tick && (*sim).land_tick <= tick && tick + n == (*sim).cross_tick;
     let clipped = n < wanted_ticks;
     let h = f32(n) * p.tick_s;
-    let step = dp5_step((*sim).d, (*sim).y, (*sim).k1, h);
+    let step = dp5_step((*sim).d, (*sim).y, (*sim).k1, h, (*sim).d.crash != 0u);
     (*sim).out.rhs_evals += 6u;
     let err = step.err;
     var crossing_here = crossing;
@@ -635,6 +640,7 @@ const WHICH_XI: u32 = 2u;
 const WHICH_CHEST: u32 = 3u;
 const WHICH_HEAD: u32 = 4u;
 const WHICH_OM3: u32 = 5u;
+const WHICH_REBOUND: u32 = 6u;
 
 fn turn_value(y: State, which: u32) -> f32 {
     switch which {
@@ -643,7 +649,8 @@ fn turn_value(y: State, which: u32) -> f32 {
         case 2u: { return y.xi; }
         case 3u: { return y.th2 - y.th; }
         case 4u: { return y.th3 - y.th2; }
-        default: { return y.om3; }
+        case 5u: { return y.om3; }
+        default: { return -y.vx; }
     }
 }
 
@@ -654,7 +661,8 @@ fn turn_rate(dy: State, which: u32) -> f32 {
         case 2u: { return dy.xi; }
         case 3u: { return dy.th2 - dy.th; }
         case 4u: { return dy.th3 - dy.th2; }
-        default: { return dy.om3; }
+        case 5u: { return dy.om3; }
+        default: { return -dy.vx; }
     }
 }
 
@@ -688,6 +696,12 @@ fn observe_extrema(sim: ptr<function, Sim>, end_tick: u32, k7: State, dn: Dense,
         }
         let pa = step_peak(dn, PEAK_PITCH);
         (*sim).out.peak_pitch_acc_radps2 = max((*sim).out.peak_pitch_acc_radps2, pa.y / h);
+    }
+    if (pass_contact() && (*sim).d.crash != 0u && (*sim).d.stopped != 0u) {
+        let rb = turn(k1, k7, dn, WHICH_REBOUND);
+        if (rb.x != 0.0) {
+            (*sim).out.rebound_speed_mps = max((*sim).out.rebound_speed_mps, rb.z);
+        }
     }
     if (pass_contact() && (*sim).d.crash != 0u) {
         let x = turn(k1, k7, dn, WHICH_X);

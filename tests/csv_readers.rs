@@ -79,10 +79,17 @@ fn pandas_and_duckdb_read_the_sweep_files_as_typed_and_recompute_the_statistics(
     // Draws below 300 kg are rejected; a tight energy check fails the EB cases: the files hold
     // ok, input_rejected and energy_residual rows.
     let config = sweep_with_rejected_draws(&dir, 240);
+    // On RK4's schedule, where only the EB cases' balance misses 1e-12 (the adaptive solver's
+    // residuals are all its energy integrals' error, 1e-9 to 1e-8).
     edit_file(
         &dir.join("base.toml"),
         "energy_residual_tolerance = 0.005",
         "energy_residual_tolerance = 1e-12",
+    );
+    edit_file(
+        &dir.join("base.toml"),
+        "method = \"dp5\"",
+        "method = \"rk4\"",
     );
     let out = dir.join("out");
     let (code, err) = sweep_cli(&config, &out, &[]);

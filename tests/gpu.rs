@@ -4,8 +4,9 @@
 use crashsweep::backend::Runner;
 use crashsweep::cpu::Precision;
 use crashsweep::gpu::{GpuContext, GpuEngine, GpuError, RunOptions};
+use crashsweep::model::outputs::STATUS_STEP_CAP;
 use crashsweep::model::Params;
-use crashsweep::stats::consistency::{compare, floor_for};
+use crashsweep::stats::consistency::{compare, compare_at, floor_for, Tolerance};
 use crashsweep::sweep::verify_inputs;
 use std::sync::Mutex;
 
@@ -46,8 +47,9 @@ fn with_engine(test: &str, f: impl FnOnce(&mut Option<GpuEngine>)) {
     }
 }
 
+/// Random scenarios on RK4's schedule, whose step counts must match between the paths.
 fn random_params(n: usize, seed: u64) -> Vec<Params> {
-    let cfg = paper_config(&[]);
+    let cfg = paper_config(&["schedule.method=rk4"]);
     verify_inputs(seed, n, &[1, 2, 3, 4, 5, 6])
         .iter()
         .map(|s| s.resolve(&cfg).unwrap())
@@ -86,8 +88,15 @@ fn gpu_agrees_with_cpu_f32_and_f64_on_random_scenarios_of_all_six_cases() {
 
 #[test]
 fn paper_cases_on_gpu_give_the_cpu_summary_and_histories() {
+    for method in ["rk4", "dp5"] {
+        paper_cases_on_gpu_with(method);
+    }
+}
+
+fn paper_cases_on_gpu_with(method: &str) {
     with_engine("paper cases", |slot| {
-        let cfg = paper_config(&[]);
+        let set = format!("schedule.method={method}");
+        let cfg = paper_config(&[set.as_str()]);
         let params: Vec<Params> = (1..=6).map(|c| cfg.resolve(c).unwrap()).collect();
         let opts = RunOptions {
             record: 6,
@@ -98,8 +107,12 @@ fn paper_cases_on_gpu_give_the_cpu_summary_and_histories() {
         });
         let mut cpu = Runner::Cpu(Precision::F64);
         let reference = cpu.run(&params, 6, &mut |_| {}).unwrap();
-        let report = compare(&cfg.columns(), &reference.outputs, &gpu.outputs);
-        assert!(report.ok(), "paper summary:\n{}", report.table());
+        let tolerance = Tolerance {
+            steps: method == "rk4",
+            ..Tolerance::VERIFY
+        };
+        let report = compare_at(&cfg.columns(), &reference.outputs, &gpu.outputs, tolerance);
+        assert!(report.ok(), "{method} paper summary:\n{}", report.table());
         for (case, (h_gpu, h_cpu)) in gpu.histories.iter().zip(&reference.histories).enumerate() {
             assert_eq!(
                 h_gpu.rows.len(),
@@ -298,5 +311,84 @@ fn sweep_statistics_on_gpu_match_the_cpu_and_ignore_batch_size() {
         for (i, name) in a.flags.iter().enumerate() {
             assert_eq!(ga.flags[i].k, ca.flags[i].k, "{name} exceedance count");
         }
+    });
+}
+
+fn adaptive_params(n: usize, seed: u64, sets: &[&str]) -> Vec<Params> {
+    let mut all = vec!["schedule.method=dp5"];
+    all.extend_from_slice(sets);
+    let cfg = paper_config(&all);
+    let mut params: Vec<Params> = (1..=6).map(|c| cfg.resolve(c).unwrap()).collect();
+    params.extend(
+        verify_inputs(seed, n, &[1, 2, 3, 4, 5, 6])
+            .iter()
+            .map(|s| s.resolve(&cfg).unwrap()),
+    );
+    params
+}
+
+/// The adaptive solver on the GPU: within verify's tolerance of the CPU f64 (step counts are
+/// each float type's own), and the same bits whatever the dispatch size: with one attempt per
+/// dispatch no shader loop can be cut, so equal outputs at the default prove none was.
+#[test]
+fn gpu_adaptive_agrees_with_cpu_and_does_not_depend_on_the_dispatch_size() {
+    with_engine("adaptive", |slot| {
+        let engine = slot.as_mut().expect("engine");
+        let params = adaptive_params(90, 5, &[]);
+        let gpu = engine
+            .run(&params, &RunOptions::default(), &mut |_| {})
+            .expect("gpu run");
+        let one = RunOptions {
+            steps_per_dispatch: crashsweep::gpu::batch::DP5_ATTEMPT_WEIGHT,
+            ..Default::default()
+        };
+        let slow = engine.run(&params, &one, &mut |_| {}).expect("gpu run");
+        assert!(
+            slow.dispatches > 3 * gpu.dispatches,
+            "{} vs {} dispatches",
+            slow.dispatches,
+            gpu.dispatches
+        );
+        assert!(
+            bytemuck::cast_slice::<_, u8>(&slow.outputs)
+                == bytemuck::cast_slice::<_, u8>(&gpu.outputs),
+            "outputs depend on the attempts per dispatch"
+        );
+        let cpu = crashsweep::cpu::run_batch(&params, Precision::F64);
+        let tolerance = Tolerance {
+            steps: false,
+            ..Tolerance::VERIFY
+        };
+        let report = compare_at(&paper_config(&[]).columns(), &cpu, &gpu.outputs, tolerance);
+        println!("adaptive GPU vs CPU f64:\n{}", report.table());
+        assert!(report.ok(), "adaptive GPU vs CPU f64:\n{}", report.table());
+        assert!(gpu.outputs.iter().all(|o| o.status == 0), "all healthy");
+        for (g, c) in gpu.outputs.iter().zip(&cpu) {
+            assert!(g.steps > 0 && g.rhs_evals >= 6 * (g.steps + g.steps_rejected));
+            // f32's tolerance floor (16 epsilons) and its noisier estimates cost the UPC cases
+            // up to about 1.5x the f64 right-hand sides (measured on the paper cases).
+            let ratio = g.rhs_evals as f64 / c.rhs_evals as f64;
+            assert!((0.8..2.0).contains(&ratio), "f32 against f64 cost: {ratio}");
+        }
+    });
+}
+
+/// A scenario that reaches the attempt cap is finished where it stands, flagged and failed, on
+/// both paths.
+#[test]
+fn the_step_cap_flags_a_scenario_on_both_paths() {
+    with_engine("step cap", |slot| {
+        let engine = slot.as_mut().expect("engine");
+        let params = adaptive_params(3, 2, &["schedule.max_attempts=300"]);
+        let gpu = engine
+            .run(&params, &RunOptions::default(), &mut |_| {})
+            .expect("gpu run");
+        let cpu = crashsweep::cpu::run_batch(&params, Precision::F64);
+        for o in gpu.outputs.iter().chain(&cpu) {
+            assert!(o.status & STATUS_STEP_CAP != 0, "status {}", o.status);
+            assert!(o.failed());
+            assert_eq!(o.steps + o.steps_rejected, 300);
+        }
+        assert!(crashsweep::metrics::status_name(gpu.outputs[0].status).contains("step_cap"));
     });
 }

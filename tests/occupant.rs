@@ -182,7 +182,10 @@ fn risk_curve_anchors() {
 /// (1e-4 s) and a history row per step, the history holds exactly what the integrator saw.
 #[test]
 fn criteria_on_the_fly_equal_brute_force_on_the_history() {
+    // RK4, where every criteria sample is a history row (the adaptive solver's ASI outside the
+    // occupant window takes the continuous extension's derivative, not a right-hand side).
     let cfg = paper_config(&[
+        "schedule.method=rk4",
         "schedule.dt_precrash_s=1.0e-4",
         "schedule.dt_crash_s=1.0e-4",
         "schedule.dt_post_s=1.0e-4",

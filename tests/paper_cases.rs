@@ -18,6 +18,18 @@ fn six(precision: Precision) -> &'static [Outputs] {
     cell.get_or_init(|| run_six(&paper_config(&[]), precision))
 }
 
+/// The six cases on RK4's fixed schedule (`schedule.method = "rk4"`), whose step sequence is
+/// the same in every float type and whose energy balance closes to round-off.
+fn six_rk4(precision: Precision) -> &'static [Outputs] {
+    static F64: OnceLock<Vec<Outputs>> = OnceLock::new();
+    static F32: OnceLock<Vec<Outputs>> = OnceLock::new();
+    let cell = match precision {
+        Precision::F64 => &F64,
+        Precision::F32 => &F32,
+    };
+    cell.get_or_init(|| run_six(&paper_config(&["schedule.method=rk4"]), precision))
+}
+
 /// Headline metrics and the absolute floor under which a difference counts as relative to it.
 const HEADLINE: &[(&str, f64)] = &[
     ("v0_kmh", 1.0),
@@ -91,12 +103,13 @@ fn impact_speed_is_the_configured_speed_in_all_cases() {
 #[test]
 fn halving_every_step_changes_headline_metrics_by_under_half_a_percent() {
     let fine = paper_config(&[
+        "schedule.method=rk4",
         "schedule.dt_precrash_s=5.0e-5",
         "schedule.dt_crash_s=5.0e-6",
         "schedule.dt_post_s=5.0e-5",
     ]);
     let halved = run_six(&fine, Precision::F64);
-    for (i, (a, b)) in six(Precision::F64).iter().zip(&halved).enumerate() {
+    for (i, (a, b)) in six_rk4(Precision::F64).iter().zip(&halved).enumerate() {
         assert!(
             b.steps > a.steps * 19 / 10,
             "halved run took twice the steps"
@@ -126,8 +139,9 @@ fn energy_residual_stays_below_half_a_percent() {
             assert!(o.energy_rail_upper_j + o.energy_rail_lower_j > 0.5 * o.energy_impact_j);
         }
     }
-    // In f64 the balance closes to round-off: every force's work is booked.
-    for o in six(Precision::F64) {
+    // With RK4 in f64 the balance closes to round-off: every force's work is booked (the
+    // adaptive solver's residual is its energy integrals' error, rtol_energy).
+    for o in six_rk4(Precision::F64) {
         assert!(
             o.energy_residual_frac < 1e-8,
             "f64 residual {}",
@@ -143,7 +157,6 @@ fn f32_and_f64_agree_within_half_a_percent() {
         .zip(six(Precision::F32))
         .enumerate()
     {
-        assert_eq!(a.steps, b.steps, "case {}: same step sequence", i + 1);
         for (name, x, y, d) in headline_diffs(a, b) {
             assert!(
                 d < 0.005,
@@ -155,6 +168,14 @@ fn f32_and_f64_agree_within_half_a_percent() {
         for flag in ["front_wheels_reached_barrier", "rear_wheel_lifted"] {
             assert_eq!(num(a, flag), num(b, flag), "case {}: {flag}", i + 1);
         }
+    }
+    // RK4 walks the same step sequence in both (the adaptive solver's is each type's own).
+    for (i, (a, b)) in six_rk4(Precision::F64)
+        .iter()
+        .zip(six_rk4(Precision::F32))
+        .enumerate()
+    {
+        assert_eq!(a.steps, b.steps, "case {}: same step sequence", i + 1);
     }
 }
 

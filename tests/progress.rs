@@ -2,12 +2,19 @@
 //! rate only once there is one; seen through `--progress log`, as a batch log shows it.
 
 mod common;
-use common::{cli, scratch_dir, short_sweep};
+use common::{cli, edit_file, scratch_dir, short_sweep};
 
 /// The `progress:` lines of a sweep: (done, the rest of the line).
 fn progress_lines(backend: &str, n: u64) -> Result<Vec<(u64, String)>, String> {
     let dir = scratch_dir(&format!("progress-{backend}"));
     let config = short_sweep(&dir, n, "random", "");
+    // On RK4's schedule: slow enough per scenario for several 200 ms reports in a batch of 150
+    // on two cores (the adaptive solver finishes them in well under a second).
+    edit_file(
+        &dir.join("base.toml"),
+        "method = \"dp5\"",
+        "method = \"rk4\"",
+    );
     let o = cli()
         .arg("sweep")
         .arg(&config)

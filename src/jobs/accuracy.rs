@@ -72,6 +72,10 @@ pub struct AccuracyReport {
     /// Per scenario set (the config's cases, the random ones): adaptive and RK4 against the
     /// reference.
     pub sets: Vec<(String, Report, Report)>,
+    /// Mean right-hand sides per scenario over all of them: (RK4, adaptive).
+    pub rhs_per_scenario: (f64, f64),
+    /// Scenarios the adaptive solver flagged failed, and the reference did not.
+    pub adaptive_failed_alone: usize,
     pub text: String,
 }
 
@@ -140,7 +144,18 @@ pub fn accuracy_report(
         rk4.mean(|o| o.rhs_evals) / dp5.mean(|o| o.rhs_evals).max(1.0),
         reference.outputs.len()
     ));
-    Ok(AccuracyReport { sets, text })
+    let adaptive_failed_alone = dp5
+        .outputs
+        .iter()
+        .zip(&reference.outputs)
+        .filter(|(a, r)| a.failed() && !r.failed())
+        .count();
+    Ok(AccuracyReport {
+        sets,
+        rhs_per_scenario: (rk4.mean(|o| o.rhs_evals), dp5.mean(|o| o.rhs_evals)),
+        adaptive_failed_alone,
+        text,
+    })
 }
 
 fn side_by_side(name: &str, a: &Report, b: &Report) -> String {

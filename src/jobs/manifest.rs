@@ -22,6 +22,27 @@ pub(super) struct Manifest<'a> {
 }
 
 impl Manifest<'_> {
+    /// The integrator and what it cost: totals and means per scenario of the accepted steps,
+    /// rejected steps and right-hand sides over the scenarios that did not fail.
+    fn solver(&self, all: &crate::stats::aggregate::GroupAgg) -> serde_json::Value {
+        let mut m = json!({ "method": self.base.schedule.method });
+        for name in ["steps", "steps_rejected", "rhs_evals"] {
+            let Some(i) = self.agg.continuous.iter().position(|c| c == name) else {
+                continue;
+            };
+            let Some(agg) = all.metrics.get(i) else {
+                continue;
+            };
+            let total = agg.sum.value();
+            m[name] = json!({
+                "total": total,
+                "per_scenario": total / (agg.n.max(1) as f64),
+                "scenarios": agg.n,
+            });
+        }
+        m
+    }
+
     pub(super) fn json(&self) -> serde_json::Value {
         let all = self
             .agg
@@ -51,6 +72,7 @@ impl Manifest<'_> {
             "wall_time_s": wall,
             "scenarios_per_s": all.scenarios as f64 / wall.max(1e-9),
             "complete": self.complete,
+            "solver": self.solver(&all),
         });
         if let Some((shard, first, end)) = self.shard {
             m["shard"] =

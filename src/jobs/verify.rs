@@ -2,10 +2,11 @@
 //! compared against its tolerance; a failure names the tolerance and the scenario.
 
 use crate::backend::Runner;
+use crate::config::schema::Method;
 use crate::config::LoadedConfig;
 use crate::cpu::Precision;
 use crate::error::AppError;
-use crate::stats::consistency::compare;
+use crate::stats::consistency::{compare_at, Tolerance};
 use crate::sweep::verify_inputs;
 
 /// Whether every tolerance holds. `gpu` is the opened GPU runner, `reference` the CPU float
@@ -37,7 +38,13 @@ pub fn verify_job(
     let t = std::time::Instant::now();
     let c = cpu.run(&params, 0, &mut |_| {})?;
     let cpu_s = t.elapsed().as_secs_f64();
-    let report = compare(&cfg.columns(), &c.outputs, &g.outputs);
+    // The adaptive solver's step counts differ between f32 and f64 by design (each float type
+    // estimates its own error): they are reported, not judged.
+    let tolerance = Tolerance {
+        steps: cfg.config.schedule.method == Method::Rk4,
+        ..Tolerance::VERIFY
+    };
+    let report = compare_at(&cfg.columns(), &c.outputs, &g.outputs, tolerance);
     print!("{}", report.table());
     println!(
         "reference {}: {:.1} s ({:.1} scenarios/s); {}: {:.1} s ({:.1} scenarios/s)",

@@ -130,6 +130,7 @@ pub fn dp5_step<T: Real, A, F: FnMut(&State<T>) -> (State<T>, A)>(
     y0: &State<T>,
     k1: &State<T>,
     h: T,
+    occupant: bool,
     mut rhs: F,
 ) -> Dp5Step<T, A> {
     let (k2, _) = rhs(&stage(y0, h, &[(A21, k1)]));
@@ -164,7 +165,7 @@ pub fn dp5_step<T: Real, A, F: FnMut(&State<T>) -> (State<T>, A)>(
             (E7, &k7),
         ],
     );
-    let err = error_norm(p, y0, &y1, &e);
+    let err = error_norm(p, y0, &y1, &e, occupant);
     let r2 = y1 - y0;
     let r3 = k1 * h - r2;
     let r4 = r2 - k7 * h - r3;
@@ -195,14 +196,33 @@ pub fn dp5_step<T: Real, A, F: FnMut(&State<T>) -> (State<T>, A)>(
     }
 }
 
+/// The smallest relative tolerance a float type can honour, in its epsilons (f32: 1.9e-6; f64:
+/// 3.6e-15, below any config): under it f32's error estimate is rounding noise, the controller
+/// shrinks the steps for nothing, and the speed solve's pre-crash integrations, whose step
+/// sequences differ with and without the occupant, scatter v0 past its tolerance (measured with
+/// 4 epsilons: four of the six paper cases flagged on the GPU).
+pub const RTOL_EPSILONS: f64 = 16.0;
+
 /// Max over the components of |e_i| / (atol_g + rtol_g · max(|y0_i|, |y1_i|)), g the
-/// component's group. The max norm, not the RMS: a state that does not move (the occupant in
-/// the speed solve's trial runs) must not dilute one that does.
-pub fn error_norm<T: Real>(p: &Params, y0: &State<T>, y1: &State<T>, e: &State<T>) -> T {
+/// component's group, rtol at least RTOL_EPSILONS of the type's epsilon, the occupant's
+/// components only with `occupant`. The max norm, not the RMS: a state that does not move
+/// must not dilute one that does.
+pub fn error_norm<T: Real>(
+    p: &Params,
+    y0: &State<T>,
+    y1: &State<T>,
+    e: &State<T>,
+    occupant: bool,
+) -> T {
     let mut m = T::zero();
+    let rtol_floor = k::<T>(RTOL_EPSILONS) * T::epsilon();
     for i in 0..NS {
         let g = STATE_GROUP[i] as usize;
-        let scale = c::<T>(p.atol[g]) + c::<T>(p.rtol[g]) * max(abs(y0[i]), abs(y1[i]));
+        if !occupant && STATE_GROUP[i] == GROUP_OCCUPANT {
+            continue;
+        }
+        let rtol = max(c::<T>(p.rtol[g]), rtol_floor);
+        let scale = c::<T>(p.atol[g]) + rtol * max(abs(y0[i]), abs(y1[i]));
         m = max(m, abs(e[i]) / scale);
     }
     m

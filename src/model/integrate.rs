@@ -17,7 +17,7 @@ use super::real::*;
 use super::risk::evaluate_risks;
 use super::scenario::scenario_rhs;
 use super::state::*;
-use super::suspension::suspension_forces;
+use super::suspension::{lift_margins, suspension_forces};
 use super::vehicle::{actuator_rates, axle_regime, cross_member_free, kinetic_energy, AXLE_WHEEL};
 use nalgebra::Vector3;
 
@@ -593,6 +593,18 @@ fn state_event<T: Real>(sim: &Sim<T>, p: &Params, y: &State<T>) -> T {
     let unload = select(never, -force, rails_loaded_after_stop(sim, p));
     let mut g = max(max(bottom, max(wheels, lock)), max(turn_u, turn_l));
     g = max(g, max(max(kink_u, kink_l), max(unload, onset)));
+    // An axle lifting off or landing: its suspension force's cap starts or stops acting.
+    let y0 = &sim.y;
+    let m0 = lift_margins(p, y0[Z], y0[VZ], sincos(y0[TH]), y0[OM], y0[UF], y0[UR]);
+    let m = lift_margins(p, y[Z], y[VZ], pitch, y[OM], y[UF], y[UR]);
+    let lift = |now: T, then: T| {
+        select(
+            select(now, -now, then > T::zero()),
+            never,
+            then == T::zero(),
+        )
+    };
+    g = max(g, max(lift(m.0, m0.0), lift(m.1, m0.1)));
     if d.occupant_on {
         // Occupant contacts that engage: those open at the current point (a contact at
         // exactly 0, as the seat at t0, starts closed: no damper jump there).
@@ -737,7 +749,11 @@ fn dp5_attempt<T: Real, R: Recorder<T>>(sim: &mut Sim<T>, p: &Params, rec: &mut 
     let clipped = n < wanted_ticks;
     let h = T::of_u32(n) * c::<T>(p.tick_s);
     let d = sim.d;
-    let step = dp5_step(p, &sim.y, &sim.k1, h, |y| scenario_rhs(p, &d, y));
+    // Before contact the occupant rides on the vehicle's steps: the speed solve's trials (no
+    // occupant) and its final run then integrate the vehicle alike, and the solve converges in
+    // f32 too (with the occupant in the norm, f32's step sequences differed between them and
+    // 5 % of the scenarios missed v0's tolerance).
+    let step = dp5_step(p, &sim.y, &sim.k1, h, d.crash, |y| scenario_rhs(p, &d, y));
     sim.out.rhs_evals += 6;
     let err = step.err;
     // Events first: a step across a jump of the right-hand side (a damper engaging) has a large
@@ -882,6 +898,12 @@ fn observe_extrema<T: Real>(
         }
         let (_, pitch_acc) = step_peak(dense, &|r| abs(r[OM]));
         o.peak_pitch_acc_radps2 = o.peak_pitch_acc_radps2.max((pitch_acc / h).to_f32());
+    }
+    if sim.d.crash && sim.d.stopped {
+        // The rebound's fastest point, where ẍ turns.
+        if let Some((_, v)) = turn(&|y| -y[VX], &|dy| -dy[VX]) {
+            o.rebound_speed_mps = o.rebound_speed_mps.max(v.to_f32());
+        }
     }
     if sim.d.crash {
         if let Some((theta, x)) = turn(&|y| y[X], &|dy| dy[X]) {

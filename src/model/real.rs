@@ -11,12 +11,17 @@ pub trait Real: RealField + Copy + Default + Send + Sync + std::fmt::Debug + 'st
     fn of_f64(v: f64) -> Self;
     fn to_f32(self) -> f32;
     fn to_f64(self) -> f64;
+    /// The type's machine epsilon (the adaptive solver's tolerance floor).
+    fn epsilon() -> Self;
     fn of_u32(v: u32) -> Self {
         Self::of_f64(v as f64)
     }
 }
 
 impl Real for f32 {
+    fn epsilon() -> Self {
+        f32::EPSILON
+    }
     #[inline(always)]
     fn of(v: f32) -> Self {
         v
@@ -36,6 +41,9 @@ impl Real for f32 {
 }
 
 impl Real for f64 {
+    fn epsilon() -> Self {
+        f64::EPSILON
+    }
     #[inline(always)]
     fn of(v: f32) -> Self {
         v as f64

@@ -62,3 +62,21 @@ pub fn suspension_forces<T: Real>(
     );
     (ff, fr)
 }
+
+/// How far each axle is from lifting off: its static load minus the spring/damper/actuator
+/// force `axle_force` caps (> 0 on the ground, ≤ 0 lifted). The force has a kink where it
+/// crosses 0: the adaptive solver lands there.
+#[inline]
+pub fn lift_margins<T: Real>(p: &Params, z: T, vz: T, a: SinCos<T>, om: T, uf: T, ur: T) -> (T, T) {
+    let cth = a.c;
+    let front = c::<T>(p.k_f_npm) * front_travel(p, z, a)
+        + c::<T>(p.c_f_nspm) * (vz - c::<T>(p.l_f_m) * om * cth)
+        - uf;
+    let rear = c::<T>(p.k_r_npm) * rear_travel(p, z, a)
+        + c::<T>(p.c_r_nspm) * (vz + c::<T>(p.l_r_m) * om * cth)
+        - ur;
+    (
+        c::<T>(p.static_load_front_n) - front,
+        c::<T>(p.static_load_rear_n) - rear,
+    )
+}

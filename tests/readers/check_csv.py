@@ -28,9 +28,14 @@ if counts.sum() != len(sc):
 
 summary = pd.read_csv(path("summary.csv"))
 metrics = list(summary["metric"].unique())
+# Counts (the solver's steps and right-hand sides) are whole numbers, written without a
+# fraction; pandas holds them as float all the same where failed rows leave cells empty.
+whole = set(summary.loc[summary["unit"] == "count", "metric"])
 for m in metrics:
-    if sc[m].dtype.kind != "f":
+    if sc[m].dtype.kind not in ("fi" if m in whole else "f"):
         fail(f"pandas types scenarios.csv column {m} as {sc[m].dtype}, not float")
+    if m in whole and not (sc[m].dropna() % 1 == 0).all():
+        fail(f"count column {m} holds a fraction")
 for c in ["mean", "sd", "min", "p50", "max"]:
     if summary[c].dtype.kind != "f":
         fail(f"pandas types summary.csv column {c} as {summary[c].dtype}")
@@ -70,8 +75,9 @@ def types(f):
     return {r[0]: r[1] for r in rows}
 t = types("scenarios.csv")
 for m in metrics:
-    if t[m] != "DOUBLE":
-        fail(f"DuckDB types scenarios.csv column {m} as {t[m]}, not DOUBLE")
+    want = "BIGINT" if m in whole else "DOUBLE"
+    if t[m] != want:
+        fail(f"DuckDB types scenarios.csv column {m} as {t[m]}, not {want}")
 if t["status"] != "VARCHAR" or t["scenario"] != "BIGINT":
     fail(f"DuckDB: status {t['status']}, scenario {t['scenario']}")
 for c in [c for c in t if c.startswith("exceeds_")]:

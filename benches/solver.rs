@@ -1,0 +1,105 @@
+//! The integrators side by side: the default sweep's scenarios per second with
+//! `schedule.method = "rk4"` (the fixed schedule) and `"dp5"` (adaptive), on each backend, in
+//! one run, and the right-hand sides per scenario each takes (printed, from the same
+//! scenarios' outputs).
+//!
+//! CRASHSWEEP_BENCH_BACKENDS (cpu, gpu), CRASHSWEEP_BENCH_METHODS (rk4, dp5) and
+//! CRASHSWEEP_BENCH_N (scenarios per iteration per backend, default "gpu=1000,cpu=200") pick
+//! the grid.
+
+mod common;
+use common::{env_list, open_runner};
+use crashsweep::config::schema::Method;
+use crashsweep::stats::aggregate::aggregate_sweep;
+use crashsweep::sweep::config::{load_sweep, LoadedSweep};
+use crashsweep::sweep::run::Shard;
+use crashsweep::sweep::verify_inputs;
+use criterion::{
+    criterion_group, criterion_main, BenchmarkId, Criterion, SamplingMode, Throughput,
+};
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+fn with_method(sweep: &mut LoadedSweep, method: Method) {
+    sweep.base.config.schedule.method = method;
+    let name = match method {
+        Method::Rk4 => "rk4",
+        Method::Dp5 => "dp5",
+    };
+    sweep
+        .base_table
+        .get_mut("schedule")
+        .and_then(|s| s.as_table_mut())
+        .expect("[schedule]")
+        .insert("method".into(), toml::Value::String(name.into()));
+}
+
+fn scenarios_for(backend: &str) -> u64 {
+    let spec = std::env::var("CRASHSWEEP_BENCH_N").unwrap_or_else(|_| "gpu=1000,cpu=200".into());
+    spec.split(',')
+        .filter_map(|kv| kv.split_once('='))
+        .find(|(k, _)| k.trim() == backend)
+        .and_then(|(_, v)| v.trim().parse().ok())
+        .unwrap_or(200)
+}
+
+fn bench(c: &mut Criterion) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/sweep_default.toml");
+    let backends = env_list("CRASHSWEEP_BENCH_BACKENDS", "gpu,cpu");
+    let methods = env_list("CRASHSWEEP_BENCH_METHODS", "rk4,dp5");
+    let mut g = c.benchmark_group("solver");
+    g.sample_size(10)
+        .sampling_mode(SamplingMode::Flat)
+        .warm_up_time(Duration::from_millis(1))
+        .measurement_time(Duration::from_secs(1));
+    for b in &backends {
+        let Some(mut runner) = open_runner("solver", b.as_str()) else {
+            continue;
+        };
+        let n = scenarios_for(b);
+        for m in &methods {
+            let method = if m == "dp5" { Method::Dp5 } else { Method::Rk4 };
+            let mut sweep = load_sweep(&path).unwrap();
+            sweep.file.sweep.n = n;
+            with_method(&mut sweep, method);
+            // Right-hand sides per scenario over 120 scenarios of the default ranges.
+            let cases: Vec<u32> = (1..=6).collect();
+            let params: Vec<_> = verify_inputs(7, 120, &cases)
+                .iter()
+                .map(|s| s.resolve(&sweep.base).expect("resolve"))
+                .collect();
+            let outs = runner.run(&params, 0, &mut |_| {}).expect("run").outputs;
+            let mean = |f: &dyn Fn(&crashsweep::model::Outputs) -> u32| {
+                outs.iter().map(|o| f(o) as f64).sum::<f64>() / outs.len() as f64
+            };
+            eprintln!(
+                "solver bench {} {m}: per scenario {:.0} accepted steps, {:.1} rejected, {:.0} right-hand sides, {} failed of {}",
+                runner.describe(),
+                mean(&|o| o.steps),
+                mean(&|o| o.steps_rejected),
+                mean(&|o| o.rhs_evals),
+                outs.iter().filter(|o| o.failed()).count(),
+                outs.len()
+            );
+            g.throughput(Throughput::Elements(n));
+            g.bench_function(
+                BenchmarkId::new(format!("{} {m}", runner.describe()), n),
+                |bch| {
+                    bch.iter_custom(|iters| {
+                        let t = Instant::now();
+                        for _ in 0..iters {
+                            let agg =
+                                aggregate_sweep(&sweep, &mut runner, Shard::WHOLE).expect("sweep");
+                            std::hint::black_box(agg);
+                        }
+                        t.elapsed()
+                    })
+                },
+            );
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
