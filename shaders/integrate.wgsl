@@ -410,9 +410,9 @@ fn state_event(sim: ptr<function, Sim>, y: State) -> f32 {
     let rates = rail_rates(d, y);
     let turn_u = select(never, -rates.x, loading.x);
     let turn_l = select(never, -rates.y, loading.y);
-    let pitch = sincos(y.th);
-    let du = upper_rail_deflection(y.x, pitch, upper_rail_gap());
-    let dl = lower_rail_deflection(y.x, y.xcl, pitch);
+    let defl = rail_deflections(y);
+    let du = defl.x;
+    let dl = defl.y;
     let next = next_breakpoints(sim);
     let kink_u = select(never, du - next.x, loading.x && is_finite_f32(next.x));
     let kink_l = select(never, dl - next.y, loading.y && is_finite_f32(next.y));
@@ -424,7 +424,7 @@ fn state_event(sim: ptr<function, Sim>, y: State) -> f32 {
     g = max(g, max(max(kink_u, kink_l), max(unload, onset)));
     let y0 = (*sim).y;
     let m0 = lift_margins(y0.z, y0.vz, sincos(y0.th), y0.om, y0.uf, y0.ur);
-    let m = lift_margins(y.z, y.vz, pitch, y.om, y.uf, y.ur);
+    let m = lift_margins(y.z, y.vz, sincos(y.th), y.om, y.uf, y.ur);
     let lift_f = select(select(m.x, -m.x, m0.x > 0.0), never, m0.x == 0.0);
     let lift_r = select(select(m.y, -m.y, m0.y > 0.0), never, m0.y == 0.0);
     g = max(g, max(lift_f, lift_r));
@@ -443,9 +443,9 @@ fn rails_loading(sim: ptr<function, Sim>) -> vec2<bool> {
     let d = (*sim).d;
     let y = (*sim).y;
     let on = d.crash != 0u && d.rails_on != 0u;
-    let pitch = sincos(y.th);
-    let du = upper_rail_deflection(y.x, pitch, upper_rail_gap());
-    let dl = lower_rail_deflection(y.x, y.xcl, pitch);
+    let defl = rail_deflections(y);
+    let du = defl.x;
+    let dl = defl.y;
     let rates = rail_rates(d, y);
     return vec2<bool>(
         on && du > 0.0 && du >= d.max_defl_upper_m && rates.x > 0.0,
@@ -455,9 +455,9 @@ fn rails_loading(sim: ptr<function, Sim>) -> vec2<bool> {
 
 fn next_breakpoints(sim: ptr<function, Sim>) -> vec2<f32> {
     let y = (*sim).y;
-    let pitch = sincos(y.th);
-    let du = upper_rail_deflection(y.x, pitch, upper_rail_gap());
-    let dl = lower_rail_deflection(y.x, y.xcl, pitch);
+    let defl = rail_deflections(y);
+    let du = defl.x;
+    let dl = defl.y;
     let inf = bitcast<f32>(0x7f800000u);
     var next_u = inf;
     var next_l = inf;
@@ -474,9 +474,9 @@ fn rails_open(sim: ptr<function, Sim>) -> vec2<bool> {
     let d = (*sim).d;
     let y = (*sim).y;
     let on = d.crash != 0u && d.rails_on != 0u;
-    let pitch = sincos(y.th);
-    let du = upper_rail_deflection(y.x, pitch, upper_rail_gap());
-    let dl = lower_rail_deflection(y.x, y.xcl, pitch);
+    let defl = rail_deflections(y);
+    let du = defl.x;
+    let dl = defl.y;
     return vec2<bool>(on && du < 0.0, on && dl < 0.0);
 }
 
@@ -486,10 +486,15 @@ fn rails_loaded_after_stop(sim: ptr<function, Sim>) -> bool {
     if (!(d.crash != 0u && d.rails_on != 0u && d.stopped != 0u)) {
         return false;
     }
-    let pitch = sincos(y.th);
-    let du = upper_rail_deflection(y.x, pitch, upper_rail_gap());
-    let dl = lower_rail_deflection(y.x, y.xcl, pitch);
+    let defl = rail_deflections(y);
+    let du = defl.x;
+    let dl = defl.y;
     return upper_rail_force(du, d.max_defl_upper_m) > 0.0 || lower_rail_force(dl, d.max_defl_lower_m) > 0.0;
+}
+
+fn rail_deflections(y: State) -> vec2<f32> {
+    let pitch = sincos(y.th);
+    return vec2<f32>(upper_rail_deflection(y.x, pitch, upper_rail_gap()), lower_rail_deflection(y.x, y.xcl, pitch));
 }
 
 fn rail_rates(d: Discrete, y: State) -> vec2<f32> {

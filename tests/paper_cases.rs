@@ -8,26 +8,29 @@ use std::sync::OnceLock;
 mod common;
 use common::*;
 
+/// The six cases with the default integrator (the adaptive one).
 fn six(precision: Precision) -> &'static [Outputs] {
-    static F64: OnceLock<Vec<Outputs>> = OnceLock::new();
-    static F32: OnceLock<Vec<Outputs>> = OnceLock::new();
-    let cell = match precision {
-        Precision::F64 => &F64,
-        Precision::F32 => &F32,
-    };
-    cell.get_or_init(|| run_six(&paper_config(&[]), precision))
+    static CELLS: [OnceLock<Vec<Outputs>>; 2] = [OnceLock::new(), OnceLock::new()];
+    cached(&CELLS, precision, &[])
 }
 
 /// The six cases on RK4's fixed schedule (`schedule.method = "rk4"`), whose step sequence is
 /// the same in every float type and whose energy balance closes to round-off.
 fn six_rk4(precision: Precision) -> &'static [Outputs] {
-    static F64: OnceLock<Vec<Outputs>> = OnceLock::new();
-    static F32: OnceLock<Vec<Outputs>> = OnceLock::new();
+    static CELLS: [OnceLock<Vec<Outputs>>; 2] = [OnceLock::new(), OnceLock::new()];
+    cached(&CELLS, precision, &["schedule.method=rk4"])
+}
+
+fn cached(
+    cells: &'static [OnceLock<Vec<Outputs>>; 2],
+    precision: Precision,
+    sets: &[&str],
+) -> &'static [Outputs] {
     let cell = match precision {
-        Precision::F64 => &F64,
-        Precision::F32 => &F32,
+        Precision::F64 => &cells[0],
+        Precision::F32 => &cells[1],
     };
-    cell.get_or_init(|| run_six(&paper_config(&["schedule.method=rk4"]), precision))
+    cell.get_or_init(|| run_six(&paper_config(sets), precision))
 }
 
 /// Headline metrics and the absolute floor under which a difference counts as relative to it.

@@ -576,9 +576,7 @@ fn state_event<T: Real>(sim: &Sim<T>, p: &Params, y: &State<T>) -> T {
     let turn_l = select(never, -rate_l, loading_l);
     // A rail on its loading curve reaching its next breakpoint: the force's slope changes there
     // (the deceleration's peaks sit on these kinks).
-    let pitch = sincos(y[TH]);
-    let du = upper_rail_deflection(p, y[X], pitch, upper_rail_gap(p));
-    let dl = lower_rail_deflection(p, y[X], y[XCL], pitch);
+    let (du, dl) = rail_deflections(p, y);
     let (next_u, next_l) = next_breakpoints(sim, p);
     let kink_u = select(never, du - next_u, loading_u && next_u.is_finite());
     let kink_l = select(never, dl - next_l, loading_l && next_l.is_finite());
@@ -596,7 +594,7 @@ fn state_event<T: Real>(sim: &Sim<T>, p: &Params, y: &State<T>) -> T {
     // An axle lifting off or landing: its suspension force's cap starts or stops acting.
     let y0 = &sim.y;
     let m0 = lift_margins(p, y0[Z], y0[VZ], sincos(y0[TH]), y0[OM], y0[UF], y0[UR]);
-    let m = lift_margins(p, y[Z], y[VZ], pitch, y[OM], y[UF], y[UR]);
+    let m = lift_margins(p, y[Z], y[VZ], sincos(y[TH]), y[OM], y[UF], y[UR]);
     let lift = |now: T, then: T| {
         select(
             select(now, -now, then > T::zero()),
@@ -624,9 +622,7 @@ fn state_event<T: Real>(sim: &Sim<T>, p: &Params, y: &State<T>) -> T {
 fn rails_loading<T: Real>(sim: &Sim<T>, p: &Params) -> (bool, bool) {
     let (d, y) = (&sim.d, &sim.y);
     let on = d.crash && d.rails_on;
-    let pitch = sincos(y[TH]);
-    let du = upper_rail_deflection(p, y[X], pitch, upper_rail_gap(p));
-    let dl = lower_rail_deflection(p, y[X], y[XCL], pitch);
+    let (du, dl) = rail_deflections(p, y);
     let (rate_u, rate_l) = rail_rates(p, d, y);
     (
         on && du > T::zero() && du >= d.max_defl_upper_m && rate_u > T::zero(),
@@ -638,9 +634,7 @@ fn rails_loading<T: Real>(sim: &Sim<T>, p: &Params) -> (bool, bool) {
 /// (infinite past the last).
 fn next_breakpoints<T: Real>(sim: &Sim<T>, p: &Params) -> (T, T) {
     let y = &sim.y;
-    let pitch = sincos(y[TH]);
-    let du = upper_rail_deflection(p, y[X], pitch, upper_rail_gap(p));
-    let dl = lower_rail_deflection(p, y[X], y[XCL], pitch);
+    let (du, dl) = rail_deflections(p, y);
     let above = |defl: &[f32; CURVE_POINTS], d: T| {
         let mut next = T::one() / T::zero();
         for b in defl.iter() {
@@ -660,9 +654,7 @@ fn next_breakpoints<T: Real>(sim: &Sim<T>, p: &Params) -> (T, T) {
 fn rails_open<T: Real>(sim: &Sim<T>, p: &Params) -> (bool, bool) {
     let (d, y) = (&sim.d, &sim.y);
     let on = d.crash && d.rails_on;
-    let pitch = sincos(y[TH]);
-    let du = upper_rail_deflection(p, y[X], pitch, upper_rail_gap(p));
-    let dl = lower_rail_deflection(p, y[X], y[XCL], pitch);
+    let (du, dl) = rail_deflections(p, y);
     (on && du < T::zero(), on && dl < T::zero())
 }
 
@@ -672,11 +664,18 @@ fn rails_loaded_after_stop<T: Real>(sim: &Sim<T>, p: &Params) -> bool {
     if !(d.crash && d.rails_on && d.stopped) {
         return false;
     }
-    let pitch = sincos(y[TH]);
-    let du = upper_rail_deflection(p, y[X], pitch, upper_rail_gap(p));
-    let dl = lower_rail_deflection(p, y[X], y[XCL], pitch);
+    let (du, dl) = rail_deflections(p, y);
     upper_rail_force(p, du, d.max_defl_upper_m) > T::zero()
         || lower_rail_force(p, dl, d.max_defl_lower_m) > T::zero()
+}
+
+/// Both rails' deflections at y (the after-contact measure: `x` from contact).
+fn rail_deflections<T: Real>(p: &Params, y: &State<T>) -> (T, T) {
+    let pitch = sincos(y[TH]);
+    (
+        upper_rail_deflection(p, y[X], pitch, upper_rail_gap(p)),
+        lower_rail_deflection(p, y[X], y[XCL], pitch),
+    )
 }
 
 /// The rails' deflection rates, d/dt of `upper_rail_deflection` and `lower_rail_deflection`.
