@@ -58,8 +58,8 @@ struct BackendArgs {
     /// `--backend gpu --precision f64` is refused; for verify it is the CPU reference's type.
     #[arg(long)]
     precision: Option<Precision>,
-    /// RK4 steps per GPU dispatch, 1 to 10,000 (lavapipe ends shader loops past 65,535
-    /// iterations, counted together: keep it low there).
+    /// RK4 steps per GPU dispatch, 1 to 10,000; an adaptive (dp5) attempt counts as 16 (lavapipe
+    /// ends shader loops past 65,535 iterations, counted together: keep it low there).
     #[arg(long, value_name = "STEPS", default_value_t = crashsweep::gpu::batch::DEFAULT_STEPS_PER_DISPATCH,
           value_parser = clap::value_parser!(u32).range(1..=MAX_STEPS_PER_DISPATCH as i64))]
     steps_per_dispatch: u32,
