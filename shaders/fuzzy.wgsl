@@ -33,7 +33,8 @@ fn fuzzy_output(e_norm: f32, rate_norm: f32, grid_points: u32) -> f32 {
     var num = 0.0;
     var den = 0.0;
     let span = f32(grid_points - 1u);
-    for (var g = 0u; g < grid_points; g++) {
+    let range = active_grid(array<f32, FUZZY_SETS>(s0, s1, s2, s3, s4), grid_points);
+    for (var g = range.x; g < range.y; g++) {
         let y = (f32(2u * g) - span) / span;
         var mu = 0.0;
         mu = max(mu, min(s0, fuzzy_membership(0u, y)));
@@ -45,6 +46,21 @@ fn fuzzy_output(e_norm: f32, rate_norm: f32, grid_points: u32) -> f32 {
         den += mu;
     }
     return select(0.0, num / den, den > 0.0);
+}
+
+// The grid points [x, y) where a fired output set can be above 0 (the rest add zeros).
+fn active_grid(strength: array<f32, FUZZY_SETS>, grid_points: u32) -> vec2<u32> {
+    var k_lo = FUZZY_SETS;
+    var k_hi = 0u;
+    for (var k = 0u; k < FUZZY_SETS; k++) {
+        let fired = strength[k] > 0.0;
+        k_lo = select(k_lo, min(k_lo, k), fired);
+        k_hi = select(k_hi, max(k_hi, k + 1u), fired);
+    }
+    let span = grid_points - 1u;
+    let lo = (max(k_lo, 1u) - 1u) * span / 4u;
+    let hi = min((k_hi * span + 3u) / 4u, span) + 1u;
+    return select(vec2<u32>(lo, hi), vec2<u32>(0u, 0u), k_lo >= k_hi);
 }
 
 fn travel_cut(demand_n: f32, travel_m: f32, limit_m: f32) -> f32 {

@@ -37,7 +37,8 @@ pub fn fuzzy_output<T: Real>(e_norm: T, rate_norm: T, grid_points: u32) -> T {
     let mut den = T::zero();
     // y_g = (2g − (n−1)) / (n−1): exactly symmetric about 0, so the output is exactly odd.
     let span = T::of_u32(grid_points - 1);
-    for g in 0..grid_points {
+    let (g_lo, g_hi) = active_grid(&strength, grid_points);
+    for g in g_lo..g_hi {
         let y = (T::of_u32(2 * g) - span) / span;
         let mut mu = T::zero();
         for (k, s) in strength.iter().enumerate() {
@@ -47,6 +48,26 @@ pub fn fuzzy_output<T: Real>(e_norm: T, rate_norm: T, grid_points: u32) -> T {
         den += mu;
     }
     select(T::zero(), num / den, den > T::zero())
+}
+
+/// The grid points [lo, hi) where some fired output set's membership can be above 0: set k is
+/// nonzero only on (c_k − ½, c_k + ½), c_k = −1 + k/2, i.e. between grid indices
+/// (k − 1)(n − 1)/4 and (k + 1)(n − 1)/4 (k_hi below is one past the highest fired set). Outside them every term of the centroid's sums is
+/// zero, so skipping them changes no bit, and the UPC sample (once per adaptive step) costs a
+/// fraction of the whole grid. Empty when no set fires.
+#[inline]
+pub fn active_grid<T: Real>(strength: &[T; FUZZY_SETS], grid_points: u32) -> (u32, u32) {
+    let mut k_lo = FUZZY_SETS as u32;
+    let mut k_hi = 0u32;
+    for (k, s) in strength.iter().enumerate() {
+        let fired = *s > T::zero();
+        k_lo = select(k_lo, k_lo.min(k as u32), fired);
+        k_hi = select(k_hi, k_hi.max(k as u32 + 1), fired);
+    }
+    let span = grid_points - 1;
+    let lo = (k_lo.max(1) - 1) * span / 4;
+    let hi = (k_hi * span).div_ceil(4).min(span) + 1;
+    select((lo, hi), (0, 0), k_lo >= k_hi)
 }
 
 /// Zero a demand that would drive a suspension already at its travel limit further out.
