@@ -118,6 +118,28 @@ pub fn resolve(sweep: &LoadedSweep, d: &Draw) -> Result<Params, InputError> {
     LoadedConfig { source, config }.resolve(d.case)
 }
 
+/// Resolve a chunk's draws and integrate, in one batch, those that resolve: per draw its
+/// outputs, or the error that refused it (it was not integrated). Sweeps and sensitivity
+/// designs both run their chunks through here.
+pub fn integrate_chunk(
+    runner: &mut Runner,
+    sweep: &LoadedSweep,
+    draws: &[Draw],
+    progress: &mut dyn FnMut(f64),
+) -> Result<Vec<Result<Outputs, InputError>>, SweepError> {
+    let resolved = resolve_chunk(sweep, draws);
+    let params: Vec<Params> = resolved
+        .iter()
+        .filter_map(|r| r.as_ref().ok().copied())
+        .collect();
+    let result = runner.run(&params, 0, progress)?;
+    let mut integrated = result.outputs.into_iter();
+    Ok(resolved
+        .into_iter()
+        .map(|r| r.map(|_| integrated.next().expect("one output per resolved scenario")))
+        .collect())
+}
+
 /// Resolve a chunk's draws, in parallel. With first-class inputs only (the usual sweep) each
 /// thread keeps one copy of the base config and, per scenario, restores the sections the
 /// first-class inputs touch (`apply_first_class`: scenario, vehicle, restraints), applies the
@@ -278,23 +300,15 @@ pub fn run_sweep(
                     .into_par_iter()
                     .map(|i| draw(sweep, i))
                     .collect();
-                let resolved = resolve_chunk(sweep, &draws);
-                let params: Vec<Params> = resolved
-                    .iter()
-                    .filter_map(|r| r.as_ref().ok().copied())
-                    .collect();
                 let done_before = (start - range.start) as f64;
-                let result = runner.run(&params, 0, &mut |k| progress(done_before + k))?;
-                let mut integrated = result.outputs.iter();
+                let integrated =
+                    integrate_chunk(runner, sweep, &draws, &mut |k| progress(done_before + k))?;
                 let mut outputs = Vec::with_capacity(draws.len());
-                for (d, r) in draws.iter().zip(&resolved) {
-                    outputs.push(match r {
-                        Ok(_) => *integrated.next().expect("one output per resolved scenario"),
-                        Err(e) => {
-                            report.reject(|| format!("scenario {}: {e}", d.index));
-                            Outputs::rejected()
-                        }
-                    });
+                for (d, r) in draws.iter().zip(integrated) {
+                    outputs.push(r.unwrap_or_else(|e| {
+                        report.reject(|| format!("scenario {}: {e}", d.index));
+                        Outputs::rejected()
+                    }));
                 }
                 progress((end - range.start) as f64);
                 if tx.send((draws, outputs)).is_err() {

@@ -4,12 +4,11 @@
 //! models, evaluated directly). Outputs come back as one f64 per output column.
 
 use super::morris::Trajectory;
-use super::run::{resolve_chunk, Draw, RunReport, SweepError};
+use super::run::{integrate_chunk, Draw, RunReport, SweepError};
 use super::saltelli::{analytic, SaltelliRow};
 use super::sensitivity_config::{AnalysedModel, LoadedSensitivity, Settings, G_FUNCTION_A};
 use crate::backend::Runner;
 use crate::model::outputs::STATUS_INPUT_REJECTED;
-use crate::model::Params;
 use rayon::prelude::*;
 
 /// Which matrix of the design a run belongs to.
@@ -230,26 +229,17 @@ pub fn evaluate(
             values: sweep_values(an, r),
         })
         .collect();
-    let resolved = resolve_chunk(sweep, &draws);
-    let params: Vec<Params> = resolved
-        .iter()
-        .filter_map(|r| r.as_ref().ok().copied())
-        .collect();
-    let result = runner.run(&params, 0, progress)?;
-    let mut integrated = result.outputs.iter();
+    let integrated = integrate_chunk(runner, sweep, &draws, progress)?;
     let mut out = Vec::with_capacity(runs.len());
-    for (r, res) in runs.iter().zip(&resolved) {
+    for (r, res) in runs.iter().zip(integrated) {
         match res {
-            Ok(_) => {
-                let o = integrated.next().expect("one output per resolved run");
-                out.push(Evaluated {
-                    status: o.status,
-                    values: columns
-                        .iter()
-                        .map(|c| c.get(o).num().unwrap_or(f64::NAN))
-                        .collect(),
-                });
-            }
+            Ok(o) => out.push(Evaluated {
+                status: o.status,
+                values: columns
+                    .iter()
+                    .map(|c| c.get(&o).num().unwrap_or(f64::NAN))
+                    .collect(),
+            }),
             Err(e) => {
                 report.reject(|| {
                     format!(
