@@ -399,43 +399,68 @@ fn next_grid_tick(tick: u32, record: bool) -> u32 {
     return select(criteria, min(criteria, next_multiple(tick, p.output_ticks)), record);
 }
 
-fn state_event(sim: ptr<function, Sim>, y: State) -> f32 {
+fn state_event(sim: ptr<function, Sim>, at: EventStart, y: State) -> f32 {
     let d = (*sim).d;
     let never = -1.0;
     let bottom = select(never, y.xcl - p.bumper_stroke_m, d.crash != 0u && p.eb_on != 0u && d.bottomed == 0u);
     let reach = p.wheel_reach_m + select(0.0, p.bumper_stroke_m, p.eb_on != 0u);
     let wheels = select(never, y.x - reach, d.crash != 0u && d.front_at_barrier == 0u);
     let lock = select(never, p.low_speed_mps - abs(y.vx), p.abs_on != 0u && !(d.locked_front != 0u && d.locked_rear != 0u));
-    let loading = rails_loading(sim);
+    let loading = at.loading;
     let rates = rail_rates(d, y);
     let turn_u = select(never, -rates.x, loading.x);
     let turn_l = select(never, -rates.y, loading.y);
     let defl = rail_deflections(y);
     let du = defl.x;
     let dl = defl.y;
-    let next = next_breakpoints(sim);
+    let next = at.next_breakpoints;
     let kink_u = select(never, du - next.x, loading.x && is_finite_f32(next.x));
     let kink_l = select(never, dl - next.y, loading.y && is_finite_f32(next.y));
-    let open = rails_open(sim);
+    let open = at.open;
     let onset = max(select(never, du, open.x), select(never, dl, open.y));
     let force = max(upper_rail_force(du, d.max_defl_upper_m), lower_rail_force(dl, d.max_defl_lower_m));
-    let unload = select(never, -force, rails_loaded_after_stop(sim));
+    let unload = select(never, -force, at.loaded_after_stop);
     var g = max(max(bottom, max(wheels, lock)), max(turn_u, turn_l));
     g = max(g, max(max(kink_u, kink_l), max(unload, onset)));
-    let y0 = (*sim).y;
-    let m0 = lift_margins(y0.z, y0.vz, sincos(y0.th), y0.om, y0.uf, y0.ur);
+    let m0 = at.lift;
     let m = lift_margins(y.z, y.vz, sincos(y.th), y.om, y.uf, y.ur);
     let lift_f = select(select(m.x, -m.x, m0.x > 0.0), never, m0.x == 0.0);
     let lift_r = select(select(m.y, -m.y, m0.y > 0.0), never, m0.y == 0.0);
     g = max(g, max(lift_f, lift_r));
     if (d.occupant_on != 0u) {
-        let shut = contact_penetrations(y0.th, vec3<f32>(y0.xi, y0.th2, y0.th3), d.crash != 0u);
+        let shut = at.contacts;
         let pen = contact_penetrations(y.th, vec3<f32>(y.xi, y.th2, y.th3), d.crash != 0u);
         for (var i = 0u; i < CONTACTS; i++) {
             g = max(g, select(never, pen[i], shut[i] < 0.0));
         }
     }
     return g;
+}
+
+// What the state events need of the current point, taken once per attempt.
+struct EventStart {
+    loading: vec2<bool>,
+    next_breakpoints: vec2<f32>,
+    open: vec2<bool>,
+    loaded_after_stop: bool,
+    lift: vec2<f32>,
+    contacts: array<f32, CONTACTS>,
+}
+
+fn event_start(sim: ptr<function, Sim>) -> EventStart {
+    let y0 = (*sim).y;
+    var contacts: array<f32, CONTACTS>;
+    if ((*sim).d.occupant_on != 0u) {
+        contacts = contact_penetrations(y0.th, vec3<f32>(y0.xi, y0.th2, y0.th3), (*sim).d.crash != 0u);
+    }
+    return EventStart(
+        rails_loading(sim),
+        next_breakpoints(sim),
+        rails_open(sim),
+        rails_loaded_after_stop(sim),
+        lift_margins(y0.z, y0.vz, sincos(y0.th), y0.om, y0.uf, y0.ur),
+        contacts,
+    );
 }
 
 // (upper, lower) as booleans.
@@ -506,12 +531,12 @@ fn rail_rates(d: Discrete, y: State) -> vec2<f32> {
 }
 
 // EVENT_BISECTIONS: constants.wgsl (generated). `locate` of the state events: (lo, hi).
-fn locate_event(sim: ptr<function, Sim>, dn: Dense) -> vec2<f32> {
+fn locate_event(sim: ptr<function, Sim>, at: EventStart, dn: Dense) -> vec2<f32> {
     var lo = 0.0;
     var hi = 1.0;
     for (var i = 0u; i < EVENT_BISECTIONS; i++) {
         let mid = (lo + hi) * 0.5;
-        let crossed = state_event(sim, dense_at(dn, mid)) >= 0.0;
+        let crossed = state_event(sim, at, dense_at(dn, mid)) >= 0.0;
         hi = select(hi, mid, crossed);
         lo = select(mid, lo, crossed);
     }
@@ -566,8 +591,9 @@ fn dp5_attempt(sim: ptr<function, Sim>) {
     (*sim).out.rhs_evals += 6u;
     let err = step.err;
     var crossing_here = crossing;
-    if (!crossing && is_finite_f32(err) && state_event(sim, step.y1) >= 0.0) {
-        let b = locate_event(sim, step.dense);
+    let at = event_start(sim);
+    if (!crossing && is_finite_f32(err) && state_event(sim, at, step.y1) >= 0.0) {
+        let b = locate_event(sim, at, step.dense);
         let last_before = u32(floor(b.x * f32(n)));
         let first_after = clamp(u32(ceil(b.y * f32(n))), last_before + 1u, n);
         if (last_before >= 1u || first_after < n) {

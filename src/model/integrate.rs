@@ -550,10 +550,12 @@ fn next_grid_tick(tick: u32, p: &Params, record: bool) -> u32 {
     )
 }
 
-/// The state events that change the discrete state at a step's end, as g(y) that turns ≥ 0:
-/// bumper bottoming, front wheels at the barrier, wheels locking below the ABS's speed. The
-/// largest one (≥ 0 once any has happened).
-fn state_event<T: Real>(sim: &Sim<T>, p: &Params, y: &State<T>) -> T {
+/// The state events as g(y) that turns ≥ 0 inside a trial step: those that change the discrete
+/// state at a step's end (bumper bottoming, front wheels at the barrier, wheels locking below
+/// the ABS's speed) and the located kinks and jumps of the right-hand side (the rails, lift-off,
+/// the occupant's contacts), each armed by the step's start `at`. The largest one (≥ 0 once any
+/// has happened).
+fn state_event<T: Real>(sim: &Sim<T>, p: &Params, at: &EventStart<T>, y: &State<T>) -> T {
     let d = &sim.d;
     let never = c::<T>(-1.0);
     let bottom = select(
@@ -570,30 +572,29 @@ fn state_event<T: Real>(sim: &Sim<T>, p: &Params, y: &State<T>) -> T {
     );
     // A rail on its loading curve that turns back: its deflection memory must take the peak,
     // or the stages after it would still load it (the unloading line is 40x stiffer).
-    let (loading_u, loading_l) = rails_loading(sim, p);
+    let (loading_u, loading_l) = at.loading;
     let (rate_u, rate_l) = rail_rates(p, d, y);
     let turn_u = select(never, -rate_u, loading_u);
     let turn_l = select(never, -rate_l, loading_l);
     // A rail on its loading curve reaching its next breakpoint: the force's slope changes there
     // (the deceleration's peaks sit on these kinks).
     let (du, dl) = rail_deflections(p, y);
-    let (next_u, next_l) = next_breakpoints(sim, p);
+    let (next_u, next_l) = at.next_breakpoints;
     let kink_u = select(never, du - next_u, loading_u && next_u.is_finite());
     let kink_l = select(never, dl - next_l, loading_l && next_l.is_finite());
     // A rail that first touches: its force jumps to the curve's initial crush force.
-    let (open_u, open_l) = rails_open(sim, p);
+    let (open_u, open_l) = at.open;
     let onset = max(select(never, du, open_u), select(never, dl, open_l));
     // Both rails unloaded after the stop: they switch off there.
     let force = max(
         upper_rail_force(p, du, d.max_defl_upper_m),
         lower_rail_force(p, dl, d.max_defl_lower_m),
     );
-    let unload = select(never, -force, rails_loaded_after_stop(sim, p));
+    let unload = select(never, -force, at.loaded_after_stop);
     let mut g = max(max(bottom, max(wheels, lock)), max(turn_u, turn_l));
     g = max(g, max(max(kink_u, kink_l), max(unload, onset)));
     // An axle lifting off or landing: its suspension force's cap starts or stops acting.
-    let y0 = &sim.y;
-    let m0 = lift_margins(p, y0[Z], y0[VZ], sincos(y0[TH]), y0[OM], y0[UF], y0[UR]);
+    let m0 = at.lift;
     let m = lift_margins(p, y[Z], y[VZ], sincos(y[TH]), y[OM], y[UF], y[UR]);
     let lift = |now: T, then: T| {
         select(
@@ -606,8 +607,7 @@ fn state_event<T: Real>(sim: &Sim<T>, p: &Params, y: &State<T>) -> T {
     if d.occupant_on {
         // Occupant contacts that engage: those open at the current point (a contact at
         // exactly 0, as the seat at t0, starts closed: no damper jump there).
-        let q0 = Vector3::new(sim.y[XI], sim.y[TH2], sim.y[TH3]);
-        let open = contact_penetrations(p, sim.y[TH], &q0, d.crash);
+        let open = at.contacts;
         let q = Vector3::new(y[XI], y[TH2], y[TH3]);
         let pen = contact_penetrations(p, y[TH], &q, d.crash);
         for i in 0..CONTACTS {
@@ -615,6 +615,36 @@ fn state_event<T: Real>(sim: &Sim<T>, p: &Params, y: &State<T>) -> T {
         }
     }
     g
+}
+
+/// What the state events need of the current point (the start of the trial step), taken once
+/// per attempt rather than in each of the bisection's evaluations.
+struct EventStart<T> {
+    loading: (bool, bool),
+    next_breakpoints: (T, T),
+    open: (bool, bool),
+    loaded_after_stop: bool,
+    lift: (T, T),
+    /// The occupant's contact penetrations (with the occupant on).
+    contacts: [T; CONTACTS],
+}
+
+fn event_start<T: Real>(sim: &Sim<T>, p: &Params) -> EventStart<T> {
+    let y0 = &sim.y;
+    let contacts = if sim.d.occupant_on {
+        let q0 = Vector3::new(y0[XI], y0[TH2], y0[TH3]);
+        contact_penetrations(p, y0[TH], &q0, sim.d.crash)
+    } else {
+        [T::zero(); CONTACTS]
+    };
+    EventStart {
+        loading: rails_loading(sim, p),
+        next_breakpoints: next_breakpoints(sim, p),
+        open: rails_open(sim, p),
+        loaded_after_stop: rails_loaded_after_stop(sim, p),
+        lift: lift_margins(p, y0[Z], y0[VZ], sincos(y0[TH]), y0[OM], y0[UF], y0[UR]),
+        contacts,
+    }
 }
 
 /// Whether each rail is being crushed on its loading curve at the current point (deflection at
@@ -760,8 +790,9 @@ fn dp5_attempt<T: Real, R: Recorder<T>>(sim: &mut Sim<T>, p: &Params, rec: &mut 
     // dozens of rejections; the dense output places it well enough to step up to it and then
     // across it in one short step.
     let mut crossing_here = crossing;
-    if !crossing && err.is_finite() && state_event(sim, p, &step.y1) >= T::zero() {
-        let (lo, hi) = locate(&step.dense, |y| state_event(sim, p, y));
+    let at = event_start(sim, p);
+    if !crossing && err.is_finite() && state_event(sim, p, &at, &step.y1) >= T::zero() {
+        let (lo, hi) = locate(&step.dense, |y| state_event(sim, p, &at, y));
         let last_before = (lo * T::of_u32(n)).to_f64().floor() as u32;
         let first_after = ((hi * T::of_u32(n)).to_f64().ceil() as u32).clamp(last_before + 1, n);
         if last_before >= 1 || first_after < n {
