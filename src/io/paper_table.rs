@@ -4,15 +4,41 @@
 use super::results::CaseResult;
 use crate::metrics::{value, Value};
 
-/// Paper figures per case 1..6: (peak decel g, max pitch deg, front wheels reach, rear lifts).
-const PAPER: [(f64, f64, bool, bool); 6] = [
-    (32.0, 9.6, true, true),
-    (32.0, 15.4, true, true),
-    (32.0, 2.9, true, false),
-    (27.0, 14.0, false, true),
-    (27.0, 20.0, false, true),
-    (27.0, 4.9, false, false),
+/// The paper's figures for one of its cases (MODEL.md section 9).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PaperCase {
+    pub peak_decel_g: f64,
+    pub max_pitch_deg: f64,
+    pub front_wheels_reach_barrier: bool,
+    pub rear_wheel_lifts: bool,
+}
+
+const fn case(peak_decel_g: f64, max_pitch_deg: f64, front: bool, rear: bool) -> PaperCase {
+    PaperCase {
+        peak_decel_g,
+        max_pitch_deg,
+        front_wheels_reach_barrier: front,
+        rear_wheel_lifts: rear,
+    }
+}
+
+/// Cases 1..6 as the paper states them: the table printed here and the marks on the figures.
+pub const PAPER_CASES: [PaperCase; 6] = [
+    case(32.0, 9.6, true, true),
+    case(32.0, 15.4, true, true),
+    case(32.0, 2.9, true, false),
+    case(27.0, 14.0, false, true),
+    case(27.0, 20.0, false, true),
+    case(27.0, 4.9, false, false),
 ];
+
+/// Peak pitch acceleration: about 2,400 deg/s^2 free rolling, about 1,000 in cases 3 and 6.
+pub const PAPER_PEAK_PITCH_ACC_DEGPS2: [(&str, f64); 2] =
+    [("free rolling", 2400.0), ("cases 3 and 6", 1000.0)];
+
+/// With the extendable bumper the deformation rises slowly until the bumper bottoms, at
+/// 0.06–0.07 s after contact.
+pub const PAPER_BUMPER_BOTTOM_S: (f64, f64) = (0.06, 0.07);
 
 fn num(r: &CaseResult, name: &str) -> f64 {
     value(&r.outputs, name)
@@ -34,19 +60,21 @@ pub fn paper_table(results: &[CaseResult]) -> String {
     s.push_str("                        km/h   deg    | ours   paper  | ours   paper  | deg/s^2    | m       | bottom s| ours paper  | ours paper\n");
     for r in results {
         let i = (r.case_id as usize).wrapping_sub(1);
-        let paper = PAPER.get(i);
+        let paper = PAPER_CASES.get(i);
         let bottom = match value(&r.outputs, "bumper_bottom_time_s") {
             Some(Value::Num(t)) => format!("{t:.4}"),
             _ => "-".into(),
         };
         let pd = paper
-            .map(|p| format!("{:>5.1}", p.0))
+            .map(|p| format!("{:>5.1}", p.peak_decel_g))
             .unwrap_or("    -".into());
         let pp = paper
-            .map(|p| format!("{:>5.1}", p.1))
+            .map(|p| format!("{:>5.1}", p.max_pitch_deg))
             .unwrap_or("    -".into());
-        let pf = paper.map(|p| yn(p.2)).unwrap_or("-");
-        let pr = paper.map(|p| yn(p.3)).unwrap_or("-");
+        let pf = paper
+            .map(|p| yn(p.front_wheels_reach_barrier))
+            .unwrap_or("-");
+        let pr = paper.map(|p| yn(p.rear_wheel_lifts)).unwrap_or("-");
         s.push_str(&format!(
             "{:<5} {:<17} {:>5.1} {:>6.2} | {:>5.1}  {}  | {:>5.1}  {}  | {:>8.0}   | {:>7.3} | {:>7} | {:<4} {:<5}  | {:<4} {:<5}\n",
             r.case_id,
