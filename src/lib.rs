@@ -17,7 +17,9 @@
 //! 8. `stats`: streaming mergeable statistics, intervals, the CPU-GPU comparison, the
 //!    sensitivity estimators.
 //! 9. `io`: file formats (CSV, the sweep files), output directories, progress, signals.
-//! 10. `jobs`: paper, run, sweep, sensitivity, merge, verify, devices.
+//! 10. `plot`: figures of the output files (what a figure shows, its PNG/SVG drawing) and the
+//!     HTML report.
+//! 11. `jobs`: paper, run, sweep, sensitivity, merge, verify, plot, devices.
 //!
 //! The `crashsweep` binary (src/main.rs) parses arguments and calls a job.
 
@@ -30,5 +32,6 @@ pub mod io;
 pub mod jobs;
 pub mod metrics;
 pub mod model;
+pub mod plot;
 pub mod stats;
 pub mod sweep;

@@ -8,10 +8,12 @@ use crashsweep::error::AppError;
 use crashsweep::gpu::RunOptions;
 use crashsweep::io::output_dir::OutputDir;
 use crashsweep::io::progress::ProgressMode;
+use crashsweep::jobs::plot::{plot_job, PlotOptions};
 use crashsweep::jobs::sweep::{JobOutcome, ProgressOptions};
 use crashsweep::jobs::{
     accuracy, cases, merge, open_runner, sensitivity, sensitivity_merge, sweep, verify,
 };
+use crashsweep::plot::{ImageFormat, Outputs};
 use crashsweep::sweep::run::Shard;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -121,6 +123,25 @@ struct OutArgs {
     force: bool,
 }
 
+/// Figures at the end of a run.
+#[derive(Args, Clone)]
+struct PlotArgs {
+    /// When the run is written, draw its figures and report.html into OUT/plots (what
+    /// `crashsweep plot OUT` does; PNG and SVG, the key outputs).
+    #[arg(long)]
+    plot: bool,
+}
+
+impl PlotArgs {
+    /// Draw the committed run's figures, if asked and if anything worked.
+    fn after(&self, out: &std::path::Path, worked: bool) -> Result<bool, AppError> {
+        if self.plot && worked {
+            plot_job(out, None, false, PlotOptions::default())?;
+        }
+        Ok(worked)
+    }
+}
+
 /// How long runs show progress.
 #[derive(Args, Clone)]
 struct ProgressArgs {
@@ -163,6 +184,8 @@ struct ShardedJobArgs {
     progress: ProgressArgs,
     #[command(flatten)]
     backend: BackendArgs,
+    #[command(flatten)]
+    plot: PlotArgs,
 }
 
 impl ShardedJobArgs {
@@ -174,6 +197,13 @@ impl ShardedJobArgs {
         batch_size: u64,
     ) -> Result<(Shard, ProgressOptions, BackendArgs), AppError> {
         let shard = sweep::shard_from(self.shard.as_deref())?;
+        if self.plot.plot && shard.count > 1 {
+            return Err(AppError::Refused(format!(
+                "--plot with shard {}/{}: one shard's partial result has no figures of its \
+                 own; merge the shards, then `crashsweep plot MERGED`",
+                shard.index, shard.count
+            )));
+        }
         let progress = self.progress.options()?;
         let mut args = self.backend.clone().or_default(backend);
         if args.batch_size.is_none() && batch_size > 0 {
@@ -202,6 +232,8 @@ enum Command {
         sets: Vec<String>,
         #[command(flatten)]
         backend: BackendArgs,
+        #[command(flatten)]
+        plot: PlotArgs,
     },
     /// Run one case of a config (with overrides); writes summary.csv and its history.
     Run {
@@ -221,6 +253,8 @@ enum Command {
         out_args: OutArgs,
         #[command(flatten)]
         backend: BackendArgs,
+        #[command(flatten)]
+        plot: PlotArgs,
     },
     /// List the GPU adapters wgpu sees, with the limits that matter here.
     Devices,
@@ -291,6 +325,41 @@ enum Command {
         #[command(flatten)]
         backend: BackendArgs,
     },
+    /// Draw an output directory's figures (PNG, SVG) and report.html, into DIR/plots.
+    #[command(
+        long_about = "Draw what fits the directory's kind, into DIR/plots (or --out), with \
+                      report.html: one self-contained page of the summary tables, the manifest \
+                      and every figure.\n\n\
+                      paper / run: the paper's Figures 7-15 (deformation, deceleration, pitch \
+                      angle and acceleration, pelvis displacement and deceleration, chest and \
+                      head angles and angular accelerations) with every case overlaid, plus the \
+                      rail forces and the bumper stroke; the paper's stated figures marked.\n\
+                      sweep / merge: exceedance probabilities with Clopper-Pearson intervals and \
+                      expected risks by case; per metric the histogram by case and the \
+                      empirical CDF; with scenarios.csv, each metric against each sampled input.\n\
+                      sensitivity: S1/ST bars with intervals, the S2 heat map, the convergence \
+                      with N (sobol); the mu*-sigma plane (morris); lines or heat maps over the \
+                      grid (grid).\n\n\
+                      Figures are drawn for the injury criteria and headline metrics (hic15, \
+                      bric, chest_clip3ms_g, asi, peak decelerations and angles); --all draws \
+                      every output. `paper`, `run`, `sweep` and `sensitivity` take --plot to \
+                      do this when they finish."
+    )]
+    Plot {
+        /// An output directory of paper, run, sweep, merge or sensitivity.
+        dir: PathBuf,
+        /// Where the images and report.html go (default: DIR/plots).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Image files: png, svg or both (report.html inlines SVG either way).
+        #[arg(long, value_enum, default_value_t = ImageFormat::Both)]
+        format: ImageFormat,
+        /// Every output, not only the injury criteria and the headline metrics.
+        #[arg(long)]
+        all: bool,
+        #[command(flatten)]
+        out_args: OutArgs,
+    },
 }
 
 /// Exit 1 when every scenario failed: the files are there, flagged, but nothing worked.
@@ -318,11 +387,13 @@ fn main_inner() -> Result<bool, AppError> {
             out_args,
             sets,
             backend,
+            plot,
         } => {
             let cfg = load_config(&config, &sets)?;
             backend.spec()?;
             let dir = OutputDir::prepare(&out, out_args.force)?;
-            outcome(cases::paper_job(&cfg, &mut backend.open()?, dir)?)
+            let worked = outcome(cases::paper_job(&cfg, &mut backend.open()?, dir)?)?;
+            plot.after(&out, worked)
         }
         Command::Run {
             config,
@@ -331,12 +402,14 @@ fn main_inner() -> Result<bool, AppError> {
             out,
             out_args,
             backend,
+            plot,
         } => {
             let cfg = load_config(&config, &sets)?;
             cfg.case(case)?;
             backend.spec()?;
             let dir = OutputDir::prepare(&out, out_args.force)?;
-            outcome(cases::run_job(&cfg, case, &mut backend.open()?, dir)?)
+            let worked = outcome(cases::run_job(&cfg, case, &mut backend.open()?, dir)?)?;
+            plot.after(&out, worked)
         }
         Command::Devices => {
             print!("{}", crashsweep::jobs::devices::devices_report());
@@ -349,7 +422,8 @@ fn main_inner() -> Result<bool, AppError> {
                 job.checked(plan.file.sweep.backend, plan.file.sweep.batch_size)?;
             let dir = OutputDir::prepare(&job.out, job.out_args.force)?;
             let mut runner = args.open()?;
-            outcome(sweep::sweep_job(&plan, &mut runner, shard, dir, progress)?)
+            let worked = outcome(sweep::sweep_job(&plan, &mut runner, shard, dir, progress)?)?;
+            job.plot.after(&job.out, worked)
         }
         Command::Sensitivity { config, job } => {
             let an = crashsweep::sweep::sensitivity_config::load_sensitivity(&config)?;
@@ -361,13 +435,14 @@ fn main_inner() -> Result<bool, AppError> {
                 Some(_) => Some(args.open()?),
                 None => None,
             };
-            outcome(sensitivity::sensitivity_job(
+            let worked = outcome(sensitivity::sensitivity_job(
                 &an,
                 runner.as_mut(),
                 shard,
                 dir,
                 progress,
-            )?)
+            )?)?;
+            job.plot.after(&job.out, worked)
         }
         Command::Merge {
             out,
@@ -425,6 +500,22 @@ fn main_inner() -> Result<bool, AppError> {
             .open()?;
             let reference = backend.precision.unwrap_or(Precision::F64);
             verify::verify_job(n, seed, &cfg, &mut gpu, reference)
+        }
+        Command::Plot {
+            dir,
+            out,
+            format,
+            all,
+            out_args,
+        } => {
+            let outputs = if all { Outputs::All } else { Outputs::Key };
+            plot_job(
+                &dir,
+                out.as_deref(),
+                out_args.force,
+                PlotOptions { format, outputs },
+            )?;
+            Ok(true)
         }
     }
 }

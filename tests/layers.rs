@@ -19,7 +19,8 @@ const LAYERS: &[(&str, u32)] = &[
     ("sweep", 6),
     ("stats", 7),
     ("io", 8),
-    ("jobs", 9),
+    ("plot", 9),
+    ("jobs", 10),
 ];
 
 fn rank(module: &str) -> u32 {

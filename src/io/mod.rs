@@ -1,5 +1,5 @@
 //! File formats and terminal output: CSV files, the sweep files, output directories that are
-//! locked and written whole, progress, signals, the paper table.
+//! locked and written whole, progress, signals, the paper table; reading the files back.
 
 pub mod csv;
 pub mod output_dir;
@@ -9,3 +9,4 @@ pub mod results;
 pub mod sensitivity_files;
 pub mod signals;
 pub mod sweep_files;
+pub mod tables;

@@ -16,7 +16,13 @@ use std::io::{Read, Seek, Write};
 use std::path::{Path, PathBuf};
 
 /// Files by which a directory is recognised as a crashsweep output that `--force` may replace.
-const OUTPUT_MARKERS: [&str; 3] = ["manifest.json", "summary.csv", "partial.json"];
+/// (report.html: a `plot` directory.)
+const OUTPUT_MARKERS: [&str; 4] = [
+    "manifest.json",
+    "summary.csv",
+    "partial.json",
+    "report.html",
+];
 
 pub struct OutputDir {
     target: PathBuf,
@@ -164,11 +170,16 @@ impl OutputDir {
 
     /// Write one file (relative path) into the staging directory, itself via a temporary name.
     pub fn write(&self, rel: &str, contents: &str) -> Result<(), AppError> {
+        self.write_bytes(rel, contents.as_bytes())
+    }
+
+    /// Write one binary file (an image), as `write` does.
+    pub fn write_bytes(&self, rel: &str, contents: &[u8]) -> Result<(), AppError> {
         let path = self.staging.join(rel);
         if let Some(dir) = path.parent() {
             fs::create_dir_all(dir)?;
         }
-        write_atomic(&path, contents.as_bytes())
+        write_atomic(&path, contents)
     }
 
     /// A path inside the staging directory, for files streamed rather than written whole (the

@@ -1,5 +1,5 @@
 //! The jobs the command line runs, each over the library's layers: `paper` and `run` (cases),
-//! `sweep`, `sensitivity`, `merge`, `verify` (and its accuracy gate), `devices`. Each checks its input, takes its output directory,
+//! `sweep`, `sensitivity`, `merge`, `verify` (and its accuracy gate), `plot`, `devices`. Each checks its input, takes its output directory,
 //! opens its backend, runs and writes; `main.rs` only parses arguments and calls one.
 
 pub mod accuracy;
@@ -7,6 +7,7 @@ pub mod cases;
 pub mod devices;
 pub mod manifest;
 pub mod merge;
+pub mod plot;
 pub mod sensitivity;
 pub mod sensitivity_merge;
 pub mod sweep;

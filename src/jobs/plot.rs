@@ -1,0 +1,296 @@
+//! `crashsweep plot DIR`: read an output directory, draw what fits its kind, write the images
+//! and report.html into a directory of their own (DIR/plots unless --out), whole or not at all.
+//! Everything is read and every figure built before the output is taken: a directory that
+//! cannot be drawn is refused with nothing written.
+
+use crate::error::AppError;
+use crate::io::output_dir::OutputDir;
+use crate::io::tables::{output_kind, read_manifest, OutputKind, Table};
+use crate::plot::cases::CasesData;
+use crate::plot::chart::Figure;
+use crate::plot::report::{report_html, HtmlTable, ReportText};
+use crate::plot::sensitivity::StudyData;
+use crate::plot::sweep::SweepData;
+use crate::plot::{chosen, render, ImageFormat, Outputs};
+use rayon::prelude::*;
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, Clone, Copy, Default)]
+pub struct PlotOptions {
+    pub format: ImageFormat,
+    pub outputs: Outputs,
+}
+
+/// Where `plot DIR` writes without --out.
+pub fn default_out(input: &Path) -> PathBuf {
+    input.join("plots")
+}
+
+/// A table's rows whose column `col` passes `keep`, as the report shows them.
+fn rows_where(t: &Table, cols: &[usize], keep: impl Fn(usize) -> bool) -> Vec<Vec<String>> {
+    (0..t.rows.len())
+        .filter(|&r| keep(r))
+        .map(|r| cols.iter().map(|&c| t.text(r, c).to_string()).collect())
+        .collect()
+}
+
+fn columns(t: &Table, names: &[&str]) -> Result<Vec<usize>, AppError> {
+    names.iter().map(|n| t.require(n)).collect()
+}
+
+fn whole(t: &Table, caption: &str) -> HtmlTable {
+    HtmlTable {
+        caption: caption.into(),
+        header: t.header.clone(),
+        rows: t.rows.clone(),
+    }
+}
+
+fn manifest_text(dir: &Path) -> Result<String, AppError> {
+    let m = read_manifest(dir)?;
+    serde_json::to_string_pretty(&m).map_err(|e| AppError::Runtime(format!("manifest: {e}")))
+}
+
+fn fact(m: &serde_json::Value, key: &str) -> Option<String> {
+    match m.get(key)? {
+        serde_json::Value::String(s) if !s.is_empty() => Some(s.clone()),
+        serde_json::Value::String(_) | serde_json::Value::Null => None,
+        v => Some(v.to_string()),
+    }
+}
+
+/// Figures and page text of a `paper` / `run` directory.
+fn cases_report(dir: &Path) -> Result<(Vec<Figure>, ReportText), AppError> {
+    let data = CasesData::load(dir)?;
+    let figures = crate::plot::cases::figures(&data)?;
+    // The summary transposed: a metric a row, a case a column, as the paper's tables read.
+    let s = &data.summary;
+    let mut header = vec!["metric".to_string()];
+    header.extend(data.cases.iter().map(|c| format!("{} {}", c.id, c.name)));
+    let rows = (0..s.header.len())
+        .filter(|&c| s.header[c] != "case" && s.header[c] != "name")
+        .map(|c| {
+            let mut row = vec![s.header[c].clone()];
+            row.extend(
+                data.cases
+                    .iter()
+                    .map(|k| s.text(k.summary_row, c).to_string()),
+            );
+            row
+        })
+        .collect();
+    let text = ReportText {
+        title: "crashsweep report: cases".into(),
+        facts: vec![
+            ("kind".into(), OutputKind::Cases.describe()),
+            ("directory".into(), dir.display().to_string()),
+            ("cases".into(), data.cases.len().to_string()),
+        ],
+        tables: vec![HtmlTable {
+            caption: "summary.csv, a case per column".into(),
+            header,
+            rows,
+        }],
+        manifest: "paper and run write no manifest.json: the config is the one they were \
+                   given, summary.csv and histories/ are the whole result."
+            .into(),
+    };
+    Ok((figures, text))
+}
+
+fn sweep_report(dir: &Path, which: Outputs) -> Result<(Vec<Figure>, ReportText), AppError> {
+    let data = SweepData::load(dir)?;
+    let figures = crate::plot::sweep::figures(&data, which)?;
+    let m = read_manifest(dir)?;
+    let mut facts = vec![
+        ("kind".to_string(), OutputKind::Sweep.describe()),
+        ("directory".to_string(), dir.display().to_string()),
+    ];
+    for key in [
+        "description",
+        "scenarios",
+        "failed",
+        "seed",
+        "wall_time_s",
+        "scenarios_per_s",
+        "version",
+    ] {
+        if let Some(v) = fact(&m, key) {
+            facts.push((key.to_string(), v));
+        }
+    }
+    if let Some(method) = m.pointer("/solver/method").and_then(|v| v.as_str()) {
+        facts.push(("solver".into(), method.into()));
+    }
+    let s = &data.summary;
+    let cols = columns(
+        s,
+        &[
+            "metric", "unit", "n", "mean", "sd", "p05", "p50", "p95", "max",
+        ],
+    )?;
+    let g = s.require("group")?;
+    let headline = HtmlTable {
+        caption: "summary.csv, all scenarios".into(),
+        header: [
+            "metric", "unit", "n", "mean", "sd", "p05", "p50", "p95", "max",
+        ]
+        .iter()
+        .map(|h| h.to_string())
+        .collect(),
+        rows: rows_where(s, &cols, |r| s.text(r, g) == "all"),
+    };
+    let text = ReportText {
+        title: "crashsweep report: sweep".into(),
+        facts,
+        tables: vec![
+            headline,
+            whole(
+                &data.risk,
+                "risk.csv: exceedance probabilities and expected risks, by group",
+            ),
+        ],
+        manifest: manifest_text(dir)?,
+    };
+    Ok((figures, text))
+}
+
+fn study_report(
+    dir: &Path,
+    method: &str,
+    which: Outputs,
+) -> Result<(Vec<Figure>, ReportText), AppError> {
+    let data = StudyData::load(dir, method)?;
+    let figures = crate::plot::sensitivity::figures(&data, which)?;
+    let m = read_manifest(dir)?;
+    let mut facts = vec![
+        (
+            "kind".to_string(),
+            OutputKind::Sensitivity(method.into()).describe(),
+        ),
+        ("directory".to_string(), dir.display().to_string()),
+    ];
+    for key in [
+        "model",
+        "description",
+        "runs",
+        "N",
+        "D",
+        "seed",
+        "wall_time_s",
+        "runs_per_s",
+        "version",
+    ] {
+        if let Some(v) = fact(&m, key) {
+            facts.push((key.to_string(), v));
+        }
+    }
+    if let Some(p) = m.get("parameters").and_then(|p| p.as_array()) {
+        let names: Vec<&str> = p.iter().filter_map(|v| v.as_str()).collect();
+        facts.push(("inputs".into(), names.join(", ")));
+    }
+    // The headline table: the chosen outputs' rows of the method's main file.
+    let (main, name) = match &data {
+        StudyData::Sobol { first_total, .. } => (first_total, "sobol.csv"),
+        StudyData::Morris(t) => (t, "morris.csv"),
+        StudyData::Grid(t) => (t, "grid.csv"),
+    };
+    let headline = match main.column("output") {
+        Some(o) => {
+            let outputs: Vec<String> = {
+                let mut v: Vec<String> = Vec::new();
+                for r in &main.rows {
+                    if !v.contains(&r[o]) {
+                        v.push(r[o].clone());
+                    }
+                }
+                v
+            };
+            let keep = chosen(&outputs, which);
+            HtmlTable {
+                caption: format!("{name}, the outputs drawn"),
+                header: main.header.clone(),
+                rows: rows_where(main, &(0..main.header.len()).collect::<Vec<_>>(), |r| {
+                    keep.contains(&main.text(r, o))
+                }),
+            }
+        }
+        None => whole(main, name),
+    };
+    let text = ReportText {
+        title: format!("crashsweep report: sensitivity ({method})"),
+        facts,
+        tables: vec![headline],
+        manifest: manifest_text(dir)?,
+    };
+    Ok((figures, text))
+}
+
+/// Read `input`, build its figures and the report's text (nothing written).
+pub fn prepare(
+    input: &Path,
+    which: Outputs,
+) -> Result<(OutputKind, Vec<Figure>, ReportText), AppError> {
+    let kind = output_kind(input)?;
+    let (figures, text) = match &kind {
+        OutputKind::Cases => cases_report(input)?,
+        OutputKind::Sweep => sweep_report(input, which)?,
+        OutputKind::Sensitivity(method) => study_report(input, method, which)?,
+    };
+    Ok((kind, figures, text))
+}
+
+/// The plot job: returns the directory written.
+pub fn plot_job(
+    input: &Path,
+    out: Option<&Path>,
+    force: bool,
+    opts: PlotOptions,
+) -> Result<PathBuf, AppError> {
+    let (kind, figures, text) = prepare(input, opts.outputs)?;
+    let target = out
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| default_out(input));
+    let dir = OutputDir::prepare(&target, force)?;
+    let rendered: Vec<(String, Option<Vec<u8>>)> = figures
+        .par_iter()
+        .map(|f| {
+            let svg = render::to_svg(f)?;
+            let png = if opts.format.png() {
+                Some(render::to_png(f)?)
+            } else {
+                None
+            };
+            Ok((svg, png))
+        })
+        .collect::<Result<_, AppError>>()?;
+    let mut images = Vec::new();
+    if opts.format.png() {
+        images.push("png");
+    }
+    if opts.format.svg() {
+        images.push("svg");
+    }
+    for (f, (svg, png)) in figures.iter().zip(&rendered) {
+        if let Some(png) = png {
+            dir.write_bytes(&format!("{}.png", f.name), png)?;
+        }
+        if opts.format.svg() {
+            dir.write(&format!("{}.svg", f.name), svg)?;
+        }
+    }
+    let pairs: Vec<(&Figure, String)> = figures
+        .iter()
+        .zip(rendered.into_iter().map(|r| r.0))
+        .collect();
+    dir.write("report.html", &report_html(&text, &pairs, &images))?;
+    let path = dir.commit()?;
+    eprintln!(
+        "plot: {} figure(s) of {} {} -> {}",
+        figures.len(),
+        kind.describe(),
+        input.display(),
+        path.join("report.html").display()
+    );
+    Ok(path)
+}

@@ -1,0 +1,453 @@
+//! Figures of a sensitivity study: S1 and ST with their intervals per output, the S2 matrix as
+//! a heat map, the indices' convergence with N (Sobol); the μ*–σ plane (Morris); the outputs
+//! over one grid input as lines, or over two as heat maps (grid). One panel per analysis group
+//! (`all`, or each case with `by_case`).
+
+use super::chart::*;
+use super::labels::column_label;
+use super::render::short;
+use super::style::{case_line, palette};
+use super::{chosen, file_stem, Outputs};
+use crate::error::AppError;
+use crate::io::tables::Table;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+#[derive(Debug, Clone)]
+pub enum StudyData {
+    Sobol {
+        first_total: Table,
+        second: Option<Table>,
+        convergence: Option<Table>,
+    },
+    Morris(Table),
+    Grid(Table),
+}
+
+impl StudyData {
+    pub fn load(dir: &Path, method: &str) -> Result<Self, AppError> {
+        let optional = |name: &str| -> Result<Option<Table>, AppError> {
+            let p = dir.join(name);
+            if p.exists() {
+                Table::read(&p).map(Some)
+            } else {
+                Ok(None)
+            }
+        };
+        match method {
+            "sobol" => Ok(StudyData::Sobol {
+                first_total: Table::read(&dir.join("sobol.csv"))?,
+                second: optional("sobol2.csv")?,
+                convergence: optional("convergence.csv")?,
+            }),
+            "morris" => Ok(StudyData::Morris(Table::read(&dir.join("morris.csv"))?)),
+            "grid" => Ok(StudyData::Grid(Table::read(&dir.join("grid.csv"))?)),
+            other => Err(AppError::Refused(format!(
+                "{}: `method` is `{other}`: plot knows sobol, morris and grid",
+                dir.join("manifest.json").display()
+            ))),
+        }
+    }
+}
+
+/// Distinct values of a column, in the file's order.
+fn distinct(t: &Table, col: usize) -> Vec<String> {
+    let mut out: Vec<String> = Vec::new();
+    for r in &t.rows {
+        if !out.contains(&r[col]) {
+            out.push(r[col].clone());
+        }
+    }
+    out
+}
+
+/// Rows of (group, output) → their row indices.
+fn by_group_output(t: &Table) -> Result<BTreeMap<(String, String), Vec<usize>>, AppError> {
+    let (g, o) = (t.require("group")?, t.require("output")?);
+    let mut out: BTreeMap<(String, String), Vec<usize>> = BTreeMap::new();
+    for r in 0..t.rows.len() {
+        out.entry((t.text(r, g).into(), t.text(r, o).into()))
+            .or_default()
+            .push(r);
+    }
+    Ok(out)
+}
+
+fn group_title(group: &str) -> String {
+    match group.strip_prefix("case") {
+        Some(id) => format!("case {id}"),
+        None => "all runs".into(),
+    }
+}
+
+fn indices(t: &Table, which: Outputs) -> Result<Vec<Figure>, AppError> {
+    let (p, s1, s1c) = (
+        t.require("parameter")?,
+        t.require("S1")?,
+        t.require("S1_conf")?,
+    );
+    let (st, stc) = (t.require("ST")?, t.require("ST_conf")?);
+    let rows = by_group_output(t)?;
+    let groups = distinct(t, t.require("group")?);
+    let outputs = distinct(t, t.require("output")?);
+    let bar = |r: usize, v: usize, c: usize| {
+        let value = t.num(r, v)?;
+        let half = t.num(r, c).unwrap_or(0.0);
+        Some(Bar {
+            value,
+            interval: Some((value - half, value + half)),
+        })
+    };
+    let mut out = Vec::new();
+    for output in chosen(&outputs, which) {
+        let panels = groups
+            .iter()
+            .filter_map(|g| rows.get(&(g.clone(), output.to_string())).map(|rs| (g, rs)))
+            .map(|(g, rs)| Panel {
+                title: group_title(g),
+                x: Axis::new("input"),
+                y: Axis::new("Sobol index"),
+                plot: Plot::Bars {
+                    categories: rs.iter().map(|&r| t.text(r, p).to_string()).collect(),
+                    groups: vec![
+                        BarGroup {
+                            label: "S1 (first order)".into(),
+                            color: palette(0),
+                            bars: rs.iter().map(|&r| bar(r, s1, s1c)).collect(),
+                        },
+                        BarGroup {
+                            label: "ST (total)".into(),
+                            color: palette(3),
+                            bars: rs.iter().map(|&r| bar(r, st, stc)).collect(),
+                        },
+                    ],
+                },
+            })
+            .collect::<Vec<_>>();
+        out.push(Figure {
+            name: format!("sobol_{}", file_stem(output)),
+            title: format!("Sobol indices of {output}"),
+            caption: format!(
+                "First-order (S1) and total (ST) Sobol indices of {output} per input, with the \
+                 bootstrap confidence intervals of sobol.csv (S1_conf, ST_conf). ST − S1 is the \
+                 share through interactions."
+            ),
+            columns: panels.len().min(2),
+            panels,
+            panel_size: (760, 460),
+        });
+    }
+    Ok(out)
+}
+
+fn second_order(t: &Table, which: Outputs) -> Result<Vec<Figure>, AppError> {
+    let (p1, p2, s2) = (
+        t.require("parameter_1")?,
+        t.require("parameter_2")?,
+        t.require("S2")?,
+    );
+    let rows = by_group_output(t)?;
+    let groups = distinct(t, t.require("group")?);
+    let outputs = distinct(t, t.require("output")?);
+    let mut out = Vec::new();
+    for output in chosen(&outputs, which) {
+        let mut panels = Vec::new();
+        for g in &groups {
+            let Some(rs) = rows.get(&(g.clone(), output.to_string())) else {
+                continue;
+            };
+            let mut names: Vec<String> = Vec::new();
+            for &r in rs {
+                for c in [p1, p2] {
+                    if !names.contains(&t.rows[r][c]) {
+                        names.push(t.rows[r][c].clone());
+                    }
+                }
+            }
+            let at = |n: &str| names.iter().position(|x| x == n).unwrap_or(0);
+            let mut values = vec![vec![None; names.len()]; names.len()];
+            for &r in rs {
+                // Row i (y) the first input, column j (x) the second: the upper triangle.
+                values[at(&t.rows[r][p1])][at(&t.rows[r][p2])] = t.num(r, s2);
+            }
+            panels.push(Panel {
+                title: group_title(g),
+                x: Axis::new("second input"),
+                y: Axis::new("first input"),
+                plot: Plot::Heatmap {
+                    columns: names.clone(),
+                    rows: names,
+                    values,
+                },
+            });
+        }
+        out.push(Figure {
+            name: format!("sobol2_{}", file_stem(output)),
+            title: format!("Second-order Sobol indices of {output}"),
+            caption: format!(
+                "S2 of {output} for each pair of inputs (sobol2.csv; its intervals in S2_conf), \
+                 the value in each cell; the lower half is the upper's mirror and left blank."
+            ),
+            columns: panels.len().min(2),
+            panels,
+            panel_size: (700, 520),
+        });
+    }
+    Ok(out)
+}
+
+fn convergence(t: &Table, which: Outputs) -> Result<Vec<Figure>, AppError> {
+    let (p, n) = (t.require("parameter")?, t.require("n")?);
+    let (s1, st) = (t.require("S1")?, t.require("ST")?);
+    let rows = by_group_output(t)?;
+    let outputs = distinct(t, t.require("output")?);
+    let groups = distinct(t, t.require("group")?);
+    let mut out = Vec::new();
+    for output in chosen(&outputs, which) {
+        // The first group only: convergence is a property of the design's size.
+        let Some(rs) = groups
+            .first()
+            .and_then(|g| rows.get(&(g.clone(), output.to_string())))
+        else {
+            continue;
+        };
+        let params = {
+            let mut v: Vec<String> = Vec::new();
+            for &r in rs {
+                if !v.contains(&t.rows[r][p]) {
+                    v.push(t.rows[r][p].clone());
+                }
+            }
+            v
+        };
+        let curve = |col: usize| -> Vec<Series> {
+            params
+                .iter()
+                .enumerate()
+                .map(|(k, name)| Series {
+                    label: name.clone(),
+                    style: LineStyle {
+                        color: palette(k),
+                        stroke: Stroke::Solid,
+                        width: 2,
+                    },
+                    points: rs
+                        .iter()
+                        .filter(|&&r| &t.rows[r][p] == name)
+                        .filter_map(|&r| Some((t.num(r, n)?.log2(), t.num(r, col)?)))
+                        .collect(),
+                })
+                .collect()
+        };
+        let panel = |title: &str, col: usize| Panel {
+            title: title.into(),
+            x: Axis::new("log₂ N (base rows)"),
+            y: Axis::new("index"),
+            plot: Plot::Lines {
+                series: curve(col),
+                marks: vec![],
+            },
+        };
+        out.push(Figure {
+            name: format!("convergence_{}", file_stem(output)),
+            title: format!("Convergence of the Sobol indices of {output}"),
+            caption: format!(
+                "S1 and ST of {output} ({}) estimated from the first N base rows \
+                 (convergence.csv): flat curves at the right mean N is large enough.",
+                group_title(&groups[0])
+            ),
+            panels: vec![panel("S1", s1), panel("ST", st)],
+            columns: 2,
+            panel_size: (700, 440),
+        });
+    }
+    Ok(out)
+}
+
+fn morris(t: &Table, which: Outputs) -> Result<Vec<Figure>, AppError> {
+    let (p, mu_star, sigma) = (
+        t.require("parameter")?,
+        t.require("mu_star")?,
+        t.require("sigma")?,
+    );
+    let rows = by_group_output(t)?;
+    let groups = distinct(t, t.require("group")?);
+    let outputs = distinct(t, t.require("output")?);
+    let mut out = Vec::new();
+    for output in chosen(&outputs, which) {
+        let panels: Vec<Panel> = groups
+            .iter()
+            .filter_map(|g| rows.get(&(g.clone(), output.to_string())).map(|rs| (g, rs)))
+            .map(|(g, rs)| {
+                // Both are non-negative: the plane from its origin, room for the names.
+                let top = |c: usize| {
+                    rs.iter()
+                        .filter_map(|&r| t.num(r, c))
+                        .fold(0.0, f64::max)
+                        .max(f64::MIN_POSITIVE)
+                        * 1.4
+                };
+                Panel {
+                    title: group_title(g),
+                    x: Axis::new(format!("μ* ({})", column_label(output, None)))
+                        .range(0.0, top(mu_star)),
+                    y: Axis::new("σ").range(0.0, top(sigma)),
+                    plot: Plot::Points {
+                        annotate: true,
+                        series: rs
+                            .iter()
+                            .enumerate()
+                            .map(|(k, &r)| Series {
+                                label: t.text(r, p).to_string(),
+                                style: LineStyle {
+                                    color: palette(k),
+                                    stroke: Stroke::Solid,
+                                    width: 1,
+                                },
+                                points: t
+                                    .num(r, mu_star)
+                                    .zip(t.num(r, sigma))
+                                    .into_iter()
+                                    .collect(),
+                            })
+                            .collect(),
+                    },
+                }
+            })
+            .collect();
+        out.push(Figure {
+            name: format!("morris_{}", file_stem(output)),
+            title: format!("Morris screening of {output}"),
+            caption: format!(
+                "Each input's mean absolute elementary effect μ* against their spread σ for \
+                 {output} (morris.csv): far right matters, high σ means non-linear or \
+                 interacting."
+            ),
+            columns: panels.len().min(3),
+            panels,
+            panel_size: (560, 420),
+        });
+    }
+    Ok(out)
+}
+
+fn grid(t: &Table, which: Outputs) -> Result<Vec<Figure>, AppError> {
+    let case = t.require("case")?;
+    let status = t.column("status");
+    let inputs: Vec<(usize, String)> = t
+        .header
+        .iter()
+        .enumerate()
+        .filter_map(|(i, h)| h.strip_prefix("input_").map(|n| (i, n.to_string())))
+        .collect();
+    let first_output = inputs.last().map(|(i, _)| i + 1).unwrap_or(case + 1);
+    let outputs: Vec<String> = t.header[first_output..]
+        .iter()
+        .filter(|h| h.as_str() != "status")
+        .cloned()
+        .collect();
+    let cases = distinct(t, case);
+    let ok = |r: usize| status.is_none_or(|s| t.text(r, s) == "ok");
+    let mut out = Vec::new();
+    for output in chosen(&outputs, which) {
+        let o = t.require(output)?;
+        let label = column_label(output, None);
+        let fig = match inputs.as_slice() {
+            [(x, xname)] => Figure::single(
+                &format!("grid_{}", file_stem(output)),
+                &format!("{output} over {xname}"),
+                &format!("{output} at each grid point of {xname}, one line per case (grid.csv)."),
+                Panel {
+                    title: String::new(),
+                    x: Axis::new(column_label(xname, None)),
+                    y: Axis::new(label),
+                    plot: Plot::Lines {
+                        series: cases
+                            .iter()
+                            .map(|c| {
+                                let id: u32 = c.parse().unwrap_or(1);
+                                Series {
+                                    label: format!("case {c}"),
+                                    style: case_line(id),
+                                    points: (0..t.rows.len())
+                                        .filter(|&r| &t.rows[r][case] == c && ok(r))
+                                        .filter_map(|r| Some((t.num(r, *x)?, t.num(r, o)?)))
+                                        .collect(),
+                                }
+                            })
+                            .collect(),
+                        marks: vec![],
+                    },
+                },
+            ),
+            [(x, xname), (y, yname)] => {
+                let xs = distinct(t, *x);
+                let ys = distinct(t, *y);
+                let panels: Vec<Panel> = cases
+                    .iter()
+                    .map(|c| {
+                        let mut values = vec![vec![None; xs.len()]; ys.len()];
+                        for r in (0..t.rows.len()).filter(|&r| &t.rows[r][case] == c && ok(r)) {
+                            let i = ys.iter().position(|v| v == &t.rows[r][*y]).unwrap_or(0);
+                            let j = xs.iter().position(|v| v == &t.rows[r][*x]).unwrap_or(0);
+                            values[i][j] = t.num(r, o);
+                        }
+                        Panel {
+                            title: format!("case {c}"),
+                            x: Axis::new(column_label(xname, None)),
+                            y: Axis::new(column_label(yname, None)),
+                            plot: Plot::Heatmap {
+                                columns: xs.iter().map(|v| short_label(v)).collect(),
+                                rows: ys.iter().map(|v| short_label(v)).collect(),
+                                values,
+                            },
+                        }
+                    })
+                    .collect();
+                Figure {
+                    name: format!("grid_{}", file_stem(output)),
+                    title: format!("{output} over {xname} and {yname}"),
+                    caption: format!(
+                        "{label} at each grid point (grid.csv), one map per case; the value in \
+                         each cell, blank where a run failed."
+                    ),
+                    columns: panels.len().min(2),
+                    panels,
+                    panel_size: (700, 500),
+                }
+            }
+            // Three or more axes: a table's job, not a figure's.
+            _ => continue,
+        };
+        out.push(fig);
+    }
+    Ok(out)
+}
+
+/// A grid value as a tick shows it.
+fn short_label(v: &str) -> String {
+    v.parse::<f64>()
+        .map(short)
+        .unwrap_or_else(|_| v.to_string())
+}
+
+pub fn figures(data: &StudyData, which: Outputs) -> Result<Vec<Figure>, AppError> {
+    match data {
+        StudyData::Sobol {
+            first_total,
+            second,
+            convergence: conv,
+        } => {
+            let mut out = indices(first_total, which)?;
+            if let Some(s2) = second {
+                out.extend(second_order(s2, which)?);
+            }
+            if let Some(c) = conv {
+                out.extend(convergence(c, which)?);
+            }
+            Ok(out)
+        }
+        StudyData::Morris(t) => morris(t, which),
+        StudyData::Grid(t) => grid(t, which),
+    }
+}

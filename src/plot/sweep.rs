@@ -1,0 +1,473 @@
+//! Figures of a sweep (or a merge of its shards): per metric the histogram by VDCS case and the
+//! empirical CDF; the limits' exceedance probabilities with their Clopper–Pearson intervals and
+//! the risk curves' expected risks, by case; with scenarios.csv, each metric against each
+//! sampled input.
+
+use super::chart::*;
+use super::labels::column_label;
+use super::style::{case_colour, group_line, ALL_LINE, CASE_STYLE_NOTE};
+use super::{chosen, file_stem, Outputs};
+use crate::error::AppError;
+use crate::io::tables::Table;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+#[derive(Debug, Clone)]
+pub struct SweepData {
+    pub summary: Table,
+    pub histograms: Table,
+    pub risk: Table,
+    pub scenarios: Option<Table>,
+}
+
+impl SweepData {
+    pub fn load(dir: &Path) -> Result<Self, AppError> {
+        let scenarios = dir.join("scenarios.csv");
+        Ok(Self {
+            summary: Table::read(&dir.join("summary.csv"))?,
+            histograms: Table::read(&dir.join("histograms.csv"))?,
+            risk: Table::read(&dir.join("risk.csv"))?,
+            scenarios: if scenarios.exists() {
+                Some(Table::read(&scenarios)?)
+            } else {
+                None
+            },
+        })
+    }
+
+    /// Metrics with a histogram, in the files' order, and each one's unit.
+    fn metrics(&self) -> Result<Vec<(String, String)>, AppError> {
+        let (m, u) = (
+            self.summary.require("metric")?,
+            self.summary.require("unit")?,
+        );
+        let with_bins: Vec<&str> = {
+            let hm = self.histograms.require("metric")?;
+            self.histograms
+                .rows
+                .iter()
+                .map(|r| r[hm].as_str())
+                .collect()
+        };
+        let mut out: Vec<(String, String)> = Vec::new();
+        for r in 0..self.summary.rows.len() {
+            let name = self.summary.text(r, m);
+            if with_bins.contains(&name) && !out.iter().any(|(n, _)| n == name) {
+                out.push((name.to_string(), self.summary.text(r, u).to_string()));
+            }
+        }
+        Ok(out)
+    }
+}
+
+/// Groups in the files' order: `all`, then `case1`...
+fn groups(t: &Table, col: usize) -> Vec<String> {
+    let mut g: Vec<String> = Vec::new();
+    for r in &t.rows {
+        if !g.contains(&r[col]) {
+            g.push(r[col].clone());
+        }
+    }
+    g
+}
+
+fn case_of(group: &str) -> Option<u32> {
+    group.strip_prefix("case").and_then(|c| c.parse().ok())
+}
+
+fn group_label(group: &str) -> String {
+    match case_of(group) {
+        Some(id) => format!("case {id}"),
+        None => group.to_string(),
+    }
+}
+
+/// Bins of one metric per group: (lo, hi, count).
+type Bins = BTreeMap<String, Vec<(f64, f64, f64)>>;
+
+fn bins_of(h: &Table, metric: &str) -> Result<Bins, AppError> {
+    let (g, m) = (h.require("group")?, h.require("metric")?);
+    let (lo, hi, n) = (
+        h.require("bin_lo")?,
+        h.require("bin_hi")?,
+        h.require("count")?,
+    );
+    let mut out = Bins::new();
+    for r in 0..h.rows.len() {
+        if h.text(r, m) != metric {
+            continue;
+        }
+        if let (Some(a), Some(b), Some(c)) = (h.num(r, lo), h.num(r, hi), h.num(r, n)) {
+            out.entry(h.text(r, g).to_string())
+                .or_default()
+                .push((a, b, c));
+        }
+    }
+    Ok(out)
+}
+
+/// A histogram as a step outline, each bin's share of the group's scenarios.
+fn outline(bins: &[(f64, f64, f64)]) -> Vec<(f64, f64)> {
+    let total: f64 = bins.iter().map(|b| b.2).sum();
+    let mut pts = Vec::new();
+    if let Some(first) = bins.first() {
+        pts.push((first.0, 0.0));
+    }
+    for &(lo, hi, c) in bins {
+        let share = if total > 0.0 { c / total } else { 0.0 };
+        pts.push((lo, share));
+        pts.push((hi, share));
+    }
+    if let Some(last) = bins.last() {
+        pts.push((last.1, 0.0));
+    }
+    pts
+}
+
+/// The empirical CDF from the bins: the share at or below each bin's upper edge.
+fn cdf_from_bins(bins: &[(f64, f64, f64)]) -> Vec<(f64, f64)> {
+    let total: f64 = bins.iter().map(|b| b.2).sum();
+    let mut pts = Vec::new();
+    let mut acc = 0.0;
+    if let Some(first) = bins.first() {
+        pts.push((first.0, 0.0));
+    }
+    for &(_, hi, c) in bins {
+        acc += c;
+        pts.push((hi, if total > 0.0 { acc / total } else { 0.0 }));
+    }
+    pts
+}
+
+/// The most steps an empirical CDF draws: beyond them, one step per k-th value.
+pub const MAX_ECDF_STEPS: usize = 2000;
+
+/// The empirical CDF of values, as steps (exact up to MAX_ECDF_STEPS values; beyond, each
+/// step covers k values: the curve still passes through the CDF at every step's value).
+pub fn ecdf(mut values: Vec<f64>) -> Vec<(f64, f64)> {
+    values.retain(|v| v.is_finite());
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    let every = n.div_ceil(MAX_ECDF_STEPS).max(1);
+    let mut pts = Vec::with_capacity(2 * n / every + 2);
+    for i in (0..n).step_by(every) {
+        let v = values[i];
+        pts.push((v, i as f64 / n as f64));
+        pts.push((v, (i + every).min(n) as f64 / n as f64));
+    }
+    pts
+}
+
+/// One metric's values per group from scenarios.csv (`all` and `caseN`).
+fn values_by_group(s: &Table, metric: &str) -> Result<BTreeMap<String, Vec<f64>>, AppError> {
+    let (m, c) = (s.require(metric)?, s.require("case")?);
+    let mut out: BTreeMap<String, Vec<f64>> = BTreeMap::new();
+    for r in 0..s.rows.len() {
+        if let Some(v) = s.num(r, m) {
+            out.entry("all".into()).or_default().push(v);
+            out.entry(format!("case{}", s.text(r, c)))
+                .or_default()
+                .push(v);
+        }
+    }
+    Ok(out)
+}
+
+fn distribution(data: &SweepData, metric: &str, unit: &str) -> Result<Figure, AppError> {
+    let bins = bins_of(&data.histograms, metric)?;
+    let order = groups(&data.histograms, data.histograms.require("group")?);
+    let label = column_label(metric, Some(unit));
+    let exact = match &data.scenarios {
+        Some(s) if s.column(metric).is_some() => Some(values_by_group(s, metric)?),
+        _ => None,
+    };
+    let cdf: Vec<Series> = order
+        .iter()
+        .filter_map(|g| {
+            let points = match &exact {
+                Some(v) => ecdf(v.get(g)?.clone()),
+                None => cdf_from_bins(bins.get(g)?),
+            };
+            Some(Series {
+                label: group_label(g),
+                style: group_line(g),
+                points,
+            })
+        })
+        .collect();
+    // Every histogram on the x range of all of them, so that the panels compare.
+    let x_range = padded(bins.values().flatten().flat_map(|b| [b.0, b.1]));
+    let mut panels = vec![Panel {
+        title: "empirical CDF".into(),
+        x: Axis {
+            label: label.clone(),
+            range: x_range,
+        },
+        y: Axis::new("P(value ≤ x)").range(0.0, 1.02),
+        plot: Plot::Lines {
+            series: cdf,
+            marks: vec![],
+        },
+    }];
+    for g in &order {
+        let Some(b) = bins.get(g) else { continue };
+        let n: f64 = b.iter().map(|b| b.2).sum();
+        panels.push(Panel {
+            title: format!("{} ({n} scenarios)", group_label(g)),
+            x: Axis {
+                label: label.clone(),
+                range: x_range,
+            },
+            y: Axis::new("share per bin"),
+            plot: Plot::Lines {
+                series: vec![Series {
+                    label: String::new(),
+                    style: LineStyle {
+                        stroke: Stroke::Solid,
+                        ..group_line(g)
+                    },
+                    points: outline(b),
+                }],
+                marks: vec![],
+            },
+        });
+    }
+    let source = if exact.is_some() {
+        "the empirical CDF from scenarios.csv (every scenario up to 2,000 per group, then every k-th)"
+    } else {
+        "the CDF at the bins' upper edges (histograms.csv)"
+    };
+    Ok(Figure {
+        name: format!("dist_{}", file_stem(metric)),
+        title: format!("Distribution of {metric}"),
+        caption: format!(
+            "{metric}: first, {source}, all scenarios in black; then the histogram of all \
+             scenarios and of each case (the share of its scenarios per bin of histograms.csv), \
+             on one x range. {CASE_STYLE_NOTE}"
+        ),
+        panels,
+        columns: 4,
+        panel_size: (430, 320),
+    })
+}
+
+/// Bars over the rows of risk.csv that `pick` keeps: categories its `risk` names, one group
+/// per case and the whole sample.
+fn risk_bars(
+    risk: &Table,
+    pick: impl Fn(usize) -> Option<(f64, Option<(f64, f64)>)>,
+) -> Result<(Vec<String>, Vec<BarGroup>), AppError> {
+    let (g, name) = (risk.require("group")?, risk.require("risk")?);
+    let mut categories: Vec<String> = Vec::new();
+    let mut cells: BTreeMap<(String, String), Bar> = BTreeMap::new();
+    for r in 0..risk.rows.len() {
+        if let Some((value, interval)) = pick(r) {
+            let cat = risk.text(r, name).to_string();
+            if !categories.contains(&cat) {
+                categories.push(cat.clone());
+            }
+            cells.insert((risk.text(r, g).to_string(), cat), Bar { value, interval });
+        }
+    }
+    let groups = groups(risk, g)
+        .into_iter()
+        .map(|grp| BarGroup {
+            label: group_label(&grp),
+            color: case_of(&grp).map(case_colour).unwrap_or(ALL_LINE.color),
+            bars: categories
+                .iter()
+                .map(|c| cells.get(&(grp.clone(), c.clone())).cloned())
+                .collect(),
+        })
+        .collect();
+    Ok((categories, groups))
+}
+
+fn exceedance(data: &SweepData) -> Result<Option<Figure>, AppError> {
+    let t = &data.risk;
+    let (p, lo, hi) = (
+        t.require("p_exceed")?,
+        t.require("ci_low")?,
+        t.require("ci_high")?,
+    );
+    let (categories, groups) = risk_bars(t, |r| {
+        let v = t.num(r, p)?;
+        Some((v, t.num(r, lo).zip(t.num(r, hi))))
+    })?;
+    if categories.is_empty() {
+        return Ok(None);
+    }
+    Ok(Some(Figure::single(
+        "exceedance",
+        "Probability of exceeding each limit, by case",
+        "The share of scenarios over each configured limit ([[limits]]), with its 95 % \
+         Clopper–Pearson interval, per case and for all scenarios (black). The VDCS colours \
+         repeat for cases 4–6 (with the extendable bumper): read the legend's order.",
+        Panel {
+            title: String::new(),
+            x: Axis::new("limit"),
+            y: Axis::new("P(exceed)"),
+            plot: Plot::Bars { categories, groups },
+        },
+    )))
+}
+
+fn expected_risk(data: &SweepData) -> Result<Option<Figure>, AppError> {
+    let t = &data.risk;
+    let (m, se) = (t.require("mean_risk")?, t.require("risk_se")?);
+    let (categories, groups) = risk_bars(t, |r| {
+        let v = t.num(r, m)?;
+        let half = 1.96 * t.num(r, se).unwrap_or(0.0);
+        Some((v, Some((v - half, v + half))))
+    })?;
+    if categories.is_empty() {
+        return Ok(None);
+    }
+    Ok(Some(Figure::single(
+        "expected_risk",
+        "Expected injury risk per risk curve, by case",
+        "The mean over scenarios of each risk curve's probability (MODEL.md section 6), ± 1.96 \
+         standard errors, per case and for all scenarios (black).",
+        Panel {
+            title: String::new(),
+            x: Axis::new("risk curve"),
+            y: Axis::new("expected risk (probability)"),
+            plot: Plot::Bars { categories, groups },
+        },
+    )))
+}
+
+/// The most scenarios a scatter plot shows.
+pub const MAX_SCATTER_POINTS: usize = 2000;
+
+/// A metric against each sampled input, coloured by case (needs scenarios.csv).
+fn scatter(s: &Table, metric: &str, unit: &str) -> Result<Option<Figure>, AppError> {
+    let (Some(m), Some(c)) = (s.column(metric), s.column("case")) else {
+        return Ok(None);
+    };
+    let inputs: Vec<(usize, &str)> = s
+        .header
+        .iter()
+        .enumerate()
+        .filter_map(|(i, h)| h.strip_prefix("input_").map(|name| (i, name)))
+        .collect();
+    if inputs.is_empty() {
+        return Ok(None);
+    }
+    let mut cases: Vec<String> = Vec::new();
+    for r in 0..s.rows.len() {
+        if !cases.contains(&s.rows[r][c]) {
+            cases.push(s.rows[r][c].clone());
+        }
+    }
+    cases.sort_by_key(|c| c.parse::<u32>().unwrap_or(u32::MAX));
+    // Every k-th scenario, so that a 100,000-scenario file still gives a readable figure
+    // (and a report of a few megabytes).
+    let every = s.rows.len().div_ceil(MAX_SCATTER_POINTS).max(1);
+    let shown = s.rows.len().div_ceil(every);
+    let panels = inputs
+        .iter()
+        .map(|&(i, name)| Panel {
+            title: format!("against {name}"),
+            x: Axis::new(column_label(name, None)),
+            y: Axis::new(column_label(metric, Some(unit))),
+            plot: Plot::Points {
+                annotate: false,
+                series: cases
+                    .iter()
+                    .map(|case| Series {
+                        label: format!("case {case}"),
+                        style: LineStyle {
+                            color: case_colour(case.parse().unwrap_or(1)),
+                            stroke: Stroke::Solid,
+                            width: 1,
+                        },
+                        points: (0..s.rows.len())
+                            .step_by(every)
+                            .filter(|&r| &s.rows[r][c] == case)
+                            .filter_map(|r| Some((s.num(r, i)?, s.num(r, m)?)))
+                            .collect(),
+                    })
+                    .collect(),
+            },
+        })
+        .collect();
+    Ok(Some(Figure {
+        name: format!("scatter_{}", file_stem(metric)),
+        title: format!("{metric} against each sampled input"),
+        caption: format!(
+            "{shown} of the {} scenarios of scenarios.csv (every {every}th): {metric} against \
+             each sampled input, coloured by the VDCS (cases with and without the bumper share \
+             a colour).",
+            s.rows.len()
+        ),
+        panels,
+        columns: 2,
+        panel_size: (640, 420),
+    }))
+}
+
+pub fn figures(data: &SweepData, which: Outputs) -> Result<Vec<Figure>, AppError> {
+    let metrics = data.metrics()?;
+    let names: Vec<String> = metrics.iter().map(|(n, _)| n.clone()).collect();
+    let unit = |name: &str| {
+        metrics
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, u)| u.clone())
+            .unwrap_or_default()
+    };
+    let mut out = Vec::new();
+    out.extend(exceedance(data)?);
+    out.extend(expected_risk(data)?);
+    for metric in chosen(&names, which) {
+        out.push(distribution(data, metric, &unit(metric))?);
+    }
+    if let Some(s) = &data.scenarios {
+        for metric in chosen(&names, which) {
+            out.extend(scatter(s, metric, &unit(metric))?);
+        }
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_ecdf_steps_through_every_value() {
+        let p = ecdf(vec![3.0, 1.0, f64::NAN, 2.0]);
+        assert_eq!(
+            p,
+            vec![
+                (1.0, 0.0),
+                (1.0, 1.0 / 3.0),
+                (2.0, 1.0 / 3.0),
+                (2.0, 2.0 / 3.0),
+                (3.0, 2.0 / 3.0),
+                (3.0, 1.0)
+            ]
+        );
+    }
+
+    #[test]
+    fn binned_shapes_sum_to_one() {
+        let bins = [(0.0, 1.0, 1.0), (1.0, 2.0, 3.0)];
+        assert_eq!(
+            cdf_from_bins(&bins),
+            vec![(0.0, 0.0), (1.0, 0.25), (2.0, 1.0)]
+        );
+        assert_eq!(
+            outline(&bins),
+            vec![
+                (0.0, 0.0),
+                (0.0, 0.25),
+                (1.0, 0.25),
+                (1.0, 0.75),
+                (2.0, 0.75),
+                (2.0, 0.0)
+            ]
+        );
+    }
+}
