@@ -102,6 +102,26 @@ impl<T: Real> Dense<T> {
             + self.r5 * (two * theta * u * (u - theta))
     }
 
+    /// `rate` of the states `which` only, the others left 0: the searches inside a step read
+    /// one or two states of it at a time, and the other 25 cost as much again for nothing. The
+    /// same sums in the same order as `rate`, so each component is bit for bit the same. (The
+    /// WGSL twin takes a field of `dense_rate`; the shader compiler drops the others.)
+    #[inline]
+    pub fn rate_of(&self, theta: T, which: &[usize]) -> State<T> {
+        let u = T::one() - theta;
+        let two = c::<T>(2.0);
+        let (a, b, d) = (
+            u - theta,
+            theta * (two * u - theta),
+            two * theta * u * (u - theta),
+        );
+        let mut r = State::<T>::zeros();
+        for &i in which {
+            r[i] = self.r2[i] + self.r3[i] * a + self.r4[i] * b + self.r5[i] * d;
+        }
+        r
+    }
+
     /// d²y/dθ² of `at`: −2 r3 + 2(u − 2θ) r4 + 2(u² − 4θu + θ²) r5.
     #[inline]
     pub fn curvature(&self, theta: T) -> State<T> {
@@ -241,4 +261,51 @@ pub fn pi_grow<T: Real>(err: T, err_prev: T) -> T {
 pub fn pi_shrink<T: Real>(err: T) -> T {
     let fac = err.powf(k(PI_ALPHA)) / k::<T>(SAFETY);
     T::one() / min(fac, k(SHRINK_MAX))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn dense<T: Real>() -> Dense<T> {
+        // Irregular coefficients over several magnitudes, as a real step's are.
+        let mk = |s: f64| {
+            State::<T>::from_fn(|i, _| {
+                T::of_f64(((i as f64 + 1.0) * s).sin() * 10f64.powi(i as i32 % 7 - 3))
+            })
+        };
+        Dense {
+            r1: mk(0.3),
+            r2: mk(0.7),
+            r3: mk(1.1),
+            r4: mk(1.9),
+            r5: mk(2.3),
+        }
+    }
+
+    fn check<T: Real>() {
+        let d = dense::<T>();
+        let which = [VX, OM, OM2, OM3, TH];
+        for k in 0..=40 {
+            let theta = T::of_f64(k as f64 / 40.0);
+            let (full, part) = (d.rate(theta), d.rate_of(theta, &which));
+            for i in 0..NS {
+                if which.contains(&i) {
+                    assert_eq!(
+                        part[i].to_f64().to_bits(),
+                        full[i].to_f64().to_bits(),
+                        "state {i}, θ = {k}/40"
+                    );
+                } else {
+                    assert!(part[i] == T::zero());
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn rate_of_is_rate_to_the_bit_in_the_states_it_is_asked_for() {
+        check::<f64>();
+        check::<f32>();
+    }
 }

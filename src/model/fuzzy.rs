@@ -42,7 +42,11 @@ pub fn fuzzy_output<T: Real>(e_norm: T, rate_norm: T, grid_points: u32) -> T {
         let y = (T::of_u32(2 * g) - span) / span;
         let mut mu = T::zero();
         for (k, s) in strength.iter().enumerate() {
-            mu = max(mu, min(*s, fuzzy_membership(k, y)));
+            // An unfired set adds max(mu, min(0, m)) = mu (m ≥ 0, mu ≥ 0): skipped, no bit
+            // changes. (The WGSL twin evaluates it: a lane mask would save nothing there.)
+            if *s > T::zero() {
+                mu = max(mu, min(*s, fuzzy_membership(k, y)));
+            }
         }
         num += y * mu;
         den += mu;

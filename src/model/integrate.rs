@@ -833,7 +833,7 @@ fn dp5_attempt<T: Real, R: Recorder<T>>(sim: &mut Sim<T>, p: &Params, rec: &mut 
             } else {
                 // Outside the occupant window the grid feeds only ASI, whose deceleration is
                 // −dẋ/dt: the dense output's derivative, no right-hand side.
-                let decel = -step.dense.rate(theta)[VX] / h;
+                let decel = -step.dense.rate_of(theta, &[VX])[VX] / h;
                 asi_sample(p, &mut sim.cr, decel / c::<T>(p.gravity_unit_mps2));
             }
             g = next_grid_tick(g, p, record);
@@ -907,43 +907,46 @@ fn observe_extrema<T: Real>(
 ) {
     let k1 = sim.k1;
     let window = in_occupant_window(sim, p, end_tick);
-    // The turning point of value(y), whose rate is rate(dy), inside the step: (θ, value there).
-    let turn = |value: &dyn Fn(&State<T>) -> T, rate: &dyn Fn(&State<T>) -> T| {
+    // The turning point of value(y), whose rate is rate(dy) (reading the states `of`), inside
+    // the step: (θ, value there).
+    let turn = |value: &dyn Fn(&State<T>) -> T, rate: &dyn Fn(&State<T>) -> T, of: &[usize]| {
         let (r0, r1) = (rate(&k1), rate(k7));
         if r0 == T::zero() || (r0 > T::zero()) == (r1 > T::zero()) {
             return None;
         }
         let sign = select(T::one(), -T::one(), r0 > T::zero());
-        let (_, theta) = bisect(|th| sign * rate(&dense.rate(th)));
+        let (_, theta) = bisect(|th| sign * rate(&dense.rate_of(th, of)));
         Some((theta, value(&dense.at(theta))))
     };
     let o = &mut sim.out;
+    // The dense output's derivative at the peak searches' sample points, once for all of them.
+    let samples = peak_samples(dense);
     if sim.d.crash && smooth {
         // The deceleration and pitch acceleration are −dẋ/dt and dθ̇/dt: the dense output's
         // derivative gives them inside the step without a right-hand side.
-        let (theta, decel) = step_peak_located(dense, VX, -T::one());
+        let (theta, decel) = step_peak_located(dense, &samples, VX, -T::one());
         if (decel / h).to_f32() > o.peak_decel_mps2 {
             o.peak_decel_mps2 = (decel / h).to_f32();
             o.t_peak_decel_s = (t + theta * h).to_f32();
         }
-        let (_, pitch_acc) = step_peak(dense, &|r| abs(r[OM]));
+        let (_, pitch_acc) = step_peak(&samples, &|r| abs(r[OM]));
         o.peak_pitch_acc_radps2 = o.peak_pitch_acc_radps2.max((pitch_acc / h).to_f32());
     }
     if sim.d.crash && sim.d.stopped {
         // The rebound's fastest point, where ẍ turns.
-        if let Some((_, v)) = turn(&|y| -y[VX], &|dy| -dy[VX]) {
+        if let Some((_, v)) = turn(&|y| -y[VX], &|dy| -dy[VX], &[VX]) {
             o.rebound_speed_mps = o.rebound_speed_mps.max(v.to_f32());
         }
     }
     if sim.d.crash {
-        if let Some((theta, x)) = turn(&|y| y[X], &|dy| dy[X]) {
+        if let Some((theta, x)) = turn(&|y| y[X], &|dy| dy[X], &[X]) {
             if x.to_f32() > o.max_deformation_m {
                 o.max_deformation_m = x.to_f32();
                 o.t_max_deformation_s = (t + theta * h).to_f32();
             }
         }
     }
-    if let Some((theta, th)) = turn(&|y| y[TH], &|dy| dy[TH]) {
+    if let Some((theta, th)) = turn(&|y| y[TH], &|dy| dy[TH], &[TH]) {
         let th = th.to_f32();
         if th > o.max_pitch_rad {
             o.max_pitch_rad = th;
@@ -955,16 +958,16 @@ fn observe_extrema<T: Real>(
     if !window {
         return;
     }
-    if let Some((_, v)) = turn(&|y| y[XI], &|dy| dy[XI]) {
+    if let Some((_, v)) = turn(&|y| y[XI], &|dy| dy[XI], &[XI]) {
         o.max_pelvis_disp_m = o.max_pelvis_disp_m.max(v.to_f32());
     }
-    if let Some((_, v)) = turn(&|y| y[TH2] - y[TH], &|dy| dy[TH2] - dy[TH]) {
+    if let Some((_, v)) = turn(&|y| y[TH2] - y[TH], &|dy| dy[TH2] - dy[TH], &[TH2, TH]) {
         o.max_chest_angle_rad = o.max_chest_angle_rad.max(v.to_f32());
     }
-    if let Some((_, v)) = turn(&|y| y[TH3] - y[TH2], &|dy| dy[TH3] - dy[TH2]) {
+    if let Some((_, v)) = turn(&|y| y[TH3] - y[TH2], &|dy| dy[TH3] - dy[TH2], &[TH3, TH2]) {
         o.max_head_angle_rad = o.max_head_angle_rad.max(v.to_f32());
     }
-    if let Some((_, v)) = turn(&|y| y[OM3], &|dy| dy[OM3]) {
+    if let Some((_, v)) = turn(&|y| y[OM3], &|dy| dy[OM3], &[OM3]) {
         o.peak_head_omega_radps = o.peak_head_omega_radps.max(abs(v).to_f32());
     }
     if !smooth {
@@ -972,25 +975,37 @@ fn observe_extrema<T: Real>(
     }
     // Angular accelerations are the dense output's derivatives of the rates.
     let per_s = |v: T| (v / h).to_f32();
-    let (_, head) = step_peak(dense, &|r| abs(r[OM3]));
+    let (_, head) = step_peak(&samples, &|r| abs(r[OM3]));
     o.peak_head_acc_radps2 = o.peak_head_acc_radps2.max(per_s(head));
-    let (_, head_rel) = step_peak(dense, &|r| abs(r[OM3] - r[OM2]));
+    let (_, head_rel) = step_peak(&samples, &|r| abs(r[OM3] - r[OM2]));
     o.peak_head_rel_acc_radps2 = o.peak_head_rel_acc_radps2.max(per_s(head_rel));
-    let (_, chest_hi) = step_peak(dense, &|r| r[OM2] - r[OM]);
+    let (_, chest_hi) = step_peak(&samples, &|r| r[OM2] - r[OM]);
     o.peak_chest_acc_radps2 = o.peak_chest_acc_radps2.max(per_s(chest_hi));
-    let (_, chest_lo) = step_peak(dense, &|r| r[OM] - r[OM2]);
+    let (_, chest_lo) = step_peak(&samples, &|r| r[OM] - r[OM2]);
     o.min_chest_acc_radps2 = o.min_chest_acc_radps2.min(-per_s(chest_lo));
 }
 
 /// Points per step at which `step_peak` samples the dense output's derivative.
 pub const PEAK_SAMPLES: u32 = 8;
 
-/// The largest value of f(dy/dθ) over an adaptive step: the dense output's derivative at
-/// PEAK_SAMPLES + 1 even points, the largest refined by the parabola through it and its
-/// neighbours (the step is smooth inside: events end steps). (θ, value).
-fn step_peak<T: Real>(dense: &Dense<T>, f: &dyn Fn(&State<T>) -> T) -> (T, T) {
+/// The states the peak searches read: the deceleration, and the pitch, chest and head rates.
+const PEAK_STATES: [usize; 4] = [VX, OM, OM2, OM3];
+
+/// The dense output's derivative (of PEAK_STATES) at PEAK_SAMPLES + 1 even points of a step.
+fn peak_samples<T: Real>(dense: &Dense<T>) -> [State<T>; PEAK_SAMPLES as usize + 1] {
     let dt = T::one() / T::of_u32(PEAK_SAMPLES);
-    let at = |k: u32| f(&dense.rate(T::of_u32(k) * dt));
+    std::array::from_fn(|k| dense.rate_of(T::of_u32(k as u32) * dt, &PEAK_STATES))
+}
+
+/// The largest value of f(dy/dθ) over an adaptive step: the dense output's derivative at
+/// PEAK_SAMPLES + 1 even points (`peak_samples`), the largest refined by the parabola through
+/// it and its neighbours (the step is smooth inside: events end steps). (θ, value).
+fn step_peak<T: Real>(
+    samples: &[State<T>; PEAK_SAMPLES as usize + 1],
+    f: &dyn Fn(&State<T>) -> T,
+) -> (T, T) {
+    let dt = T::one() / T::of_u32(PEAK_SAMPLES);
+    let at = |k: u32| f(&samples[k as usize]);
     let (mut best_k, mut best) = (0, at(0));
     let (mut before, mut after) = (best, best);
     let mut prev = best;
@@ -1023,9 +1038,14 @@ fn step_peak<T: Real>(dense: &Dense<T>, f: &dyn Fn(&State<T>) -> T) -> (T, T) {
 
 /// `step_peak` of s·dy_i/dθ, its time located by a golden-section search of the samples'
 /// bracket around the largest one (the deceleration's time is an output): (θ, value).
-fn step_peak_located<T: Real>(dense: &Dense<T>, i: usize, s: T) -> (T, T) {
-    let f = |th: T| s * dense.rate(th)[i];
-    let (theta, best) = step_peak(dense, &|r| s * r[i]);
+fn step_peak_located<T: Real>(
+    dense: &Dense<T>,
+    samples: &[State<T>; PEAK_SAMPLES as usize + 1],
+    i: usize,
+    s: T,
+) -> (T, T) {
+    let f = |th: T| s * dense.rate_of(th, &[i])[i];
+    let (theta, best) = step_peak(samples, &|r| s * r[i]);
     let dt = T::one() / T::of_u32(PEAK_SAMPLES);
     let (mut a, mut b) = (max(theta - dt, T::zero()), min(theta + dt, T::one()));
     let g = c::<T>(0.381_966_02);
