@@ -50,16 +50,21 @@ pub fn run_batch_observed(
 ) -> Vec<Outputs> {
     use std::sync::atomic::{AtomicUsize, Ordering};
     let done = AtomicUsize::new(0);
+    // The worker wakes this thread when it is done: waiting out the period instead cost up to
+    // 200 ms a batch (a third of a 100-scenario sweep's time).
+    let observer = std::thread::current();
     let outputs = std::thread::scope(|s| {
         let worker = s.spawn(|| {
-            params
+            let outputs = params
                 .par_iter()
                 .map(|p| {
                     let o = run_scenario(p, precision);
                     done.fetch_add(1, Ordering::Relaxed);
                     o
                 })
-                .collect::<Vec<_>>()
+                .collect::<Vec<_>>();
+            observer.unpark();
+            outputs
         });
         while !worker.is_finished() {
             std::thread::park_timeout(period);
