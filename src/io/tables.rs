@@ -65,6 +65,23 @@ impl Table {
         }
     }
 
+    /// The distinct values of a column, in the file's order.
+    pub fn distinct(&self, col: usize) -> Vec<String> {
+        self.distinct_in(0..self.rows.len(), col)
+    }
+
+    /// The distinct values of a column among `rows`, in their order.
+    pub fn distinct_in(&self, rows: impl IntoIterator<Item = usize>, col: usize) -> Vec<String> {
+        let mut out: Vec<String> = Vec::new();
+        for r in rows {
+            let v = self.text(r, col);
+            if !out.iter().any(|o| o == v) {
+                out.push(v.to_string());
+            }
+        }
+        out
+    }
+
     /// A whole column as numbers (`None` where a cell has none).
     pub fn numbers(&self, col: usize) -> Vec<Option<f64>> {
         (0..self.rows.len()).map(|r| self.num(r, col)).collect()

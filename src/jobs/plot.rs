@@ -197,15 +197,7 @@ fn study_report(
     };
     let headline = match main.column("output") {
         Some(o) => {
-            let outputs: Vec<String> = {
-                let mut v: Vec<String> = Vec::new();
-                for r in &main.rows {
-                    if !v.contains(&r[o]) {
-                        v.push(r[o].clone());
-                    }
-                }
-                v
-            };
+            let outputs = main.distinct(o);
             let keep = chosen(&outputs, which);
             HtmlTable {
                 caption: format!("{name}, the outputs drawn"),

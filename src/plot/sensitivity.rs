@@ -50,17 +50,6 @@ impl StudyData {
     }
 }
 
-/// Distinct values of a column, in the file's order.
-fn distinct(t: &Table, col: usize) -> Vec<String> {
-    let mut out: Vec<String> = Vec::new();
-    for r in &t.rows {
-        if !out.contains(&r[col]) {
-            out.push(r[col].clone());
-        }
-    }
-    out
-}
-
 /// Rows of (group, output) → their row indices.
 fn by_group_output(t: &Table) -> Result<BTreeMap<(String, String), Vec<usize>>, AppError> {
     let (g, o) = (t.require("group")?, t.require("output")?);
@@ -88,8 +77,8 @@ fn indices(t: &Table, which: Outputs) -> Result<Vec<Figure>, AppError> {
     );
     let (st, stc) = (t.require("ST")?, t.require("ST_conf")?);
     let rows = by_group_output(t)?;
-    let groups = distinct(t, t.require("group")?);
-    let outputs = distinct(t, t.require("output")?);
+    let groups = t.distinct(t.require("group")?);
+    let outputs = t.distinct(t.require("output")?);
     let bar = |r: usize, v: usize, c: usize| {
         let value = t.num(r, v)?;
         let half = t.num(r, c).unwrap_or(0.0);
@@ -147,8 +136,8 @@ fn second_order(t: &Table, which: Outputs) -> Result<Vec<Figure>, AppError> {
         t.require("S2")?,
     );
     let rows = by_group_output(t)?;
-    let groups = distinct(t, t.require("group")?);
-    let outputs = distinct(t, t.require("output")?);
+    let groups = t.distinct(t.require("group")?);
+    let outputs = t.distinct(t.require("output")?);
     let mut out = Vec::new();
     for output in chosen(&outputs, which) {
         let mut panels = Vec::new();
@@ -200,8 +189,8 @@ fn convergence(t: &Table, which: Outputs) -> Result<Vec<Figure>, AppError> {
     let (p, n) = (t.require("parameter")?, t.require("n")?);
     let (s1, st) = (t.require("S1")?, t.require("ST")?);
     let rows = by_group_output(t)?;
-    let outputs = distinct(t, t.require("output")?);
-    let groups = distinct(t, t.require("group")?);
+    let outputs = t.distinct(t.require("output")?);
+    let groups = t.distinct(t.require("group")?);
     let mut out = Vec::new();
     for output in chosen(&outputs, which) {
         // The first group only: convergence is a property of the design's size.
@@ -211,15 +200,7 @@ fn convergence(t: &Table, which: Outputs) -> Result<Vec<Figure>, AppError> {
         else {
             continue;
         };
-        let params = {
-            let mut v: Vec<String> = Vec::new();
-            for &r in rs {
-                if !v.contains(&t.rows[r][p]) {
-                    v.push(t.rows[r][p].clone());
-                }
-            }
-            v
-        };
+        let params = t.distinct_in(rs.iter().copied(), p);
         let curve = |col: usize| -> Vec<Series> {
             params
                 .iter()
@@ -271,8 +252,8 @@ fn morris(t: &Table, which: Outputs) -> Result<Vec<Figure>, AppError> {
         t.require("sigma")?,
     );
     let rows = by_group_output(t)?;
-    let groups = distinct(t, t.require("group")?);
-    let outputs = distinct(t, t.require("output")?);
+    let groups = t.distinct(t.require("group")?);
+    let outputs = t.distinct(t.require("output")?);
     let mut out = Vec::new();
     for output in chosen(&outputs, which) {
         let panels: Vec<Panel> = groups
@@ -346,7 +327,7 @@ fn grid(t: &Table, which: Outputs) -> Result<Vec<Figure>, AppError> {
         .filter(|h| h.as_str() != "status")
         .cloned()
         .collect();
-    let cases = distinct(t, case);
+    let cases = t.distinct(case);
     let ok = |r: usize| status.is_none_or(|s| t.text(r, s) == "ok");
     let mut out = Vec::new();
     for output in chosen(&outputs, which) {
@@ -381,8 +362,8 @@ fn grid(t: &Table, which: Outputs) -> Result<Vec<Figure>, AppError> {
                 },
             ),
             [(x, xname), (y, yname)] => {
-                let xs = distinct(t, *x);
-                let ys = distinct(t, *y);
+                let xs = t.distinct(*x);
+                let ys = t.distinct(*y);
                 let panels: Vec<Panel> = cases
                     .iter()
                     .map(|c| {

@@ -60,17 +60,6 @@ impl SweepData {
     }
 }
 
-/// Groups in the files' order: `all`, then `case1`...
-fn groups(t: &Table, col: usize) -> Vec<String> {
-    let mut g: Vec<String> = Vec::new();
-    for r in &t.rows {
-        if !g.contains(&r[col]) {
-            g.push(r[col].clone());
-        }
-    }
-    g
-}
-
 fn case_of(group: &str) -> Option<u32> {
     group.strip_prefix("case").and_then(|c| c.parse().ok())
 }
@@ -175,7 +164,7 @@ fn values_by_group(s: &Table, metric: &str) -> Result<BTreeMap<String, Vec<f64>>
 
 fn distribution(data: &SweepData, metric: &str, unit: &str) -> Result<Figure, AppError> {
     let bins = bins_of(&data.histograms, metric)?;
-    let order = groups(&data.histograms, data.histograms.require("group")?);
+    let order = data.histograms.distinct(data.histograms.require("group")?);
     let label = column_label(metric, Some(unit));
     let exact = match &data.scenarios {
         Some(s) if s.column(metric).is_some() => Some(values_by_group(s, metric)?),
@@ -269,7 +258,8 @@ fn risk_bars(
             cells.insert((risk.text(r, g).to_string(), cat), Bar { value, interval });
         }
     }
-    let groups = groups(risk, g)
+    let groups = risk
+        .distinct(g)
         .into_iter()
         .map(|grp| BarGroup {
             label: group_label(&grp),
@@ -354,12 +344,7 @@ fn scatter(s: &Table, metric: &str, unit: &str) -> Result<Option<Figure>, AppErr
     if inputs.is_empty() {
         return Ok(None);
     }
-    let mut cases: Vec<String> = Vec::new();
-    for r in 0..s.rows.len() {
-        if !cases.contains(&s.rows[r][c]) {
-            cases.push(s.rows[r][c].clone());
-        }
-    }
+    let mut cases = s.distinct(c);
     cases.sort_by_key(|c| c.parse::<u32>().unwrap_or(u32::MAX));
     // Every k-th scenario, so that a 100,000-scenario file still gives a readable figure
     // (and a report of a few megabytes).
