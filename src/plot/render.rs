@@ -434,6 +434,48 @@ pub fn short(v: f64) -> String {
     }
 }
 
+/// The colour scale's strip beside a heat map.
+const COLOUR_BAR_PX: u32 = 110;
+
+/// A vertical bar of the colour map from `lo` (bottom) to `hi`, with value ticks.
+fn draw_colour_bar<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    lo: f64,
+    hi: f64,
+) -> DrawResult<DB::ErrorType> {
+    let (y0, y1) = if hi > lo {
+        (lo, hi)
+    } else {
+        padded([lo]).unwrap_or((lo - 1.0, lo + 1.0))
+    };
+    let mut bar = ChartBuilder::on(area)
+        .margin_top(46)
+        .margin_bottom(58)
+        .margin_right(14)
+        .y_label_area_size(66)
+        .build_cartesian_2d(0.0..1.0, y0..y1)?;
+    bar.configure_mesh()
+        .disable_mesh()
+        .disable_x_axis()
+        .y_labels(5)
+        .y_label_formatter(&|v: &f64| short(*v))
+        .set_all_tick_mark_size(3)
+        .label_style(font(11))
+        .draw()?;
+    const STEPS: usize = 64;
+    let dy = (y1 - y0) / STEPS as f64;
+    bar.draw_series((0..STEPS).map(|i| {
+        let a = y0 + i as f64 * dy;
+        let t = if hi > lo {
+            (a + 0.5 * dy - lo) / (hi - lo)
+        } else {
+            0.5
+        };
+        Rectangle::new([(0.0, a), (1.0, a + dy)], rgb(sequential(t)).filled())
+    }))?;
+    Ok(())
+}
+
 fn draw_heatmap<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     panel: &Panel,
@@ -441,10 +483,25 @@ fn draw_heatmap<DB: DrawingBackend>(
     rows: &[String],
     values: &[Vec<Option<f64>>],
 ) -> DrawResult<DB::ErrorType> {
+    let all: Vec<f64> = values
+        .iter()
+        .flatten()
+        .flatten()
+        .copied()
+        .filter(|v| v.is_finite())
+        .collect();
+    let lo = all.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = all.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let (nc, nr) = (columns.len().max(1), rows.len().max(1));
     let x = -0.5..nc as f64 - 0.5;
     let y = -0.5..nr as f64 - 0.5;
-    let mut chart = panel_chart(area, panel, x, y, 150)?;
+    // The map, and its colour scale in a strip at the right.
+    let (w, _) = area.dim_in_pixel();
+    let (map, scale) = area.split_horizontally(w.saturating_sub(COLOUR_BAR_PX));
+    if lo <= hi {
+        draw_colour_bar(&scale, lo, hi)?;
+    }
+    let mut chart = panel_chart(&map, panel, x, y, 150)?;
     let (cn, rn) = (columns.to_vec(), rows.to_vec());
     let xl = move |v: &f64| category_label(&cn, *v);
     let yl = move |v: &f64| category_label(&rn, *v);
@@ -460,15 +517,6 @@ fn draw_heatmap<DB: DrawingBackend>(
         .label_style(font(12))
         .axis_desc_style(font(15))
         .draw()?;
-    let all: Vec<f64> = values
-        .iter()
-        .flatten()
-        .flatten()
-        .copied()
-        .filter(|v| v.is_finite())
-        .collect();
-    let lo = all.iter().copied().fold(f64::INFINITY, f64::min);
-    let hi = all.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let t = |v: f64| if hi > lo { (v - lo) / (hi - lo) } else { 0.5 };
     let cells = values.iter().enumerate().flat_map(|(r, row)| {
         row.iter()

@@ -179,7 +179,7 @@ fn second_order(t: &Table, which: Outputs) -> Result<Vec<Figure>, AppError> {
             ),
             columns: panels.len().min(2),
             panels,
-            panel_size: (700, 520),
+            panel_size: (860, 540),
         });
     }
     Ok(out)
