@@ -34,7 +34,8 @@ const MAX_STEPS_PER_DISPATCH: u32 = 10_000;
                   CPU.\n\nStart with `crashsweep paper` (the paper's six cases) or `crashsweep \
                   sweep configs/sweep_default.toml --out out/sweep`; for what drives the \
                   risks, `crashsweep sensitivity configs/sensitivity_default.toml --out \
-                  out/sensitivity`.\n\nExit codes: 0 done; 1 \
+                  out/sensitivity`. To look at any of them: `crashsweep plot DIR` (or --plot on \
+                  the run) draws its figures and report.html into DIR/plots.\n\nExit codes: 0 done; 1 \
                   the run failed (a backend error, or every scenario failed: files still \
                   written and flagged); 2 bad input or a refusal (nothing written); 130/143 \
                   interrupted (nothing left behind).",
