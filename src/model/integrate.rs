@@ -919,17 +919,18 @@ fn observe_extrema<T: Real>(
         Some((theta, value(&dense.at(theta))))
     };
     let o = &mut sim.out;
-    // The dense output's derivative at the peak searches' sample points, once for all of them.
-    let samples = peak_samples(dense);
-    if sim.d.crash && smooth {
+    // The dense output's derivative at the peak searches' sample points, once for all of them,
+    // and only in the smooth crash steps that search (the occupant window lies in the crash).
+    let samples = (sim.d.crash && smooth).then(|| peak_samples(dense));
+    if let Some(samples) = &samples {
         // The deceleration and pitch acceleration are −dẋ/dt and dθ̇/dt: the dense output's
         // derivative gives them inside the step without a right-hand side.
-        let (theta, decel) = step_peak_located(dense, &samples, VX, -T::one());
+        let (theta, decel) = step_peak_located(dense, samples, VX, -T::one());
         if (decel / h).to_f32() > o.peak_decel_mps2 {
             o.peak_decel_mps2 = (decel / h).to_f32();
             o.t_peak_decel_s = (t + theta * h).to_f32();
         }
-        let (_, pitch_acc) = step_peak(&samples, &|r| abs(r[OM]));
+        let (_, pitch_acc) = step_peak(samples, &|r| abs(r[OM]));
         o.peak_pitch_acc_radps2 = o.peak_pitch_acc_radps2.max((pitch_acc / h).to_f32());
     }
     if sim.d.crash && sim.d.stopped {
@@ -970,18 +971,18 @@ fn observe_extrema<T: Real>(
     if let Some((_, v)) = turn(&|y| y[OM3], &|dy| dy[OM3], &[OM3]) {
         o.peak_head_omega_radps = o.peak_head_omega_radps.max(abs(v).to_f32());
     }
-    if !smooth {
+    let Some(samples) = &samples else {
         return;
-    }
+    };
     // Angular accelerations are the dense output's derivatives of the rates.
     let per_s = |v: T| (v / h).to_f32();
-    let (_, head) = step_peak(&samples, &|r| abs(r[OM3]));
+    let (_, head) = step_peak(samples, &|r| abs(r[OM3]));
     o.peak_head_acc_radps2 = o.peak_head_acc_radps2.max(per_s(head));
-    let (_, head_rel) = step_peak(&samples, &|r| abs(r[OM3] - r[OM2]));
+    let (_, head_rel) = step_peak(samples, &|r| abs(r[OM3] - r[OM2]));
     o.peak_head_rel_acc_radps2 = o.peak_head_rel_acc_radps2.max(per_s(head_rel));
-    let (_, chest_hi) = step_peak(&samples, &|r| r[OM2] - r[OM]);
+    let (_, chest_hi) = step_peak(samples, &|r| r[OM2] - r[OM]);
     o.peak_chest_acc_radps2 = o.peak_chest_acc_radps2.max(per_s(chest_hi));
-    let (_, chest_lo) = step_peak(&samples, &|r| r[OM] - r[OM2]);
+    let (_, chest_lo) = step_peak(samples, &|r| r[OM] - r[OM2]);
     o.min_chest_acc_radps2 = o.min_chest_acc_radps2.min(-per_s(chest_lo));
 }
 
