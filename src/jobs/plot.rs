@@ -26,7 +26,7 @@ pub fn default_out(input: &Path) -> PathBuf {
     input.join("plots")
 }
 
-/// A table's rows whose column `col` passes `keep`, as the report shows them.
+/// The columns `cols` of the table's rows that pass `keep`, as the report shows them.
 fn rows_where(t: &Table, cols: &[usize], keep: impl Fn(usize) -> bool) -> Vec<Vec<String>> {
     (0..t.rows.len())
         .filter(|&r| keep(r))
@@ -98,6 +98,11 @@ fn cases_report(dir: &Path) -> Result<(Vec<Figure>, ReportText), AppError> {
     Ok((figures, text))
 }
 
+/// The columns of summary.csv the sweep report's headline table shows.
+const SWEEP_HEADLINE: [&str; 9] = [
+    "metric", "unit", "n", "mean", "sd", "p05", "p50", "p95", "max",
+];
+
 fn sweep_report(dir: &Path, which: Outputs) -> Result<(Vec<Figure>, ReportText), AppError> {
     let data = SweepData::load(dir)?;
     let figures = crate::plot::sweep::figures(&data, which)?;
@@ -123,21 +128,11 @@ fn sweep_report(dir: &Path, which: Outputs) -> Result<(Vec<Figure>, ReportText),
         facts.push(("solver".into(), method.into()));
     }
     let s = &data.summary;
-    let cols = columns(
-        s,
-        &[
-            "metric", "unit", "n", "mean", "sd", "p05", "p50", "p95", "max",
-        ],
-    )?;
+    let cols = columns(s, &SWEEP_HEADLINE)?;
     let g = s.require("group")?;
     let headline = HtmlTable {
         caption: "summary.csv, all scenarios".into(),
-        header: [
-            "metric", "unit", "n", "mean", "sd", "p05", "p50", "p95", "max",
-        ]
-        .iter()
-        .map(|h| h.to_string())
-        .collect(),
+        header: SWEEP_HEADLINE.iter().map(|h| h.to_string()).collect(),
         rows: rows_where(s, &cols, |r| s.text(r, g) == "all"),
     };
     let text = ReportText {
