@@ -1,15 +1,16 @@
 //! The integrators side by side: the default sweep's scenarios per second with
-//! `schedule.method = "rk4"` (the fixed schedule) and `"dp5"` (adaptive), on each backend, in
-//! one run, and the right-hand sides per scenario each takes (printed, from the same
-//! scenarios' outputs).
+//! `schedule.method = "rk4"` (the fixed schedule) and `"dp5"` (adaptive, as shipped: the
+//! Bogacki–Shampine pair before contact), and `"dp5-all"` (Dormand–Prince throughout,
+//! `schedule.precrash_pair = "dp5"`), on each backend, in one run, and the right-hand sides per
+//! scenario each takes (printed, from the same scenarios' outputs).
 //!
-//! CRASHSWEEP_BENCH_BACKENDS (cpu, gpu), CRASHSWEEP_BENCH_METHODS (rk4, dp5) and
+//! CRASHSWEEP_BENCH_BACKENDS (cpu, gpu), CRASHSWEEP_BENCH_METHODS (rk4, dp5, dp5-all) and
 //! CRASHSWEEP_BENCH_N (scenarios per iteration per backend, default "gpu=1000,cpu=200") pick
 //! the grid.
 
 mod common;
 use common::{env_list, open_runner};
-use crashsweep::config::schema::Method;
+use crashsweep::config::schema::{Method, PrecrashPair};
 use crashsweep::stats::aggregate::aggregate_sweep;
 use crashsweep::sweep::config::{load_sweep, LoadedSweep};
 use crashsweep::sweep::run::Shard;
@@ -20,18 +21,27 @@ use criterion::{
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-fn with_method(sweep: &mut LoadedSweep, method: Method) {
-    sweep.base.config.schedule.method = method;
-    let name = match method {
+/// Set the integrator (and the adaptive one's pair before contact) in the config and in the
+/// table the runs' identity is taken from.
+fn with_method(sweep: &mut LoadedSweep, method: Method, pair: PrecrashPair) {
+    let s = &mut sweep.base.config.schedule;
+    s.method = method;
+    s.precrash_pair = pair;
+    let method = match method {
         Method::Rk4 => "rk4",
         Method::Dp5 => "dp5",
     };
-    sweep
+    let pair = match pair {
+        PrecrashPair::Bs3 => "bs3",
+        PrecrashPair::Dp5 => "dp5",
+    };
+    let table = sweep
         .base_table
         .get_mut("schedule")
         .and_then(|s| s.as_table_mut())
-        .expect("[schedule]")
-        .insert("method".into(), toml::Value::String(name.into()));
+        .expect("[schedule]");
+    table.insert("method".into(), toml::Value::String(method.into()));
+    table.insert("precrash_pair".into(), toml::Value::String(pair.into()));
 }
 
 fn scenarios_for(backend: &str) -> u64 {
@@ -46,7 +56,7 @@ fn scenarios_for(backend: &str) -> u64 {
 fn bench(c: &mut Criterion) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/sweep_default.toml");
     let backends = env_list("CRASHSWEEP_BENCH_BACKENDS", "gpu,cpu");
-    let methods = env_list("CRASHSWEEP_BENCH_METHODS", "rk4,dp5");
+    let methods = env_list("CRASHSWEEP_BENCH_METHODS", "rk4,dp5,dp5-all");
     let mut g = c.benchmark_group("solver");
     g.sample_size(10)
         .sampling_mode(SamplingMode::Flat)
@@ -58,10 +68,15 @@ fn bench(c: &mut Criterion) {
         };
         let n = scenarios_for(b);
         for m in &methods {
-            let method = if m == "dp5" { Method::Dp5 } else { Method::Rk4 };
+            let (method, pair) = match m.as_str() {
+                "rk4" => (Method::Rk4, PrecrashPair::Bs3),
+                "dp5" => (Method::Dp5, PrecrashPair::Bs3),
+                "dp5-all" => (Method::Dp5, PrecrashPair::Dp5),
+                other => panic!("CRASHSWEEP_BENCH_METHODS: {other}: rk4, dp5 or dp5-all"),
+            };
             let mut sweep = load_sweep(&path).unwrap();
             sweep.file.sweep.n = n;
-            with_method(&mut sweep, method);
+            with_method(&mut sweep, method, pair);
             // Right-hand sides per scenario over 120 scenarios of the default ranges.
             let cases: Vec<u32> = (1..=6).collect();
             let params: Vec<_> = verify_inputs(7, 120, &cases)

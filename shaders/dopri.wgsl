@@ -36,7 +36,9 @@ const D6: f32 = -1453857185.0 / 822651844.0;
 const D7: f32 = 69997945.0 / 29380423.0;
 
 const PI_BETA: f32 = 0.04;
-const PI_ALPHA: f32 = 0.2 - 0.75 * 0.04;
+const DP5_PI_ALPHA: f32 = 1.0 / 5.0 - 0.75 * 0.04;
+
+const DP5_RHS_PER_STEP: u32 = 6u;
 const SAFETY: f32 = 0.9;
 const GROW_MAX: f32 = 10.0;
 const SHRINK_MAX: f32 = 5.0;
@@ -52,7 +54,7 @@ struct Dense {
     r5: State,
 }
 
-struct Dp5Step {
+struct TrialStep {
     y1: State,
     k7: State,
     aux7: Aux,
@@ -81,7 +83,7 @@ fn dense_curvature(dn: Dense, theta: f32) -> State {
     return state_axpy(r, dn.r5, 2.0 * (u * u - 4.0 * theta * u + theta * theta));
 }
 
-fn dp5_step(d: Discrete, y0: State, k1: State, h: f32, occupant: bool) -> Dp5Step {
+fn dp5_step(d: Discrete, y0: State, k1: State, h: f32, occupant: bool) -> TrialStep {
     let k2 = scenario_rhs(d, state_axpy(y0, k1, h * A21)).dy;
     let k3 = scenario_rhs(d, state_axpy(state_axpy(y0, k1, h * A31), k2, h * A32)).dy;
     var s = state_axpy(y0, k1, h * A41);
@@ -119,7 +121,7 @@ fn dp5_step(d: Discrete, y0: State, k1: State, h: f32, occupant: bool) -> Dp5Ste
     r5 = state_axpy(r5, k5, h * D5);
     r5 = state_axpy(r5, k6, h * D6);
     r5 = state_axpy(r5, k7, h * D7);
-    return Dp5Step(y1, k7, last.aux, err, Dense(y0, r2, r3, r4, r5));
+    return TrialStep(y1, k7, last.aux, err, Dense(y0, r2, r3, r4, r5));
 }
 
 // Max over the components of |e_i| / (atol_g + rtol_g max(|y0_i|, |y1_i|)), g the component's
@@ -157,13 +159,13 @@ fn error_norm(y0: State, y1: State, e: State, occupant: bool) -> f32 {
     return select(m, max(m, occ), occupant);
 }
 
-fn pi_grow(err: f32, err_prev: f32) -> f32 {
+fn pi_grow(err: f32, err_prev: f32, alpha: f32) -> f32 {
     let e = max(err, 1e-12);
-    let fac = pow(e, PI_ALPHA) / pow(err_prev, PI_BETA) / SAFETY;
+    let fac = pow(e, alpha) / pow(err_prev, PI_BETA) / SAFETY;
     return 1.0 / clamp(fac, 1.0 / GROW_MAX, SHRINK_MAX);
 }
 
-fn pi_shrink(err: f32) -> f32 {
-    let fac = pow(err, PI_ALPHA) / SAFETY;
+fn pi_shrink(err: f32, alpha: f32) -> f32 {
+    let fac = pow(err, alpha) / SAFETY;
     return 1.0 / min(fac, SHRINK_MAX);
 }

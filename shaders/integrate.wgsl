@@ -556,7 +556,21 @@ fn locate_stop(dn: Dense) -> f32 {
     return hi;
 }
 
-fn dp5_attempt(sim: ptr<function, Sim>) {
+// BS3 before contact (see integrate.rs). Which pair a pass can reach is decided at pipeline
+// creation: the contact pass carries no BS3, the pre-crash passes no DP5 when the batch's pair
+// is BS3 (lavapipe would run both under a lane mask).
+fn uses_bs3(sim: ptr<function, Sim>) -> bool {
+    return precrash_bs3() && pass_precrash() && (!dp5_reachable() || (*sim).phase == PHASE_PRECRASH);
+}
+
+fn trial_step(sim: ptr<function, Sim>, h: f32, bs3: bool) -> TrialStep {
+    if (bs3) {
+        return bs3_step((*sim).d, (*sim).y, (*sim).k1, h, (*sim).d.crash != 0u);
+    }
+    return dp5_step((*sim).d, (*sim).y, (*sim).k1, h, (*sim).d.crash != 0u);
+}
+
+fn adaptive_attempt(sim: ptr<function, Sim>) {
     if ((*sim).fresh != 0u) {
         (*sim).fresh = 0u;
         if ((*sim).tick % p.controller_ticks == 0u && controllers_active(sim)) {
@@ -587,8 +601,10 @@ fn dp5_attempt(sim: ptr<function, Sim>) {
     let crossing = goal > tick && (*sim).land_tick <= tick && tick + n == (*sim).cross_tick;
     let clipped = n < wanted_ticks;
     let h = f32(n) * p.tick_s;
-    let step = dp5_step((*sim).d, (*sim).y, (*sim).k1, h, (*sim).d.crash != 0u);
-    (*sim).out.rhs_evals += 6u;
+    let bs3 = uses_bs3(sim);
+    let step = trial_step(sim, h, bs3);
+    (*sim).out.rhs_evals += select(DP5_RHS_PER_STEP, BS3_RHS_PER_STEP, bs3);
+    let alpha = select(DP5_PI_ALPHA, BS3_PI_ALPHA, bs3);
     let err = step.err;
     var crossing_here = crossing;
     let at = event_start(sim);
@@ -607,7 +623,7 @@ fn dp5_attempt(sim: ptr<function, Sim>) {
     let forced = crossing_here || n == 1u;
     if (!(err <= 1.0) && !forced) {
         (*sim).out.steps_rejected += 1u;
-        let shrink = select(pi_shrink(err), 0.2, !is_finite_f32(err));
+        let shrink = select(pi_shrink(err, alpha), 0.2, !is_finite_f32(err));
         (*sim).h_ticks = max(f32(n) * shrink, 1.0);
         return;
     }
@@ -648,7 +664,7 @@ fn dp5_attempt(sim: ptr<function, Sim>) {
         observe(sim, (*sim).tick, (*sim).y, step.aux7);
         (*sim).observed_tick = (*sim).tick;
     }
-    let grow = pi_grow(err, (*sim).err_prev);
+    let grow = pi_grow(err, (*sim).err_prev, alpha);
     let proposal = f32(n) * grow;
     (*sim).h_ticks = select(proposal, max(proposal, (*sim).h_ticks), clipped && grow >= 1.0);
     (*sim).err_prev = max(err, ERR_FLOOR);
@@ -918,7 +934,7 @@ fn sim_advance(sim: ptr<function, Sim>, max_steps: u32) -> bool {
         }
         if (ADAPTIVE) {
             taken += 1u;
-            dp5_attempt(sim);
+            adaptive_attempt(sim);
             if ((*sim).out.steps + (*sim).out.steps_rejected >= p.max_attempts) {
                 (*sim).out.status |= STATUS_STEP_CAP;
                 break;

@@ -51,6 +51,21 @@ fn pass_precrash() -> bool {
 // and the adaptive one none of RK4's (lavapipe would run both under a lane mask).
 override ADAPTIVE: bool = false;
 
+// The batch's `Params::precrash_pair` is PRECRASH_PAIR_BS3: a pipeline constant like ADAPTIVE
+// (the host refuses a batch that mixes pairs), so each pass compiles in only the pairs it can
+// reach.
+override PRECRASH_BS3: bool = true;
+
+fn precrash_bs3() -> bool {
+    return PRECRASH_BS3;
+}
+
+// A Dormand–Prince step can occur in this pass: after contact, or before it with the batch's
+// pair DP5.
+fn dp5_reachable() -> bool {
+    return pass_contact() || !PRECRASH_BS3;
+}
+
 // The scenario has steps left in this pass. One cut short at the step cap is left to the pass
 // that finishes scenarios.
 fn pass_wants(sim: ptr<function, Sim>) -> bool {

@@ -15,6 +15,8 @@ const RESTRAINT_MODE_CONSISTENT: u32 = 0u;
 const RESTRAINT_MODE_PAPER: u32 = 1u;
 const METHOD_RK4: u32 = 0u;
 const METHOD_DP5: u32 = 1u;
+const PRECRASH_PAIR_DP5: u32 = 0u;
+const PRECRASH_PAIR_BS3: u32 = 1u;
 
 // The flat struct of src/model/params.rs, member for member.
 struct Params {
@@ -38,6 +40,7 @@ struct Params {
     occupant_window_end_tick: u32,
     criteria_ticks: u32,
     method: u32,
+    precrash_pair: u32,
     dt_max_ticks: u32,
     dt_initial_ticks: u32,
     max_attempts: u32,

@@ -88,15 +88,20 @@ fn gpu_agrees_with_cpu_f32_and_f64_on_random_scenarios_of_all_six_cases() {
 
 #[test]
 fn paper_cases_on_gpu_give_the_cpu_summary_and_histories() {
-    for method in ["rk4", "dp5"] {
-        paper_cases_on_gpu_with(method);
+    // The adaptive solver as shipped (Bogacki–Shampine before contact) and with Dormand–Prince
+    // throughout: each is its own set of GPU pipelines.
+    for (method, pair) in [("rk4", "bs3"), ("dp5", "bs3"), ("dp5", "dp5")] {
+        paper_cases_on_gpu_with(method, pair);
     }
 }
 
-fn paper_cases_on_gpu_with(method: &str) {
+fn paper_cases_on_gpu_with(method: &str, pair: &str) {
     with_engine("paper cases", |slot| {
-        let set = format!("schedule.method={method}");
-        let cfg = paper_config(&[set.as_str()]);
+        let (set, set_pair) = (
+            format!("schedule.method={method}"),
+            format!("schedule.precrash_pair={pair}"),
+        );
+        let cfg = paper_config(&[set.as_str(), set_pair.as_str()]);
         let params: Vec<Params> = (1..=6).map(|c| cfg.resolve(c).unwrap()).collect();
         let opts = RunOptions {
             record: 6,
@@ -112,7 +117,11 @@ fn paper_cases_on_gpu_with(method: &str) {
             ..Tolerance::VERIFY
         };
         let report = compare_at(&cfg.columns(), &reference.outputs, &gpu.outputs, tolerance);
-        assert!(report.ok(), "{method} paper summary:\n{}", report.table());
+        assert!(
+            report.ok(),
+            "{method} ({pair} before contact) paper summary:\n{}",
+            report.table()
+        );
         for (case, (h_gpu, h_cpu)) in gpu.histories.iter().zip(&reference.histories).enumerate() {
             assert_eq!(
                 h_gpu.rows.len(),
@@ -364,11 +373,17 @@ fn gpu_adaptive_agrees_with_cpu_and_does_not_depend_on_the_dispatch_size() {
         assert!(report.ok(), "adaptive GPU vs CPU f64:\n{}", report.table());
         assert!(gpu.outputs.iter().all(|o| o.status == 0), "all healthy");
         for (g, c) in gpu.outputs.iter().zip(&cpu) {
-            assert!(g.steps > 0 && g.rhs_evals >= 6 * (g.steps + g.steps_rejected));
+            // At least the cheaper pair's right-hand sides per attempt (Bogacki–Shampine's
+            // before contact, Dormand–Prince's after).
+            let per_attempt = crashsweep::model::bs3::BS3_RHS_PER_STEP;
+            assert!(g.steps > 0 && g.rhs_evals >= per_attempt * (g.steps + g.steps_rejected));
             // f32's tolerance floor (16 epsilons) and its noisier estimates cost the UPC cases
-            // up to about 1.5x the f64 right-hand sides (measured on the paper cases).
+            // up to about 1.5x the f64 right-hand sides (measured on the paper cases). The same
+            // floor (1.9e-6 against the vehicle's 1e-7) lets the Bogacki–Shampine pair take a
+            // whole 1 ms sample interval in one step in the braking pre-crash where f64 takes two
+            // (about 0.7 + 0.3 ms): down to 0.80x here, 0.87x on the paper's ABS case.
             let ratio = g.rhs_evals as f64 / c.rhs_evals as f64;
-            assert!((0.8..2.0).contains(&ratio), "f32 against f64 cost: {ratio}");
+            assert!((0.7..2.0).contains(&ratio), "f32 against f64 cost: {ratio}");
         }
     });
 }

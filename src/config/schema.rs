@@ -241,6 +241,7 @@ pub struct Schedule in schedule {
     pub v0_tolerance_mps: f64 [gt 0.0, le 1.0, "m/s"],
     pub energy_residual_tolerance: f64 [gt 0.0, le 1.0, "-"],
     pub method: Method,
+    pub precrash_pair: PrecrashPair,
     pub rtol_vehicle: f64 [ge 1e-10, le 1e-2, "-"],
     pub atol_vehicle: f64 [gt 0.0, le 1.0, "m, m/s, rad, rad/s"],
     pub rtol_wheels: f64 [ge 1e-10, le 1e-2, "-"],
@@ -277,6 +278,19 @@ pub enum Method {
     /// regression reference.
     Rk4,
     /// Dormand–Prince 5(4), error-controlled, with exact events.
+    Dp5,
+}
+
+/// The adaptive solver's embedded pair before contact: `schedule.precrash_pair` (after contact
+/// it is always Dormand–Prince 5(4)).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PrecrashPair {
+    /// Bogacki–Shampine 3(2): three right-hand sides a step. The controllers' 1 kHz samples
+    /// hold the braking pre-crash steps to 1 ms whatever the pair, and there it holds the
+    /// tolerances at half Dormand–Prince's cost.
+    Bs3,
+    /// Dormand–Prince 5(4) throughout.
     Dp5,
 }
 

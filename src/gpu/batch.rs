@@ -7,7 +7,7 @@ use super::context::{GpuContext, GpuError};
 use super::shader::{kernel_source, struct_layout, validate_wgsl};
 use crate::model::history::HISTORY_CHANNELS;
 use crate::model::integrate::solve_iterations;
-use crate::model::params::METHOD_DP5;
+use crate::model::params::{METHOD_DP5, PRECRASH_PAIR_BS3};
 use crate::model::{Outputs, Params};
 use std::time::Duration;
 use wgpu::util::DeviceExt;
@@ -118,10 +118,11 @@ struct Pipelines {
 
 pub struct GpuEngine {
     pub ctx: GpuContext,
-    /// The RK4 kernels, and the adaptive ones once a batch asks for them (`Params::method`;
-    /// built on first use: each set costs seconds of shader compilation on lavapipe).
+    /// The RK4 kernels, and the adaptive ones once a batch asks for them (`Params::method`,
+    /// one set per `Params::precrash_pair`, indexed by it; built on first use: each set costs
+    /// seconds of shader compilation on lavapipe).
     pipelines: Pipelines,
-    adaptive: Option<Pipelines>,
+    adaptive: [Option<Pipelines>; 2],
     shader: wgpu::ShaderModule,
     pipeline_layout: wgpu::PipelineLayout,
     layout: wgpu::BindGroupLayout,
@@ -140,13 +141,15 @@ fn workgroup_for(device_type: wgpu::DeviceType) -> u32 {
     }
 }
 
-/// Every kernel of one integrator (`ADAPTIVE`), specialised by pass and recording.
+/// Every kernel of one integrator (`ADAPTIVE`, and for the adaptive one its pair before
+/// contact, `PRECRASH_BS3`), specialised by pass and recording.
 fn build_pipelines(
     ctx: &GpuContext,
     shader: &wgpu::ShaderModule,
     pl: &wgpu::PipelineLayout,
     workgroup: u32,
     adaptive: bool,
+    precrash_bs3: bool,
 ) -> Pipelines {
     let flag = |on: bool| if on { 1.0 } else { 0.0 };
     let pipeline = |entry: &str, record: bool, pass: u32| {
@@ -155,6 +158,7 @@ fn build_pipelines(
             ("PASS", pass as f64),
             ("WORKGROUP_SIZE", workgroup as f64),
             ("ADAPTIVE", flag(adaptive)),
+            ("PRECRASH_BS3", flag(precrash_bs3)),
         ];
         ctx.device
             .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
@@ -232,7 +236,7 @@ impl GpuEngine {
                         bind_group_layouts: &[Some(&layout)],
                         immediate_size: 0,
                     });
-                let pipelines = build_pipelines(&ctx, &shader, &pl, workgroup, false);
+                let pipelines = build_pipelines(&ctx, &shader, &pl, workgroup, false, false);
                 (shader, (layout, pl), pipelines)
             });
         if let Some(e) = err {
@@ -242,7 +246,7 @@ impl GpuEngine {
         Ok(Self {
             ctx,
             pipelines,
-            adaptive: None,
+            adaptive: [None, None],
             shader,
             pipeline_layout,
             layout,
@@ -414,7 +418,14 @@ impl GpuEngine {
                 "a batch mixes integrators (schedule.method): run one method per call".into(),
             ));
         }
-        if adaptive && self.adaptive.is_none() {
+        let pair = params.first().map_or(0, |p| p.precrash_pair);
+        if adaptive && params.iter().any(|p| p.precrash_pair != pair) {
+            return Err(GpuError::Unfinished(
+                "a batch mixes pre-crash pairs (schedule.precrash_pair): run one per call".into(),
+            ));
+        }
+        let slot = (pair == PRECRASH_PAIR_BS3) as usize;
+        if adaptive && self.adaptive[slot].is_none() {
             let (set, err) = scoped(&self.ctx, wgpu::ErrorFilter::Validation, || {
                 build_pipelines(
                     &self.ctx,
@@ -422,12 +433,13 @@ impl GpuEngine {
                     &self.pipeline_layout,
                     self.workgroup,
                     true,
+                    slot == 1,
                 )
             });
             if let Some(e) = err {
                 return Err(GpuError::Shader(e.to_string()));
             }
-            self.adaptive = Some(set);
+            self.adaptive[slot] = Some(set);
         }
         let mut batch = opts
             .batch_size
@@ -574,8 +586,11 @@ impl GpuEngine {
                 estimate.max(floor)
             });
         };
+        let slot = (params
+            .first()
+            .is_some_and(|p| p.precrash_pair == PRECRASH_PAIR_BS3)) as usize;
         let pl = if adaptive {
-            self.adaptive
+            self.adaptive[slot]
                 .as_ref()
                 .expect("adaptive pipelines built in run")
         } else {

@@ -25,6 +25,7 @@ pub const SHADER_FILES: &[(&str, &str)] = &[
     ("occupant.wgsl", include_str!("../../shaders/occupant.wgsl")),
     ("scenario.wgsl", include_str!("../../shaders/scenario.wgsl")),
     ("dopri.wgsl", include_str!("../../shaders/dopri.wgsl")),
+    ("bs3.wgsl", include_str!("../../shaders/bs3.wgsl")),
     ("criteria.wgsl", include_str!("../../shaders/criteria.wgsl")),
     ("risk.wgsl", include_str!("../../shaders/risk.wgsl")),
     ("history.wgsl", include_str!("../../shaders/history.wgsl")),

@@ -22,10 +22,15 @@ pub(super) struct Manifest<'a> {
 }
 
 impl Manifest<'_> {
-    /// The integrator and what it cost: totals and means per scenario of the accepted steps,
-    /// rejected steps and right-hand sides over the scenarios that did not fail.
+    /// The integrator (with the adaptive one's pair before contact) and what it cost: totals
+    /// and means per scenario of the accepted steps, rejected steps and right-hand sides over
+    /// the scenarios that did not fail.
     fn solver(&self, all: &crate::stats::aggregate::GroupAgg) -> serde_json::Value {
-        let mut m = json!({ "method": self.base.schedule.method });
+        let s = &self.base.schedule;
+        let mut m = json!({ "method": s.method });
+        if s.method == crate::config::schema::Method::Dp5 {
+            m["precrash_pair"] = json!(s.precrash_pair);
+        }
         for name in ["steps", "steps_rejected", "rhs_evals"] {
             let Some(i) = self.agg.continuous.iter().position(|c| c == name) else {
                 continue;

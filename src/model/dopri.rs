@@ -46,8 +46,13 @@ const D7: f64 = 69997945.0 / 29380423.0;
 
 /// PI control (Hairer's dopri5 defaults): err^−α · err_prev^β with β = 0.04, α = 0.2 − 0.75β,
 /// safety 0.9, growth at most 10×, shrink at most 5× per step.
-const PI_BETA: f64 = 0.04;
-const PI_ALPHA: f64 = 0.2 - 0.75 * PI_BETA;
+pub const PI_BETA: f64 = 0.04;
+/// The PI controller's exponent on the current error, 1/k − 0.75 β for a pair whose error
+/// estimate is O(h^k): here k = 5.
+pub const DP5_PI_ALPHA: f64 = 1.0 / 5.0 - 0.75 * PI_BETA;
+
+/// Right-hand sides a step (k1 is the previous step's k7, FSAL).
+pub const DP5_RHS_PER_STEP: u32 = 6;
 const SAFETY: f64 = 0.9;
 const GROW_MAX: f64 = 10.0;
 const SHRINK_MAX: f64 = 5.0;
@@ -59,10 +64,11 @@ fn k<T: Real>(v: f64) -> T {
     T::of_f64(v)
 }
 
-/// One trial step from (y0, k1 = f(y0)) over h: the 5th-order solution, f at it (the next
-/// step's k1 when the step is accepted), what the right-hand side observed there, the error
+/// One trial step of an embedded pair from (y0, k1 = f(y0)) over h: the higher-order solution
+/// (5th here, 3rd in `bs3_step`), f at it (the next step's k1 when the step is accepted; `k7`
+/// after Dormand–Prince's seventh stage), what the right-hand side observed there, the error
 /// norm and the continuous extension's coefficients.
-pub struct Dp5Step<T, A> {
+pub struct TrialStep<T, A> {
     pub y1: State<T>,
     pub k7: State<T>,
     pub aux7: A,
@@ -136,7 +142,7 @@ impl<T: Real> Dense<T> {
 
 /// y + h Σ a_i k_i, the sum taken in index order (the WGSL twin chains `state_axpy` the same way).
 #[inline]
-fn stage<T: Real>(y: &State<T>, h: T, terms: &[(f64, &State<T>)]) -> State<T> {
+pub(super) fn stage<T: Real>(y: &State<T>, h: T, terms: &[(f64, &State<T>)]) -> State<T> {
     let mut s = *y;
     for (a, kk) in terms {
         s += *kk * (h * k::<T>(*a));
@@ -152,7 +158,7 @@ pub fn dp5_step<T: Real, A, F: FnMut(&State<T>) -> (State<T>, A)>(
     h: T,
     occupant: bool,
     mut rhs: F,
-) -> Dp5Step<T, A> {
+) -> TrialStep<T, A> {
     let (k2, _) = rhs(&stage(y0, h, &[(A21, k1)]));
     let (k3, _) = rhs(&stage(y0, h, &[(A31, k1), (A32, &k2)]));
     let (k4, _) = rhs(&stage(y0, h, &[(A41, k1), (A42, &k2), (A43, &k3)]));
@@ -201,7 +207,7 @@ pub fn dp5_step<T: Real, A, F: FnMut(&State<T>) -> (State<T>, A)>(
             (D7, &k7),
         ],
     );
-    Dp5Step {
+    TrialStep {
         y1,
         k7,
         aux7,
@@ -250,16 +256,16 @@ pub fn error_norm<T: Real>(
 
 /// The step factor after an accepted step of error `err` (≤ 1), given the last accepted one's.
 #[inline]
-pub fn pi_grow<T: Real>(err: T, err_prev: T) -> T {
+pub fn pi_grow<T: Real>(err: T, err_prev: T, alpha: f64) -> T {
     let e = max(err, k(1e-12));
-    let fac = e.powf(k(PI_ALPHA)) / err_prev.powf(k(PI_BETA)) / k::<T>(SAFETY);
+    let fac = e.powf(k(alpha)) / err_prev.powf(k(PI_BETA)) / k::<T>(SAFETY);
     T::one() / clamp(fac, k(1.0 / GROW_MAX), k(SHRINK_MAX))
 }
 
 /// The step factor after a rejected step of error `err` (> 1): no PI memory, shrink only.
 #[inline]
-pub fn pi_shrink<T: Real>(err: T) -> T {
-    let fac = err.powf(k(PI_ALPHA)) / k::<T>(SAFETY);
+pub fn pi_shrink<T: Real>(err: T, alpha: f64) -> T {
+    let fac = err.powf(k(alpha)) / k::<T>(SAFETY);
     T::one() / min(fac, k(SHRINK_MAX))
 }
 

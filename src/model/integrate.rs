@@ -6,12 +6,17 @@
 //! machine in bounded dispatches with `Sim` kept in a buffer, the CPU runs it to the end.
 
 use super::abs::abs_sample;
+use super::bs3::{bs3_step, BS3_PI_ALPHA, BS3_RHS_PER_STEP};
 use super::criteria::{asi_sample, clip_sample, hic_sample, Criteria};
-use super::dopri::{dp5_step, pi_grow, pi_shrink, Dense, ERR_FLOOR};
+use super::dopri::{
+    dp5_step, pi_grow, pi_shrink, Dense, TrialStep, DP5_PI_ALPHA, DP5_RHS_PER_STEP, ERR_FLOOR,
+};
 use super::fuzzy::upc_sample;
 use super::occupant::{contact_penetrations, CONTACTS};
 use super::outputs::*;
-use super::params::{Params, ABS_MODEL_SLIP, CURVE_POINTS, METHOD_DP5, METHOD_RK4};
+use super::params::{
+    Params, ABS_MODEL_SLIP, CURVE_POINTS, METHOD_DP5, METHOD_RK4, PRECRASH_PAIR_BS3,
+};
 use super::rails::*;
 use super::real::*;
 use super::risk::evaluate_risks;
@@ -741,10 +746,33 @@ fn bisect<T: Real, G: Fn(T) -> T>(g: G) -> (T, T) {
     (lo, hi)
 }
 
-/// One attempted Dormand–Prince step from the current point: accepted (the summary sampled on
+/// Whether the next attempt takes the Bogacki–Shampine pair: before contact with
+/// `precrash_pair = "bs3"`. There, with the controllers acting, their 1 kHz samples cap the
+/// steps at 1 ms, where Dormand–Prince's estimate is 1e-7 to 1e-3 of the tolerance: the
+/// 3rd-order pair holds it on (mostly) the same steps for half the right-hand sides.
+fn uses_bs3<T: Real>(sim: &Sim<T>, p: &Params) -> bool {
+    sim.phase == PHASE_PRECRASH && p.precrash_pair == PRECRASH_PAIR_BS3
+}
+
+/// The trial step of length h from the current point with the pair `uses_bs3` chose. Before
+/// contact the occupant rides on the vehicle's steps (it is not in the error norm): the speed
+/// solve's trials (no occupant) and its final run then integrate the vehicle alike, and the
+/// solve converges in f32 too (with the occupant in the norm, f32's step sequences differed
+/// between them and 5 % of the scenarios missed v0's tolerance).
+fn trial_step<T: Real>(sim: &Sim<T>, p: &Params, h: T, bs3: bool) -> TrialStep<T, Aux<T>> {
+    let d = &sim.d;
+    let rhs = |y: &State<T>| scenario_rhs(p, d, y);
+    if bs3 {
+        return bs3_step(p, &sim.y, &sim.k1, h, d.crash, rhs);
+    }
+    dp5_step(p, &sim.y, &sim.k1, h, d.crash, rhs)
+}
+
+/// One attempted step of the adaptive solver from the current point (Bogacki–Shampine before
+/// contact with `precrash_pair = "bs3"`, Dormand–Prince otherwise): accepted (the summary sampled on
 /// the grid ticks inside it through the dense output, the events and discrete updates applied
 /// at its end) or rejected (error above tolerance, or a state event inside it to land on).
-fn dp5_attempt<T: Real, R: Recorder<T>>(sim: &mut Sim<T>, p: &Params, rec: &mut R) {
+fn adaptive_attempt<T: Real, R: Recorder<T>>(sim: &mut Sim<T>, p: &Params, rec: &mut R) {
     if sim.fresh {
         sim.fresh = false;
         if sim.tick.is_multiple_of(p.controller_ticks) && controllers_active(sim, p) {
@@ -777,13 +805,10 @@ fn dp5_attempt<T: Real, R: Recorder<T>>(sim: &mut Sim<T>, p: &Params, rec: &mut 
     let crossing = target > tick && sim.land_tick <= tick && tick + n == sim.cross_tick;
     let clipped = n < wanted_ticks;
     let h = T::of_u32(n) * c::<T>(p.tick_s);
-    let d = sim.d;
-    // Before contact the occupant rides on the vehicle's steps: the speed solve's trials (no
-    // occupant) and its final run then integrate the vehicle alike, and the solve converges in
-    // f32 too (with the occupant in the norm, f32's step sequences differed between them and
-    // 5 % of the scenarios missed v0's tolerance).
-    let step = dp5_step(p, &sim.y, &sim.k1, h, d.crash, |y| scenario_rhs(p, &d, y));
-    sim.out.rhs_evals += 6;
+    let bs3 = uses_bs3(sim, p);
+    let step = trial_step(sim, p, h, bs3);
+    sim.out.rhs_evals += select(DP5_RHS_PER_STEP, BS3_RHS_PER_STEP, bs3);
+    let alpha = select(DP5_PI_ALPHA, BS3_PI_ALPHA, bs3);
     let err = step.err;
     // Events first: a step across a jump of the right-hand side (a damper engaging) has a large
     // error however short it is, so shrinking on the error alone would creep up to the jump in
@@ -811,7 +836,7 @@ fn dp5_attempt<T: Real, R: Recorder<T>>(sim: &mut Sim<T>, p: &Params, rec: &mut 
     if !within && !forced {
         // Too large an error (or a non-finite one): shrink, keep k1.
         sim.out.steps_rejected += 1;
-        let shrink = select(pi_shrink(err), c(0.2), !err.is_finite());
+        let shrink = select(pi_shrink(err, alpha), c(0.2), !err.is_finite());
         sim.h_ticks = max(T::of_u32(n) * shrink, T::one());
         return;
     }
@@ -866,7 +891,7 @@ fn dp5_attempt<T: Real, R: Recorder<T>>(sim: &mut Sim<T>, p: &Params, rec: &mut 
         sim.observed_tick = sim.tick;
     }
     // PI control; a step clipped short to an event does not shrink the proposal.
-    let grow = pi_grow(err, sim.err_prev);
+    let grow = pi_grow(err, sim.err_prev, alpha);
     let proposal = T::of_u32(n) * grow;
     sim.h_ticks = select(
         proposal,
@@ -1144,7 +1169,7 @@ pub fn sim_advance<T: Real, R: Recorder<T>>(
         }
         taken += 1;
         if p.method == METHOD_DP5 {
-            dp5_attempt(sim, p, rec);
+            adaptive_attempt(sim, p, rec);
             if sim.out.steps + sim.out.steps_rejected >= p.max_attempts {
                 sim.out.status |= STATUS_STEP_CAP;
                 break;

@@ -3,6 +3,7 @@
 //! `shaders/` mirrors these files one to one (same split, function names and order).
 
 pub mod abs;
+pub mod bs3;
 pub mod criteria;
 pub mod curve;
 pub mod derive;

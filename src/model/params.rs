@@ -20,6 +20,8 @@ crate::shared_consts! {
         RESTRAINT_MODE_PAPER = 1,
         METHOD_RK4 = 0,
         METHOD_DP5 = 1,
+        PRECRASH_PAIR_DP5 = 0,
+        PRECRASH_PAIR_BS3 = 1,
     }
 }
 /// Error-control groups of the state vector (see `state::STATE_GROUP`).
@@ -56,6 +58,8 @@ flat_struct! {
         /// The integrator (METHOD_*); the adaptive one's largest and first step, in ticks, and
         /// its cap on attempted steps (accepted and rejected) per scenario.
         pub method: u32,
+        /// The adaptive solver's pair before contact (PRECRASH_PAIR_*; Dormand–Prince after).
+        pub precrash_pair: u32,
         pub dt_max_ticks: u32,
         pub dt_initial_ticks: u32,
         pub max_attempts: u32,

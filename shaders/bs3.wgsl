@@ -1,0 +1,36 @@
+// Mirror of src/model/bs3.rs: the Bogacki–Shampine 3(2) pair (FSAL) the adaptive solver takes
+// before contact with `precrash_pair = "bs3"`, in dp5_step's form; its continuous extension is
+// the cubic Hermite one, Dormand–Prince's Dense with r5 = 0.
+
+const BS3_A21: f32 = 1.0 / 2.0;
+const BS3_A32: f32 = 3.0 / 4.0;
+const BS3_B1: f32 = 2.0 / 9.0;
+const BS3_B2: f32 = 1.0 / 3.0;
+const BS3_B3: f32 = 4.0 / 9.0;
+const BS3_E1: f32 = 2.0 / 9.0 - 7.0 / 24.0;
+const BS3_E2: f32 = 1.0 / 3.0 - 1.0 / 4.0;
+const BS3_E3: f32 = 4.0 / 9.0 - 1.0 / 3.0;
+const BS3_E4: f32 = -1.0 / 8.0;
+
+const BS3_PI_ALPHA: f32 = 1.0 / 3.0 - 0.75 * 0.04;
+
+const BS3_RHS_PER_STEP: u32 = 3u;
+
+fn bs3_step(d: Discrete, y0: State, k1: State, h: f32, occupant: bool) -> TrialStep {
+    let k2 = scenario_rhs(d, state_axpy(y0, k1, h * BS3_A21)).dy;
+    let k3 = scenario_rhs(d, state_axpy(y0, k2, h * BS3_A32)).dy;
+    var s = state_axpy(y0, k1, h * BS3_B1);
+    s = state_axpy(s, k2, h * BS3_B2);
+    let y1 = state_axpy(s, k3, h * BS3_B3);
+    let last = scenario_rhs(d, y1);
+    let k4 = last.dy;
+    var e = state_axpy(state_zero(), k1, h * BS3_E1);
+    e = state_axpy(e, k2, h * BS3_E2);
+    e = state_axpy(e, k3, h * BS3_E3);
+    e = state_axpy(e, k4, h * BS3_E4);
+    let err = error_norm(y0, y1, e, occupant);
+    let r2 = state_axpy(y1, y0, -1.0);
+    let r3 = state_axpy(state_axpy(state_zero(), k1, h), r2, -1.0);
+    let r4 = state_axpy(state_axpy(r2, k4, -h), r3, -1.0);
+    return TrialStep(y1, k4, last.aux, err, Dense(y0, r2, r3, r4, state_zero()));
+}
