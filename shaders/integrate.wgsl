@@ -406,24 +406,16 @@ fn state_event(sim: ptr<function, Sim>, at: EventStart, y: State) -> f32 {
     let reach = p.wheel_reach_m + select(0.0, p.bumper_stroke_m, p.eb_on != 0u);
     let wheels = select(never, y.x - reach, d.crash != 0u && d.front_at_barrier == 0u);
     let lock = select(never, p.low_speed_mps - abs(y.vx), p.abs_on != 0u && !(d.locked_front != 0u && d.locked_rear != 0u));
-    let loading = at.loading;
-    let rates = rail_rates(d, y);
-    let turn_u = select(never, -rates.x, loading.x);
-    let turn_l = select(never, -rates.y, loading.y);
-    let defl = rail_deflections(y);
-    let du = defl.x;
-    let dl = defl.y;
-    let next = at.next_breakpoints;
-    let kink_u = select(never, du - next.x, loading.x && is_finite_f32(next.x));
-    let kink_l = select(never, dl - next.y, loading.y && is_finite_f32(next.y));
-    let open = at.open;
-    let onset = max(select(never, du, open.x), select(never, dl, open.y));
-    let force = max(upper_rail_force(du, d.max_defl_upper_m), lower_rail_force(dl, d.max_defl_lower_m));
-    let unload = select(never, -force, at.loaded_after_stop);
-    var g = max(max(bottom, max(wheels, lock)), max(turn_u, turn_l));
-    g = max(g, max(max(kink_u, kink_l), max(unload, onset)));
+    let pitch = sincos(y.th);
+    // The rails' events: in the crash with the rails on (compiled out of the pre-crash passes).
+    var rails = array<f32, 6>(never, never, never, never, never, never);
+    if (pass_contact() && d.crash != 0u && d.rails_on != 0u) {
+        rails = rail_events(d, at, y, pitch);
+    }
+    var g = max(max(bottom, max(wheels, lock)), max(rails[0], rails[1]));
+    g = max(g, max(max(rails[2], rails[3]), max(rails[4], rails[5])));
     let m0 = at.lift;
-    let m = lift_margins(y.z, y.vz, sincos(y.th), y.om, y.uf, y.ur);
+    let m = lift_margins(y.z, y.vz, pitch, y.om, y.uf, y.ur);
     let lift_f = select(select(m.x, -m.x, m0.x > 0.0), never, m0.x == 0.0);
     let lift_r = select(select(m.y, -m.y, m0.y > 0.0), never, m0.y == 0.0);
     g = max(g, max(lift_f, lift_r));
@@ -435,6 +427,26 @@ fn state_event(sim: ptr<function, Sim>, at: EventStart, y: State) -> f32 {
         }
     }
     return g;
+}
+
+// (turn upper, turn lower, kink upper, kink lower, unload, onset).
+fn rail_events(d: Discrete, at: EventStart, y: State, pitch: vec2<f32>) -> array<f32, 6> {
+    let never = -1.0;
+    let loading = at.loading;
+    let rates = rail_rates(d, y, pitch);
+    let turn_u = select(never, -rates.x, loading.x);
+    let turn_l = select(never, -rates.y, loading.y);
+    let defl = rail_deflections(y, pitch);
+    let du = defl.x;
+    let dl = defl.y;
+    let next = at.next_breakpoints;
+    let kink_u = select(never, du - next.x, loading.x && is_finite_f32(next.x));
+    let kink_l = select(never, dl - next.y, loading.y && is_finite_f32(next.y));
+    let open = at.open;
+    let onset = max(select(never, du, open.x), select(never, dl, open.y));
+    let force = max(upper_rail_force(du, d.max_defl_upper_m), lower_rail_force(dl, d.max_defl_lower_m));
+    let unload = select(never, -force, at.loaded_after_stop);
+    return array<f32, 6>(turn_u, turn_l, kink_u, kink_l, unload, onset);
 }
 
 // What the state events need of the current point, taken once per attempt.
@@ -449,38 +461,46 @@ struct EventStart {
 
 fn event_start(sim: ptr<function, Sim>) -> EventStart {
     let y0 = (*sim).y;
+    let pitch = sincos(y0.th);
     var contacts: array<f32, CONTACTS>;
     if ((*sim).d.occupant_on != 0u) {
         contacts = contact_penetrations(y0.th, vec3<f32>(y0.xi, y0.th2, y0.th3), (*sim).d.crash != 0u);
     }
+    let inf = bitcast<f32>(0x7f800000u);
+    var loading = vec2<bool>(false, false);
+    var next = vec2<f32>(inf, inf);
+    var open = vec2<bool>(false, false);
+    var loaded_after_stop = false;
+    if (pass_contact() && (*sim).d.crash != 0u && (*sim).d.rails_on != 0u) {
+        let defl = rail_deflections(y0, pitch);
+        loading = rails_loading(sim, defl, pitch);
+        next = next_breakpoints(defl);
+        open = rails_open(defl);
+        loaded_after_stop = rails_loaded_after_stop(sim, defl);
+    }
     return EventStart(
-        rails_loading(sim),
-        next_breakpoints(sim),
-        rails_open(sim),
-        rails_loaded_after_stop(sim),
-        lift_margins(y0.z, y0.vz, sincos(y0.th), y0.om, y0.uf, y0.ur),
+        loading,
+        next,
+        open,
+        loaded_after_stop,
+        lift_margins(y0.z, y0.vz, pitch, y0.om, y0.uf, y0.ur),
         contacts,
     );
 }
 
-// (upper, lower) as booleans.
-fn rails_loading(sim: ptr<function, Sim>) -> vec2<bool> {
+// (upper, lower) as booleans, in the crash with the rails on.
+fn rails_loading(sim: ptr<function, Sim>, defl: vec2<f32>, pitch: vec2<f32>) -> vec2<bool> {
     let d = (*sim).d;
-    let y = (*sim).y;
-    let on = d.crash != 0u && d.rails_on != 0u;
-    let defl = rail_deflections(y);
     let du = defl.x;
     let dl = defl.y;
-    let rates = rail_rates(d, y);
+    let rates = rail_rates(d, (*sim).y, pitch);
     return vec2<bool>(
-        on && du > 0.0 && du >= d.max_defl_upper_m && rates.x > 0.0,
-        on && dl > 0.0 && dl >= d.max_defl_lower_m && rates.y > 0.0,
+        du > 0.0 && du >= d.max_defl_upper_m && rates.x > 0.0,
+        dl > 0.0 && dl >= d.max_defl_lower_m && rates.y > 0.0,
     );
 }
 
-fn next_breakpoints(sim: ptr<function, Sim>) -> vec2<f32> {
-    let y = (*sim).y;
-    let defl = rail_deflections(y);
+fn next_breakpoints(defl: vec2<f32>) -> vec2<f32> {
     let du = defl.x;
     let dl = defl.y;
     let inf = bitcast<f32>(0x7f800000u);
@@ -495,35 +515,23 @@ fn next_breakpoints(sim: ptr<function, Sim>) -> vec2<f32> {
     return vec2<f32>(next_u, next_l);
 }
 
-fn rails_open(sim: ptr<function, Sim>) -> vec2<bool> {
-    let d = (*sim).d;
-    let y = (*sim).y;
-    let on = d.crash != 0u && d.rails_on != 0u;
-    let defl = rail_deflections(y);
-    let du = defl.x;
-    let dl = defl.y;
-    return vec2<bool>(on && du < 0.0, on && dl < 0.0);
+fn rails_open(defl: vec2<f32>) -> vec2<bool> {
+    return vec2<bool>(defl.x < 0.0, defl.y < 0.0);
 }
 
-fn rails_loaded_after_stop(sim: ptr<function, Sim>) -> bool {
+fn rails_loaded_after_stop(sim: ptr<function, Sim>, defl: vec2<f32>) -> bool {
     let d = (*sim).d;
-    let y = (*sim).y;
-    if (!(d.crash != 0u && d.rails_on != 0u && d.stopped != 0u)) {
+    if (d.stopped == 0u) {
         return false;
     }
-    let defl = rail_deflections(y);
-    let du = defl.x;
-    let dl = defl.y;
-    return upper_rail_force(du, d.max_defl_upper_m) > 0.0 || lower_rail_force(dl, d.max_defl_lower_m) > 0.0;
+    return upper_rail_force(defl.x, d.max_defl_upper_m) > 0.0 || lower_rail_force(defl.y, d.max_defl_lower_m) > 0.0;
 }
 
-fn rail_deflections(y: State) -> vec2<f32> {
-    let pitch = sincos(y.th);
+fn rail_deflections(y: State, pitch: vec2<f32>) -> vec2<f32> {
     return vec2<f32>(upper_rail_deflection(y.x, pitch, upper_rail_gap()), lower_rail_deflection(y.x, y.xcl, pitch));
 }
 
-fn rail_rates(d: Discrete, y: State) -> vec2<f32> {
-    let a = sincos(y.th);
+fn rail_rates(d: Discrete, y: State, a: vec2<f32>) -> vec2<f32> {
     let vcl = select(0.0, y.vcl, cross_member_free(d));
     let up = y.vx + y.om * (p.e1_m * a.y - p.l_f_m * a.x);
     let low = y.vx - vcl - y.om * (p.e2_m * a.y + p.l_f_m * a.x);

@@ -575,32 +575,20 @@ fn state_event<T: Real>(sim: &Sim<T>, p: &Params, at: &EventStart<T>, y: &State<
         c::<T>(p.low_speed_mps) - abs(y[VX]),
         p.abs_on != 0 && !(d.locked_front && d.locked_rear),
     );
-    // A rail on its loading curve that turns back: its deflection memory must take the peak,
-    // or the stages after it would still load it (the unloading line is 40x stiffer).
-    let (loading_u, loading_l) = at.loading;
-    let (rate_u, rate_l) = rail_rates(p, d, y);
-    let turn_u = select(never, -rate_u, loading_u);
-    let turn_l = select(never, -rate_l, loading_l);
-    // A rail on its loading curve reaching its next breakpoint: the force's slope changes there
-    // (the deceleration's peaks sit on these kinks).
-    let (du, dl) = rail_deflections(p, y);
-    let (next_u, next_l) = at.next_breakpoints;
-    let kink_u = select(never, du - next_u, loading_u && next_u.is_finite());
-    let kink_l = select(never, dl - next_l, loading_l && next_l.is_finite());
-    // A rail that first touches: its force jumps to the curve's initial crush force.
-    let (open_u, open_l) = at.open;
-    let onset = max(select(never, du, open_u), select(never, dl, open_l));
-    // Both rails unloaded after the stop: they switch off there.
-    let force = max(
-        upper_rail_force(p, du, d.max_defl_upper_m),
-        lower_rail_force(p, dl, d.max_defl_lower_m),
-    );
-    let unload = select(never, -force, at.loaded_after_stop);
+    let pitch = sincos(y[TH]);
+    // The rails' events can happen only in the crash with the rails on (each is armed by `at`,
+    // false otherwise): before contact they are not evaluated at all.
+    let rails = if d.crash && d.rails_on {
+        rail_events(p, d, at, y, pitch)
+    } else {
+        [never; 6]
+    };
+    let [turn_u, turn_l, kink_u, kink_l, unload, onset] = rails;
     let mut g = max(max(bottom, max(wheels, lock)), max(turn_u, turn_l));
     g = max(g, max(max(kink_u, kink_l), max(unload, onset)));
     // An axle lifting off or landing: its suspension force's cap starts or stops acting.
     let m0 = at.lift;
-    let m = lift_margins(p, y[Z], y[VZ], sincos(y[TH]), y[OM], y[UF], y[UR]);
+    let m = lift_margins(p, y[Z], y[VZ], pitch, y[OM], y[UF], y[UR]);
     let lift = |now: T, then: T| {
         select(
             select(now, -now, then > T::zero()),
@@ -622,6 +610,40 @@ fn state_event<T: Real>(sim: &Sim<T>, p: &Params, at: &EventStart<T>, y: &State<
     g
 }
 
+/// The rails' state events at y (see `state_event`), pitch = sincos(θ): turning, kink (upper,
+/// lower), unloading after the stop, first contact.
+fn rail_events<T: Real>(
+    p: &Params,
+    d: &Discrete<T>,
+    at: &EventStart<T>,
+    y: &State<T>,
+    pitch: SinCos<T>,
+) -> [T; 6] {
+    let never = c::<T>(-1.0);
+    // A rail on its loading curve that turns back: its deflection memory must take the peak,
+    // or the stages after it would still load it (the unloading line is 40x stiffer).
+    let (loading_u, loading_l) = at.loading;
+    let (rate_u, rate_l) = rail_rates(p, d, y, pitch);
+    let turn_u = select(never, -rate_u, loading_u);
+    let turn_l = select(never, -rate_l, loading_l);
+    // A rail on its loading curve reaching its next breakpoint: the force's slope changes there
+    // (the deceleration's peaks sit on these kinks).
+    let (du, dl) = rail_deflections(p, y, pitch);
+    let (next_u, next_l) = at.next_breakpoints;
+    let kink_u = select(never, du - next_u, loading_u && next_u.is_finite());
+    let kink_l = select(never, dl - next_l, loading_l && next_l.is_finite());
+    // A rail that first touches: its force jumps to the curve's initial crush force.
+    let (open_u, open_l) = at.open;
+    let onset = max(select(never, du, open_u), select(never, dl, open_l));
+    // Both rails unloaded after the stop: they switch off there.
+    let force = max(
+        upper_rail_force(p, du, d.max_defl_upper_m),
+        lower_rail_force(p, dl, d.max_defl_lower_m),
+    );
+    let unload = select(never, -force, at.loaded_after_stop);
+    [turn_u, turn_l, kink_u, kink_l, unload, onset]
+}
+
 /// What the state events need of the current point (the start of the trial step), taken once
 /// per attempt rather than in each of the bisection's evaluations.
 struct EventStart<T> {
@@ -636,40 +658,57 @@ struct EventStart<T> {
 
 fn event_start<T: Real>(sim: &Sim<T>, p: &Params) -> EventStart<T> {
     let y0 = &sim.y;
+    let pitch = sincos(y0[TH]);
     let contacts = if sim.d.occupant_on {
         let q0 = Vector3::new(y0[XI], y0[TH2], y0[TH3]);
         contact_penetrations(p, y0[TH], &q0, sim.d.crash)
     } else {
         [T::zero(); CONTACTS]
     };
+    // The rails' arming, only where their events can happen (as in `state_event`).
+    let (loading, next_breakpoints, open, loaded_after_stop) = if sim.d.crash && sim.d.rails_on {
+        let defl = rail_deflections(p, y0, pitch);
+        (
+            rails_loading(sim, p, defl, pitch),
+            next_breakpoints(p, defl),
+            rails_open(defl),
+            rails_loaded_after_stop(sim, p, defl),
+        )
+    } else {
+        let inf = T::one() / T::zero();
+        ((false, false), (inf, inf), (false, false), false)
+    };
     EventStart {
-        loading: rails_loading(sim, p),
-        next_breakpoints: next_breakpoints(sim, p),
-        open: rails_open(sim, p),
-        loaded_after_stop: rails_loaded_after_stop(sim, p),
-        lift: lift_margins(p, y0[Z], y0[VZ], sincos(y0[TH]), y0[OM], y0[UF], y0[UR]),
+        loading,
+        next_breakpoints,
+        open,
+        loaded_after_stop,
+        lift: lift_margins(p, y0[Z], y0[VZ], pitch, y0[OM], y0[UF], y0[UR]),
         contacts,
     }
 }
 
-/// Whether each rail is being crushed on its loading curve at the current point (deflection at
-/// its maximum and growing).
-fn rails_loading<T: Real>(sim: &Sim<T>, p: &Params) -> (bool, bool) {
-    let (d, y) = (&sim.d, &sim.y);
-    let on = d.crash && d.rails_on;
-    let (du, dl) = rail_deflections(p, y);
-    let (rate_u, rate_l) = rail_rates(p, d, y);
+/// Whether each rail (deflections `defl` at the current point, in the crash with the rails on)
+/// is being crushed on its loading curve (deflection at its maximum and growing).
+fn rails_loading<T: Real>(
+    sim: &Sim<T>,
+    p: &Params,
+    defl: (T, T),
+    pitch: SinCos<T>,
+) -> (bool, bool) {
+    let d = &sim.d;
+    let (du, dl) = defl;
+    let (rate_u, rate_l) = rail_rates(p, d, &sim.y, pitch);
     (
-        on && du > T::zero() && du >= d.max_defl_upper_m && rate_u > T::zero(),
-        on && dl > T::zero() && dl >= d.max_defl_lower_m && rate_l > T::zero(),
+        du > T::zero() && du >= d.max_defl_upper_m && rate_u > T::zero(),
+        dl > T::zero() && dl >= d.max_defl_lower_m && rate_l > T::zero(),
     )
 }
 
-/// The next breakpoint of each rail's loading curve above its deflection at the current point
-/// (infinite past the last).
-fn next_breakpoints<T: Real>(sim: &Sim<T>, p: &Params) -> (T, T) {
-    let y = &sim.y;
-    let (du, dl) = rail_deflections(p, y);
+/// The next breakpoint of each rail's loading curve above its deflection `defl` (infinite past
+/// the last).
+fn next_breakpoints<T: Real>(p: &Params, defl: (T, T)) -> (T, T) {
+    let (du, dl) = defl;
     let above = |defl: &[f32; CURVE_POINTS], d: T| {
         let mut next = T::one() / T::zero();
         for b in defl.iter() {
@@ -684,38 +723,35 @@ fn next_breakpoints<T: Real>(sim: &Sim<T>, p: &Params) -> (T, T) {
     )
 }
 
-/// Whether each rail is still short of the barrier (or the cross member) at the current point,
-/// in the crash with the rails on.
-fn rails_open<T: Real>(sim: &Sim<T>, p: &Params) -> (bool, bool) {
-    let (d, y) = (&sim.d, &sim.y);
-    let on = d.crash && d.rails_on;
-    let (du, dl) = rail_deflections(p, y);
-    (on && du < T::zero(), on && dl < T::zero())
+/// Whether each rail (deflections `defl`, in the crash with the rails on) is still short of
+/// the barrier (or the cross member).
+fn rails_open<T: Real>(defl: (T, T)) -> (bool, bool) {
+    (defl.0 < T::zero(), defl.1 < T::zero())
 }
 
-/// After the stop, with the rails still on and either loaded at the current point.
-fn rails_loaded_after_stop<T: Real>(sim: &Sim<T>, p: &Params) -> bool {
-    let (d, y) = (&sim.d, &sim.y);
-    if !(d.crash && d.rails_on && d.stopped) {
+/// After the stop, with the rails still on and either loaded (deflections `defl`).
+fn rails_loaded_after_stop<T: Real>(sim: &Sim<T>, p: &Params, defl: (T, T)) -> bool {
+    let d = &sim.d;
+    if !d.stopped {
         return false;
     }
-    let (du, dl) = rail_deflections(p, y);
+    let (du, dl) = defl;
     upper_rail_force(p, du, d.max_defl_upper_m) > T::zero()
         || lower_rail_force(p, dl, d.max_defl_lower_m) > T::zero()
 }
 
-/// Both rails' deflections at y (the after-contact measure: `x` from contact).
-fn rail_deflections<T: Real>(p: &Params, y: &State<T>) -> (T, T) {
-    let pitch = sincos(y[TH]);
+/// Both rails' deflections at y (the after-contact measure: `x` from contact), pitch =
+/// sincos(θ).
+fn rail_deflections<T: Real>(p: &Params, y: &State<T>, pitch: SinCos<T>) -> (T, T) {
     (
         upper_rail_deflection(p, y[X], pitch, upper_rail_gap(p)),
         lower_rail_deflection(p, y[X], y[XCL], pitch),
     )
 }
 
-/// The rails' deflection rates, d/dt of `upper_rail_deflection` and `lower_rail_deflection`.
-fn rail_rates<T: Real>(p: &Params, d: &Discrete<T>, y: &State<T>) -> (T, T) {
-    let a = sincos(y[TH]);
+/// The rails' deflection rates, d/dt of `upper_rail_deflection` and `lower_rail_deflection`
+/// (a = sincos(θ)).
+fn rail_rates<T: Real>(p: &Params, d: &Discrete<T>, y: &State<T>, a: SinCos<T>) -> (T, T) {
     let vcl = select(T::zero(), y[VCL], cross_member_free(p, d));
     let lf = c::<T>(p.l_f_m);
     let up = y[VX] + y[OM] * (c::<T>(p.e1_m) * a.c - lf * a.s);
