@@ -9,6 +9,7 @@ use crate::model::history::HISTORY_CHANNELS;
 use crate::model::integrate::solve_iterations;
 use crate::model::params::{METHOD_DP5, PRECRASH_PAIR_BS3};
 use crate::model::{Outputs, Params};
+use std::collections::HashMap;
 use std::time::Duration;
 use wgpu::util::DeviceExt;
 
@@ -107,22 +108,63 @@ pub const PASS_SOLVE: u32 = 1;
 pub const PASS_PRECRASH: u32 = 2;
 pub const PASS_CONTACT: u32 = 3;
 
-/// The kernels, specialised by pipeline constants (kernel.wgsl); `[plain, recording]` pairs.
-struct Pipelines {
-    init: wgpu::ComputePipeline,
-    all: [wgpu::ComputePipeline; 2],
-    solve: wgpu::ComputePipeline,
-    precrash: [wgpu::ComputePipeline; 2],
-    contact: [wgpu::ComputePipeline; 2],
+/// One kernel of the shader as its pipeline constants specialise it (kernel.wgsl): the entry
+/// point, the integrator (`ADAPTIVE`) and the adaptive one's pair before contact
+/// (`PRECRASH_BS3`), the part of the schedule (`PASS`), and whether it records histories.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+struct Kernel {
+    init: bool,
+    adaptive: bool,
+    precrash_bs3: bool,
+    pass: u32,
+    record: bool,
+}
+
+impl Kernel {
+    /// `init` (sim_new reads the method from Params: one kernel serves every integrator).
+    const INIT: Kernel = Kernel {
+        init: true,
+        adaptive: false,
+        precrash_bs3: false,
+        pass: PASS_ALL,
+        record: false,
+    };
+
+    /// `advance` for a batch of `params` (one method, one pair) in `pass`.
+    fn advance(params: &[Params], pass: u32, record: bool) -> Kernel {
+        let first = params.first();
+        let adaptive = first.is_some_and(|p| p.method == METHOD_DP5);
+        Kernel {
+            init: false,
+            adaptive,
+            precrash_bs3: adaptive && first.is_some_and(|p| p.precrash_pair == PRECRASH_PAIR_BS3),
+            pass,
+            record,
+        }
+    }
+
+    /// The kernels a batch of `params` dispatches (see `run_batch`).
+    fn for_batch(params: &[Params], passes: bool, record: bool) -> Vec<Kernel> {
+        let mut v = vec![Kernel::INIT];
+        if !passes {
+            v.push(Kernel::advance(params, PASS_ALL, record));
+            return v;
+        }
+        if params.iter().any(|p| solve_iterations(p) > 1) {
+            v.push(Kernel::advance(params, PASS_SOLVE, false));
+        }
+        v.push(Kernel::advance(params, PASS_PRECRASH, record));
+        v.push(Kernel::advance(params, PASS_CONTACT, record));
+        v
+    }
 }
 
 pub struct GpuEngine {
     pub ctx: GpuContext,
-    /// The RK4 kernels, and the adaptive ones once a batch asks for them (`Params::method`,
-    /// one set per `Params::precrash_pair`, indexed by it; built on first use: each set costs
-    /// seconds of shader compilation on lavapipe).
-    pipelines: Pipelines,
-    adaptive: [Option<Pipelines>; 2],
+    /// The kernels built so far. Each is built the first time a batch needs it, those a run
+    /// needs side by side on their own threads: on lavapipe one costs seconds of LLVM, and a
+    /// sweep needs three or four of the twenty the shader can be specialised into.
+    kernels: HashMap<Kernel, wgpu::ComputePipeline>,
     shader: wgpu::ShaderModule,
     pipeline_layout: wgpu::PipelineLayout,
     layout: wgpu::BindGroupLayout,
@@ -141,51 +183,35 @@ fn workgroup_for(device_type: wgpu::DeviceType) -> u32 {
     }
 }
 
-/// Every kernel of one integrator (`ADAPTIVE`, and for the adaptive one its pair before
-/// contact, `PRECRASH_BS3`), specialised by pass and recording.
-fn build_pipelines(
+/// The pipeline of one kernel.
+fn build_kernel(
     ctx: &GpuContext,
     shader: &wgpu::ShaderModule,
     pl: &wgpu::PipelineLayout,
     workgroup: u32,
-    adaptive: bool,
-    precrash_bs3: bool,
-) -> Pipelines {
+    k: Kernel,
+) -> wgpu::ComputePipeline {
     let flag = |on: bool| if on { 1.0 } else { 0.0 };
-    let pipeline = |entry: &str, record: bool, pass: u32| {
-        let constants = [
-            ("RECORD_HISTORY", flag(record)),
-            ("PASS", pass as f64),
-            ("WORKGROUP_SIZE", workgroup as f64),
-            ("ADAPTIVE", flag(adaptive)),
-            ("PRECRASH_BS3", flag(precrash_bs3)),
-        ];
-        ctx.device
-            .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(entry),
-                layout: Some(pl),
-                module: shader,
-                entry_point: Some(entry),
-                compilation_options: wgpu::PipelineCompilationOptions {
-                    constants: &constants,
-                    ..Default::default()
-                },
-                cache: None,
-            })
-    };
-    let pair = |pass| {
-        [
-            pipeline("advance", false, pass),
-            pipeline("advance", true, pass),
-        ]
-    };
-    Pipelines {
-        init: pipeline("init", false, PASS_ALL),
-        all: pair(PASS_ALL),
-        solve: pipeline("advance", false, PASS_SOLVE),
-        precrash: pair(PASS_PRECRASH),
-        contact: pair(PASS_CONTACT),
-    }
+    let constants = [
+        ("RECORD_HISTORY", flag(k.record)),
+        ("PASS", k.pass as f64),
+        ("WORKGROUP_SIZE", workgroup as f64),
+        ("ADAPTIVE", flag(k.adaptive)),
+        ("PRECRASH_BS3", flag(k.precrash_bs3)),
+    ];
+    let entry = if k.init { "init" } else { "advance" };
+    ctx.device
+        .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some(entry),
+            layout: Some(pl),
+            module: shader,
+            entry_point: Some(entry),
+            compilation_options: wgpu::PipelineCompilationOptions {
+                constants: &constants,
+                ..Default::default()
+            },
+            cache: None,
+        })
 }
 
 fn scoped<T>(
@@ -214,7 +240,7 @@ impl GpuEngine {
         };
         let (sim_bytes, rings_bytes) = (span("Sim")?, span("Rings")?);
         let workgroup = workgroup_for(ctx.summary.device_type);
-        let ((shader, (layout, pipeline_layout), pipelines), err) =
+        let ((shader, (layout, pipeline_layout)), err) =
             scoped(&ctx, wgpu::ErrorFilter::Validation, || {
                 let shader = ctx
                     .device
@@ -236,8 +262,7 @@ impl GpuEngine {
                         bind_group_layouts: &[Some(&layout)],
                         immediate_size: 0,
                     });
-                let pipelines = build_pipelines(&ctx, &shader, &pl, workgroup, false, false);
-                (shader, (layout, pl), pipelines)
+                (shader, (layout, pl))
             });
         if let Some(e) = err {
             return Err(GpuError::Shader(e.to_string()));
@@ -245,8 +270,7 @@ impl GpuEngine {
         ctx.check_health()?;
         Ok(Self {
             ctx,
-            pipelines,
-            adaptive: [None, None],
+            kernels: HashMap::new(),
             shader,
             pipeline_layout,
             layout,
@@ -404,6 +428,53 @@ impl GpuEngine {
         Ok(data)
     }
 
+    /// Build the kernels of `needed` not built yet, each on its own thread (lavapipe compiles
+    /// a pipeline on the calling thread), each thread in its own error scope.
+    fn build_kernels(&mut self, needed: &[Kernel]) -> Result<(), GpuError> {
+        let mut missing: Vec<Kernel> = Vec::new();
+        for k in needed {
+            if !self.kernels.contains_key(k) && !missing.contains(k) {
+                missing.push(*k);
+            }
+        }
+        let (ctx, shader, pl, wg) = (
+            &self.ctx,
+            &self.shader,
+            &self.pipeline_layout,
+            self.workgroup,
+        );
+        let built: Vec<(Kernel, wgpu::ComputePipeline, Option<wgpu::Error>)> =
+            std::thread::scope(|s| {
+                let handles: Vec<_> = missing
+                    .iter()
+                    .map(|&k| {
+                        s.spawn(move || {
+                            let (p, err) = scoped(ctx, wgpu::ErrorFilter::Validation, || {
+                                build_kernel(ctx, shader, pl, wg, k)
+                            });
+                            (k, p, err)
+                        })
+                    })
+                    .collect();
+                handles
+                    .into_iter()
+                    .map(|h| h.join().expect("pipeline thread"))
+                    .collect()
+            });
+        for (k, p, err) in built {
+            if let Some(e) = err {
+                return Err(GpuError::Shader(e.to_string()));
+            }
+            self.kernels.insert(k, p);
+        }
+        Ok(())
+    }
+
+    /// A kernel `build_kernels` has built.
+    fn kernel(&self, k: Kernel) -> &wgpu::ComputePipeline {
+        self.kernels.get(&k).expect("kernel built before the batch")
+    }
+
     /// Integrate every scenario; `progress(done)` is called after every dispatch with the work
     /// done so far in scenarios (fractional: scenarios of a batch advance together).
     pub fn run(
@@ -423,23 +494,6 @@ impl GpuEngine {
             return Err(GpuError::Unfinished(
                 "a batch mixes pre-crash pairs (schedule.precrash_pair): run one per call".into(),
             ));
-        }
-        let slot = (pair == PRECRASH_PAIR_BS3) as usize;
-        if adaptive && self.adaptive[slot].is_none() {
-            let (set, err) = scoped(&self.ctx, wgpu::ErrorFilter::Validation, || {
-                build_pipelines(
-                    &self.ctx,
-                    &self.shader,
-                    &self.pipeline_layout,
-                    self.workgroup,
-                    true,
-                    slot == 1,
-                )
-            });
-            if let Some(e) = err {
-                return Err(GpuError::Shader(e.to_string()));
-            }
-            self.adaptive[slot] = Some(set);
         }
         let mut batch = opts
             .batch_size
@@ -474,6 +528,13 @@ impl GpuEngine {
             dispatches: 0,
             solve_dispatches: 0,
         };
+        // Every kernel the batches will dispatch, built before the first (in parallel).
+        let mut needed = Vec::new();
+        for (bi, chunk) in params.chunks(batch).enumerate() {
+            let record = bi == 0 && opts.record.min(chunk.len()) > 0;
+            needed.extend(Kernel::for_batch(chunk, opts.passes, record));
+        }
+        self.build_kernels(&needed)?;
         for (bi, chunk) in params.chunks(batch).enumerate() {
             let record = if bi == 0 {
                 opts.record.min(chunk.len())
@@ -535,7 +596,7 @@ impl GpuEngine {
             pass.dispatch_workgroups(groups, 1, 1);
         };
         let mut enc = self.ctx.device.create_command_encoder(&Default::default());
-        dispatch(&mut enc, &self.pipelines.init);
+        dispatch(&mut enc, self.kernel(Kernel::INIT));
         self.submit_and_wait(enc)?;
         // Enough dispatches, in each pass, for the longest possible schedule; then it is a bug,
         // not a wait.
@@ -586,37 +647,34 @@ impl GpuEngine {
                 estimate.max(floor)
             });
         };
-        let slot = (params
-            .first()
-            .is_some_and(|p| p.precrash_pair == PRECRASH_PAIR_BS3)) as usize;
-        let pl = if adaptive {
-            self.adaptive[slot]
-                .as_ref()
-                .expect("adaptive pipelines built in run")
-        } else {
-            &self.pipelines
-        };
-        let rec = (record > 0) as usize;
+        let rec = record > 0;
+        let advance_in = |pass, record| self.kernel(Kernel::advance(params, pass, record));
         let mut solve_dispatches = 0;
         let mut dispatches = 0;
         if opts.passes {
             if params.iter().any(|p| solve_iterations(p) > 1) {
                 running.set(params.iter().filter(|p| solve_iterations(p) > 1).count() as u32);
-                run_until_none_left(&pl.solve, &mut solve_dispatches, &mut |left| {
-                    advance(left, 0, progress)
-                })?;
+                run_until_none_left(
+                    advance_in(PASS_SOLVE, false),
+                    &mut solve_dispatches,
+                    &mut |left| advance(left, 0, progress),
+                )?;
             }
             dispatches = solve_dispatches;
             running.set(n as u32);
-            run_until_none_left(&pl.precrash[rec], &mut dispatches, &mut |left| {
-                advance(left, 0, progress)
-            })?;
+            run_until_none_left(
+                advance_in(PASS_PRECRASH, rec),
+                &mut dispatches,
+                &mut |left| advance(left, 0, progress),
+            )?;
             running.set(n as u32);
-            run_until_none_left(&pl.contact[rec], &mut dispatches, &mut |left| {
-                advance(left, n - left as usize, progress)
-            })?;
+            run_until_none_left(
+                advance_in(PASS_CONTACT, rec),
+                &mut dispatches,
+                &mut |left| advance(left, n - left as usize, progress),
+            )?;
         } else {
-            run_until_none_left(&pl.all[rec], &mut dispatches, &mut |left| {
+            run_until_none_left(advance_in(PASS_ALL, rec), &mut dispatches, &mut |left| {
                 advance(left, n - left as usize, progress)
             })?;
         }
@@ -708,4 +766,43 @@ pub fn max_steps(p: &Params) -> u64 {
     }
     let pre = (p.precrash_ticks / p.pre_step_ticks) as u64 * p.v0_iterations.max(1) as u64;
     pre + (p.total_ticks - p.precrash_ticks) as u64 + 2
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::params::{METHOD_RK4, PRECRASH_PAIR_DP5};
+
+    fn params(method: u32, pair: u32, abs: u32) -> Params {
+        let mut p: Params = bytemuck::Zeroable::zeroed();
+        p.method = method;
+        p.precrash_pair = pair;
+        p.abs_on = abs;
+        p.v0_iterations = 4;
+        p
+    }
+
+    #[test]
+    fn a_batch_needs_only_the_kernels_it_dispatches() {
+        let braking = [params(METHOD_DP5, PRECRASH_PAIR_BS3, 1)];
+        let k = Kernel::for_batch(&braking, true, false);
+        assert_eq!(k.len(), 4, "init, solve, pre-crash, contact: {k:?}");
+        assert_eq!(k[0], Kernel::INIT);
+        assert!(k[1..]
+            .iter()
+            .all(|k| k.adaptive && k.precrash_bs3 && !k.record));
+        let passes: Vec<u32> = k[1..].iter().map(|k| k.pass).collect();
+        assert_eq!(passes, [PASS_SOLVE, PASS_PRECRASH, PASS_CONTACT]);
+        // A rolling car has no speed solve; a recording batch records in the passes that
+        // observe (the solve observes nothing).
+        let rolling = [params(METHOD_DP5, PRECRASH_PAIR_DP5, 0)];
+        let k = Kernel::for_batch(&rolling, true, true);
+        assert_eq!(k.len(), 3);
+        assert!(k[1..].iter().all(|k| k.record && !k.precrash_bs3));
+        // RK4 has no pre-crash pair; one kernel for the whole schedule without passes.
+        let rk4 = [params(METHOD_RK4, PRECRASH_PAIR_BS3, 1)];
+        let k = Kernel::for_batch(&rk4, false, false);
+        assert_eq!(k.len(), 2);
+        assert!(!k[1].adaptive && !k[1].precrash_bs3 && k[1].pass == PASS_ALL);
+    }
 }
