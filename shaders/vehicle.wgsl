@@ -72,13 +72,14 @@ fn vehicle_rhs(d: Discrete, y: State) -> Deriv {
 
     // Front-end rails: only after contact, and until they are switched off.
     let crash = pass_contact() && d.crash != 0u;
-    let contact = crash && d.rails_on != 0u;
-    let du = upper_rail_deflection(x, pitch, upper_rail_gap());
-    let dl = lower_rail_deflection(x, y.xcl, pitch);
-    aux.defl_upper_m = select(0.0, du, crash);
-    aux.defl_lower_m = select(0.0, dl, crash);
-    aux.rail_upper_n = select(0.0, upper_rail_force(aux.defl_upper_m, d.max_defl_upper_m), contact);
-    aux.rail_lower_n = select(0.0, lower_rail_force(aux.defl_lower_m, d.max_defl_lower_m), contact);
+    if (crash) {
+        aux.defl_upper_m = upper_rail_deflection(x, pitch, upper_rail_gap());
+        aux.defl_lower_m = lower_rail_deflection(x, y.xcl, pitch);
+    }
+    if (crash && d.rails_on != 0u) {
+        aux.rail_upper_n = upper_rail_force(aux.defl_upper_m, d.max_defl_upper_m);
+        aux.rail_lower_n = lower_rail_force(aux.defl_lower_m, d.max_defl_lower_m);
+    }
     let fu = aux.rail_upper_n;
     let fl = aux.rail_lower_n;
     let d1 = moment_arm_upper(pitch);

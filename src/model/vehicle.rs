@@ -120,23 +120,17 @@ pub fn vehicle_rhs<T: Real>(p: &Params, d: &Discrete<T>, y: &State<T>) -> (State
     let mut dy = State::<T>::zeros();
     let mut aux = Aux::<T>::default();
 
-    // Front-end rails: only after contact, and until they are switched off.
-    let contact = d.crash && d.rails_on;
-    // Before contact x is travel since t0, so deflections mean nothing yet: report 0.
-    let du = upper_rail_deflection(p, x, pitch, upper_rail_gap(p));
-    let dl = lower_rail_deflection(p, x, y[XCL], pitch);
-    aux.defl_upper_m = select(T::zero(), du, d.crash);
-    aux.defl_lower_m = select(T::zero(), dl, d.crash);
-    aux.rail_upper_n = select(
-        T::zero(),
-        upper_rail_force(p, aux.defl_upper_m, d.max_defl_upper_m),
-        contact,
-    );
-    aux.rail_lower_n = select(
-        T::zero(),
-        lower_rail_force(p, aux.defl_lower_m, d.max_defl_lower_m),
-        contact,
-    );
+    // Front-end rails: only after contact, and until they are switched off. Before contact x
+    // is travel since t0, so deflections mean nothing yet: they are reported 0 and, like the
+    // forces while the rails are off, not evaluated (the solve's trials are all pre-crash).
+    if d.crash {
+        aux.defl_upper_m = upper_rail_deflection(p, x, pitch, upper_rail_gap(p));
+        aux.defl_lower_m = lower_rail_deflection(p, x, y[XCL], pitch);
+    }
+    if d.crash && d.rails_on {
+        aux.rail_upper_n = upper_rail_force(p, aux.defl_upper_m, d.max_defl_upper_m);
+        aux.rail_lower_n = lower_rail_force(p, aux.defl_lower_m, d.max_defl_lower_m);
+    }
     let (fu, fl) = (aux.rail_upper_n, aux.rail_lower_n);
     let d1 = moment_arm_upper(p, pitch);
     let d2 = moment_arm_lower(p, pitch);
