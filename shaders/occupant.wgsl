@@ -6,6 +6,7 @@ struct Drive {
     th: f32,
     om: f32,
     th_acc: f32,
+    pitch: vec2<f32>,
 }
 
 struct OccupantAux {
@@ -166,7 +167,7 @@ fn occupant_rhs(dr: Drive, q: vec3<f32>, qd: vec3<f32>, airbag_on: bool) -> Occu
     let a2 = p.occ_l2_m * 0.5;
     let a3 = p.occ_l3_m * 0.5;
     let b2 = m2 * a2 + m3 * l2;
-    let pitch = sincos(dr.th);
+    let pitch = dr.pitch;
     let t2 = sincos(q.y);
     let t3 = sincos(q.z);
     let s2 = t2.x;

@@ -60,13 +60,12 @@ fn actuator_rates(d: Discrete, y: State, dy_in: State) -> State {
     return dy;
 }
 
-fn vehicle_rhs(d: Discrete, y: State) -> Deriv {
+fn vehicle_rhs(d: Discrete, y: State, pitch: vec2<f32>) -> Deriv {
     let x = y.x;
     let vx = y.vx;
     let z = y.z;
     let vz = y.vz;
     let om = y.om;
-    let pitch = sincos(y.th);
     var dy = state_zero();
     var aux: Aux;
 

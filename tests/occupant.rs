@@ -28,6 +28,7 @@ fn rk4(p: &Params, q: &Vector3<f64>, qd: &Vector3<f64>, h: f64) -> (Vector3<f64>
         th: 0.0,
         om: 0.0,
         th_acc: 0.0,
+        pitch: crashsweep::model::real::sincos(0.0),
     };
     let f = |q: &Vector3<f64>, qd: &Vector3<f64>| occupant_rhs(p, &dr, q, qd, true).0;
     let a1 = f(q, qd);

@@ -7,13 +7,15 @@ use super::params::{Params, RESTRAINT_MODE_PAPER};
 use super::real::*;
 use nalgebra::{Matrix3, Vector3};
 
-/// The vehicle motion the occupant feels: ẍ, θ, θ̇, θ̈.
+/// The vehicle motion the occupant feels: ẍ, θ, θ̇, θ̈, and sin/cos of θ (the vehicle's, taken
+/// once per right-hand side for both).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Drive<T> {
     pub acc_x: T,
     pub th: T,
     pub om: T,
     pub th_acc: T,
+    pub pitch: SinCos<T>,
 }
 
 /// Observables of the occupant at one instant (world-frame accelerations, restraint loads).
@@ -228,7 +230,7 @@ pub fn occupant_rhs<T: Real>(
         c::<T>(p.occ_l3_m) * c(0.5),
     );
     let b2 = m2 * a2 + m3 * l2;
-    let pitch = sincos(dr.th);
+    let pitch = dr.pitch;
     let (t2, t3) = (sincos(q[1]), sincos(q[2]));
     let (s2, c2, s3, c3) = (t2.s, t2.c, t3.s, t3.c);
     let (w2, w3) = (qd[1], qd[2]);

@@ -2,7 +2,7 @@
 
 use super::occupant::{occupant_rhs, Drive};
 use super::params::Params;
-use super::real::Real;
+use super::real::{sincos, Real};
 use super::state::*;
 use super::vehicle::vehicle_rhs;
 use nalgebra::Vector3;
@@ -10,7 +10,8 @@ use nalgebra::Vector3;
 /// dy/dt of vehicle and occupant. One-way coupling: the occupant sees the vehicle's ẍ, θ, θ̇,
 /// θ̈ of the same stage and does not act back.
 pub fn scenario_rhs<T: Real>(p: &Params, d: &Discrete<T>, y: &State<T>) -> (State<T>, Aux<T>) {
-    let (mut dy, mut aux) = vehicle_rhs(p, d, y);
+    let pitch = sincos(y[TH]);
+    let (mut dy, mut aux) = vehicle_rhs(p, d, y, pitch);
     if !d.occupant_on {
         return (dy, aux);
     }
@@ -19,6 +20,7 @@ pub fn scenario_rhs<T: Real>(p: &Params, d: &Discrete<T>, y: &State<T>) -> (Stat
         th: y[TH],
         om: y[OM],
         th_acc: dy[OM],
+        pitch,
     };
     let q = Vector3::new(y[XI], y[TH2], y[TH3]);
     let qd = Vector3::new(y[VXI], y[OM2], y[OM3]);

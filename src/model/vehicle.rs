@@ -113,10 +113,14 @@ pub fn actuator_rates<T: Real>(p: &Params, d: &Discrete<T>, y: &State<T>, dy: &m
     dy[UR] = (d.upc_demand_rear_n - y[UR]) / c::<T>(p.upc_lag_s);
 }
 
-/// dy/dt of the vehicle and the observed quantities at (y, d).
-pub fn vehicle_rhs<T: Real>(p: &Params, d: &Discrete<T>, y: &State<T>) -> (State<T>, Aux<T>) {
+/// dy/dt of the vehicle and the observed quantities at (y, d); pitch = sincos(θ).
+pub fn vehicle_rhs<T: Real>(
+    p: &Params,
+    d: &Discrete<T>,
+    y: &State<T>,
+    pitch: SinCos<T>,
+) -> (State<T>, Aux<T>) {
     let (x, vx, z, vz, om) = (y[X], y[VX], y[Z], y[VZ], y[OM]);
-    let pitch = sincos(y[TH]);
     let mut dy = State::<T>::zeros();
     let mut aux = Aux::<T>::default();
 
