@@ -29,8 +29,5 @@ fn bs3_step(d: Discrete, y0: State, k1: State, h: f32, occupant: bool) -> TrialS
     e = state_axpy(e, k3, h * BS3_E3);
     e = state_axpy(e, k4, h * BS3_E4);
     let err = error_norm(y0, y1, e, occupant);
-    let r2 = state_axpy(y1, y0, -1.0);
-    let r3 = state_axpy(state_axpy(state_zero(), k1, h), r2, -1.0);
-    let r4 = state_axpy(state_axpy(r2, k4, -h), r3, -1.0);
-    return TrialStep(y1, k4, last.aux, err, Dense(y0, r2, r3, r4, state_zero()));
+    return TrialStep(y1, k4, last.aux, err, dense_of_step(y0, y1, k1, k4, h, state_zero()));
 }

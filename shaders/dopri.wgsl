@@ -62,6 +62,14 @@ struct TrialStep {
     dense: Dense,
 }
 
+// Dense::of_step: the Hermite cubic of the step's ends plus r5's correction.
+fn dense_of_step(y0: State, y1: State, k1: State, f1: State, h: f32, r5: State) -> Dense {
+    let r2 = state_axpy(y1, y0, -1.0);
+    let r3 = state_axpy(state_axpy(state_zero(), k1, h), r2, -1.0);
+    let r4 = state_axpy(state_axpy(r2, f1, -h), r3, -1.0);
+    return Dense(y0, r2, r3, r4, r5);
+}
+
 fn dense_at(dn: Dense, theta: f32) -> State {
     let one_m = 1.0 - theta;
     let inner = state_axpy(dn.r4, dn.r5, one_m);
@@ -112,16 +120,13 @@ fn dp5_step(d: Discrete, y0: State, k1: State, h: f32, occupant: bool) -> TrialS
     e = state_axpy(e, k6, h * E6);
     e = state_axpy(e, k7, h * E7);
     let err = error_norm(y0, y1, e, occupant);
-    let r2 = state_axpy(y1, y0, -1.0);
-    let r3 = state_axpy(state_axpy(state_zero(), k1, h), r2, -1.0);
-    let r4 = state_axpy(state_axpy(r2, k7, -h), r3, -1.0);
     var r5 = state_axpy(state_zero(), k1, h * D1);
     r5 = state_axpy(r5, k3, h * D3);
     r5 = state_axpy(r5, k4, h * D4);
     r5 = state_axpy(r5, k5, h * D5);
     r5 = state_axpy(r5, k6, h * D6);
     r5 = state_axpy(r5, k7, h * D7);
-    return TrialStep(y1, k7, last.aux, err, Dense(y0, r2, r3, r4, r5));
+    return TrialStep(y1, k7, last.aux, err, dense_of_step(y0, y1, k1, k7, h, r5));
 }
 
 // Max over the components of |e_i| / (atol_g + rtol_g max(|y0_i|, |y1_i|)), g the component's

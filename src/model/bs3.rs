@@ -44,21 +44,12 @@ pub fn bs3_step<T: Real, A, F: FnMut(&State<T>) -> (State<T>, A)>(
     let zero = State::<T>::zeros();
     let e = stage(&zero, h, &[(E1, k1), (E2, &k2), (E3, &k3), (E4, &k4)]);
     let err = error_norm(p, y0, &y1, &e, occupant);
-    let r2 = y1 - y0;
-    let r3 = k1 * h - r2;
-    let r4 = r2 - k4 * h - r3;
     TrialStep {
         y1,
         k7: k4,
         aux7: aux4,
         err,
-        dense: Dense {
-            r1: *y0,
-            r2,
-            r3,
-            r4,
-            r5: zero,
-        },
+        dense: Dense::of_step(y0, &y1, k1, &k4, h, zero),
     }
 }
 

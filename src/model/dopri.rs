@@ -88,6 +88,29 @@ pub struct Dense<T> {
 }
 
 impl<T: Real> Dense<T> {
+    /// The extension of a step from (y0, f0 = k1) to (y1, f1) over h: the cubic Hermite
+    /// interpolant of its ends plus r5's quartic correction (0 for a pair without one).
+    #[inline]
+    pub fn of_step(
+        y0: &State<T>,
+        y1: &State<T>,
+        k1: &State<T>,
+        f1: &State<T>,
+        h: T,
+        r5: State<T>,
+    ) -> Self {
+        let r2 = y1 - y0;
+        let r3 = k1 * h - r2;
+        let r4 = r2 - f1 * h - r3;
+        Dense {
+            r1: *y0,
+            r2,
+            r3,
+            r4,
+            r5,
+        }
+    }
+
     #[inline]
     pub fn at(&self, theta: T) -> State<T> {
         let one_m = T::one() - theta;
@@ -192,9 +215,6 @@ pub fn dp5_step<T: Real, A, F: FnMut(&State<T>) -> (State<T>, A)>(
         ],
     );
     let err = error_norm(p, y0, &y1, &e, occupant);
-    let r2 = y1 - y0;
-    let r3 = k1 * h - r2;
-    let r4 = r2 - k7 * h - r3;
     let r5 = stage(
         &zero,
         h,
@@ -212,13 +232,7 @@ pub fn dp5_step<T: Real, A, F: FnMut(&State<T>) -> (State<T>, A)>(
         k7,
         aux7,
         err,
-        dense: Dense {
-            r1: *y0,
-            r2,
-            r3,
-            r4,
-            r5,
-        },
+        dense: Dense::of_step(y0, &y1, k1, &k7, h, r5),
     }
 }
 
