@@ -1,6 +1,7 @@
 //! The GPU batch engine: one invocation per scenario, the time loop split over dispatches of at
 //! most `steps_per_dispatch` RK4 steps with each scenario's `Sim` kept in a storage buffer.
-//! Pipelines and buffers are created once and reused for every batch.
+//! Buffers are created once and reused for every batch; each kernel is built the first time a
+//! run needs it (`Kernel`).
 
 use super::bindings::{Binding, BINDINGS};
 use super::context::{GpuContext, GpuError};
