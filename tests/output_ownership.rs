@@ -36,7 +36,9 @@ fn has_staging(dir: &Path) -> bool {
 #[test]
 fn a_second_run_into_the_same_output_is_refused_naming_the_holder() {
     let dir = scratch_dir("two-writers");
-    let config = short_sweep(&dir, 400, "random", "");
+    // Long enough to be still running while the second writers try: at this session's
+    // speed (about 1,400 scenarios/s for these short scenarios) 400 of them took 0.3 s.
+    let config = short_sweep(&dir, 4000, "random", "");
     let out = dir.join("out");
     let first = start_sweep(&config, &out, &[]);
     let pid = first.id();
@@ -57,7 +59,7 @@ fn a_second_run_into_the_same_output_is_refused_naming_the_holder() {
     assert_eq!(code, Some(0), "{err}");
     let manifest = std::fs::read_to_string(out.join("manifest.json")).unwrap();
     assert!(
-        manifest.contains("\"scenarios\": 400"),
+        manifest.contains("\"scenarios\": 4000"),
         "the first run's files are in place"
     );
     assert_eq!(
@@ -69,7 +71,9 @@ fn a_second_run_into_the_same_output_is_refused_naming_the_holder() {
 
 fn interrupt_with(signal: &str, code: i32) {
     let dir = scratch_dir(&format!("signal-{signal}"));
-    let config = short_sweep(&dir, 400, "random", "");
+    // Far more than can finish before the signal 0.3 s in (400 finished first once the solver
+    // got faster, and the run exited 0 before SIGTERM arrived); it is killed long before the end.
+    let config = short_sweep(&dir, 100_000, "random", "");
     let out = dir.join("out");
     let child = start_sweep(&config, &out, &[]);
     assert!(wait_for(60.0, || has_staging(&dir)), "the run started");
