@@ -27,21 +27,20 @@ fn with_method(sweep: &mut LoadedSweep, method: Method, pair: PrecrashPair) {
     let s = &mut sweep.base.config.schedule;
     s.method = method;
     s.precrash_pair = pair;
-    let method = match method {
-        Method::Rk4 => "rk4",
-        Method::Dp5 => "dp5",
-    };
-    let pair = match pair {
-        PrecrashPair::Bs3 => "bs3",
-        PrecrashPair::Dp5 => "dp5",
-    };
+    // The config's own names for them (serde), not a second spelling here.
     let table = sweep
         .base_table
         .get_mut("schedule")
         .and_then(|s| s.as_table_mut())
         .expect("[schedule]");
-    table.insert("method".into(), toml::Value::String(method.into()));
-    table.insert("precrash_pair".into(), toml::Value::String(pair.into()));
+    table.insert(
+        "method".into(),
+        toml::Value::try_from(method).expect("method"),
+    );
+    table.insert(
+        "precrash_pair".into(),
+        toml::Value::try_from(pair).expect("pair"),
+    );
 }
 
 fn scenarios_for(backend: &str) -> u64 {
