@@ -568,7 +568,7 @@ fn locate_stop(dn: Dense) -> f32 {
 // creation: the contact pass carries no BS3, the pre-crash passes no DP5 when the batch's pair
 // is BS3 (lavapipe would run both under a lane mask).
 fn uses_bs3(sim: ptr<function, Sim>) -> bool {
-    return precrash_bs3() && pass_precrash() && (!dp5_reachable() || (*sim).phase == PHASE_PRECRASH);
+    return PRECRASH_BS3 && pass_precrash() && (!dp5_reachable() || (*sim).phase == PHASE_PRECRASH);
 }
 
 fn trial_step(sim: ptr<function, Sim>, h: f32, bs3: bool) -> TrialStep {

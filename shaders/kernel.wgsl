@@ -56,10 +56,6 @@ override ADAPTIVE: bool = false;
 // reach.
 override PRECRASH_BS3: bool = true;
 
-fn precrash_bs3() -> bool {
-    return PRECRASH_BS3;
-}
-
 // A Dormand–Prince step can occur in this pass: after contact, or before it with the batch's
 // pair DP5.
 fn dp5_reachable() -> bool {
