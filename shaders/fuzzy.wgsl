@@ -1,5 +1,6 @@
 // Mirror of src/model/fuzzy.rs: the Mamdani under-pitch controller. The rule and set loops are
-// unrolled (lavapipe counts every loop iteration of a dispatch); the grid loop remains.
+// unrolled (lavapipe counts every loop iteration of a dispatch); the centroid is summed in
+// closed form, four segments of at most four linear pieces each.
 
 // FUZZY_SETS: constants.wgsl (generated).
 
@@ -30,37 +31,65 @@ fn fuzzy_output(e_norm: f32, rate_norm: f32, grid_points: u32) -> f32 {
     let s2 = max(max(max(min(e0, r4), min(e1, r3)), max(min(e2, r2), min(e3, r1))), min(e4, r0));
     let s3 = max(max(min(e1, r4), min(e2, r3)), max(min(e3, r2), min(e4, r1)));
     let s4 = max(max(max(min(e2, r4), min(e3, r3)), max(min(e4, r2), min(e3, r4))), max(min(e4, r3), min(e4, r4)));
+    // The centroid's grid sums in closed form (see fuzzy.rs).
+    let span = f32(grid_points - 1u);
+    // The 16 pieces (four per segment) as one loop: lavapipe runs straight-line code in every
+    // lane of every workgroup, UPC or not, but ends a loop no lane is in after one pass.
     var num = 0.0;
     var den = 0.0;
-    let span = f32(grid_points - 1u);
-    let range = active_grid(array<f32, FUZZY_SETS>(s0, s1, s2, s3, s4), grid_points);
-    for (var g = range.x; g < range.y; g++) {
-        let y = (f32(2u * g) - span) / span;
-        var mu = 0.0;
-        mu = max(mu, min(s0, fuzzy_membership(0u, y)));
-        mu = max(mu, min(s1, fuzzy_membership(1u, y)));
-        mu = max(mu, min(s2, fuzzy_membership(2u, y)));
-        mu = max(mu, min(s3, fuzzy_membership(3u, y)));
-        mu = max(mu, min(s4, fuzzy_membership(4u, y)));
-        num += y * mu;
-        den += mu;
+    let quarter = span * 0.25;
+    for (var i = 0u; i < 16u; i++) {
+        let j = i / 4u;
+        let piece = i % 4u;
+        let a = select(select(select(s0, s1, j == 1u), s2, j == 2u), s3, j == 3u);
+        let b = select(select(select(s1, s2, j == 1u), s3, j == 2u), s4, j == 3u);
+        let k = segment_kinks(a, b);
+        let t0 = select(select(select(0.0, k.x, piece == 1u), k.y, piece == 2u), k.z, piece == 3u);
+        let t1 = select(select(select(k.x, k.y, piece == 1u), k.z, piece == 2u), 1.0, piece == 3u);
+        let part = centroid_piece(f32(j), t0, t1, a, b, span, quarter, i == 15u);
+        den += part.x;
+        num += part.y;
     }
     return select(0.0, num / den, den > 0.0);
 }
 
-// The grid points [x, y) where a fired output set can be above 0 (the rest add zeros).
-fn active_grid(strength: array<f32, FUZZY_SETS>, grid_points: u32) -> vec2<u32> {
-    var k_lo = FUZZY_SETS;
-    var k_hi = 0u;
-    for (var k = 0u; k < FUZZY_SETS; k++) {
-        let fired = strength[k] > 0.0;
-        k_lo = select(k_lo, min(k_lo, k), fired);
-        k_hi = select(k_hi, max(k_hi, k + 1u), fired);
-    }
-    let span = grid_points - 1u;
-    let lo = (max(k_lo, 1u) - 1u) * span / 4u;
-    let hi = min((k_hi * span + 3u) / 4u, span) + 1u;
-    return select(vec2<u32>(lo, hi), vec2<u32>(0u, 0u), k_lo >= k_hi);
+// Segment (a, b)'s kinks in [0, 1], sorted: where min(a, 1 − t) and min(b, t) bend and cross.
+fn segment_kinks(a: f32, b: f32) -> vec3<f32> {
+    let cross = min(select(a, 1.0, a >= b), max(1.0 - b, 0.5));
+    let k1 = clamp(1.0 - a, 0.0, 1.0);
+    let k2 = clamp(b, 0.0, 1.0);
+    let k3 = clamp(cross, 0.0, 1.0);
+    let lo = min(min(k1, k2), k3);
+    let hi = max(max(k1, k2), k3);
+    let mid = max(min(k1, k2), min(max(k1, k2), k3));
+    return vec3<f32>(lo, mid, hi);
+}
+
+// One linear piece [t0, t1) of segment j; `last` also takes the grid's end point.
+fn centroid_piece(jt: f32, t0: f32, t1: f32, a: f32, b: f32, span: f32, quarter: f32, last: bool) -> vec2<f32> {
+    let m = (t0 + t1) * 0.5;
+    let upper = min(a, 1.0 - m) >= min(b, m);
+    let line_upper = select(vec2<f32>(1.0, -1.0), vec2<f32>(a, 0.0), a <= 1.0 - m);
+    let line_lower = select(vec2<f32>(b, 0.0), vec2<f32>(0.0, 1.0), m <= b);
+    let line = select(line_lower, line_upper, upper);
+    let g0 = ceil((jt + t0) * quarter);
+    let g1 = ceil((jt + t1) * quarter) + select(0.0, 1.0, last);
+    return grid_series(g0, g1, jt, line.x, line.y, span);
+}
+
+// (Σ μ_g, Σ y_g μ_g) over g0 ≤ g < g1 for μ = α + β t.
+fn grid_series(g0: f32, g1: f32, j: f32, alpha: f32, beta: f32, span: f32) -> vec2<f32> {
+    let n = max(g1 - g0, 0.0);
+    let sum_k = n * (n - 1.0) * 0.5;
+    let sum_k2 = sum_k * (2.0 * n - 1.0) / 3.0;
+    let step_t = 4.0 / span;
+    let step_y = 2.0 / span;
+    let mu0 = alpha + beta * (g0 * step_t - j);
+    let dmu = beta * step_t;
+    let y0 = (2.0 * g0 - span) / span;
+    let den = n * mu0 + dmu * sum_k;
+    let num = n * mu0 * y0 + (mu0 * step_y + dmu * y0) * sum_k + dmu * step_y * sum_k2;
+    return vec2<f32>(den, num);
 }
 
 fn travel_cut(demand_n: f32, travel_m: f32, limit_m: f32) -> f32 {

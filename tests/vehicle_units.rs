@@ -1,7 +1,9 @@
 //! Unit tests of the vehicle subsystems, each against a hand calculation.
 
 use crashsweep::model::curve::{curve_force, curve_load};
-use crashsweep::model::fuzzy::{fuzzy_output, travel_cut, upc_sample};
+use crashsweep::model::fuzzy::{
+    fuzzy_membership, fuzzy_output, travel_cut, upc_sample, FUZZY_SETS,
+};
 use crashsweep::model::params::{Params, CURVE_POINTS, D1_MODE_PAPER};
 use crashsweep::model::rails::*;
 use crashsweep::model::real::sincos;
@@ -126,6 +128,75 @@ fn fuzzy_controller_is_odd_in_its_inputs() {
     assert!(fuzzy_output(0.0f64, 0.0, 101).abs() < 1e-15);
     // Pitch too far nose-down pushes the nose up.
     assert!(fuzzy_output(0.6f64, 0.0, 101) > 0.2);
+}
+
+/// The centroid as defined: every grid point, every output set (the loop the closed form in
+/// `fuzzy_output` replaces).
+fn centroid_on_the_grid(e: f64, r: f64, grid_points: u32) -> f64 {
+    let (e, r) = (e.clamp(-1.0, 1.0), r.clamp(-1.0, 1.0));
+    let mut strength = [0.0f64; FUZZY_SETS];
+    for i in 0..FUZZY_SETS {
+        for j in 0..FUZZY_SETS {
+            let k = (i + j).clamp(2, 6) - 2;
+            let w = fuzzy_membership(i, e).min(fuzzy_membership(j, r));
+            strength[k] = strength[k].max(w);
+        }
+    }
+    let span = (grid_points - 1) as f64;
+    let (mut num, mut den) = (0.0, 0.0);
+    for g in 0..grid_points {
+        let y = (2.0 * g as f64 - span) / span;
+        let mu = (0..FUZZY_SETS).fold(0.0f64, |mu, k| {
+            mu.max(strength[k].min(fuzzy_membership(k, y)))
+        });
+        num += y * mu;
+        den += mu;
+    }
+    if den > 0.0 {
+        num / den
+    } else {
+        0.0
+    }
+}
+
+#[test]
+fn fuzzy_centroid_in_closed_form_equals_the_grid_sum() {
+    // Grids whose segment ends fall on grid points (n − 1 divisible by 4) and between them; inputs
+    // on a lattice that includes the sets' peaks and crossings (e, ė = 0, ±0.25, ±0.5, ...), and
+    // scattered ones.
+    let mut worst = 0.0f64;
+    for n in [3u32, 4, 5, 6, 7, 21, 22, 101, 102, 103, 257, 1001] {
+        let mut inputs: Vec<(f64, f64)> = Vec::new();
+        for i in -12..=12 {
+            for j in -12..=12 {
+                inputs.push((i as f64 / 8.0, j as f64 / 8.0));
+            }
+        }
+        for k in 0..400u32 {
+            let e = ((k as f64 * 0.618_034).fract() * 2.6) - 1.3;
+            let r = ((k as f64 * 0.414_214 + 0.1).fract() * 2.6) - 1.3;
+            inputs.push((e, r));
+        }
+        for (e, r) in inputs {
+            let closed = fuzzy_output(e, r, n);
+            let grid = centroid_on_the_grid(e, r, n);
+            let err = (closed - grid).abs();
+            worst = worst.max(err);
+            assert!(
+                err < 1e-12,
+                "n {n}, e {e}, r {r}: closed form {closed}, grid {grid}"
+            );
+            let closed32 = fuzzy_output(e as f32, r as f32, n) as f64;
+            let grid32 = centroid_on_the_grid(e as f32 as f64, r as f32 as f64, n);
+            assert!(
+                (closed32 - grid32).abs() < 2e-5,
+                "f32, n {n}, e {e}, r {r}: {closed32} vs {grid32}"
+            );
+        }
+    }
+    // Not vacuous: the inputs reach outputs across the range.
+    assert!(fuzzy_output(0.9f64, 0.7, 101) > 0.5 && fuzzy_output(-0.3f64, 0.1, 101) < 0.0);
+    eprintln!("closed-form centroid: worst difference from the grid sum {worst:.1e}");
 }
 
 #[test]

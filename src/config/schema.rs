@@ -458,8 +458,8 @@ pub struct Upc in upc {
     pub rate_scale_degps: f64 [gt 0.0, le 1000.0, "deg/s"],
     pub force_max_n: f64 [ge 0.0, le 1e5, "N"],
     pub actuator_lag_s: f64 [gt 0.0, le 1.0, "s"],
-    // The fuzzy grid loop runs once per controller sample: lavapipe ends shader loops after
-    // 65,535 iterations per dispatch, which 1,001 points keep clear of at 250 steps a dispatch.
+    // The centroid is summed in closed form, at a cost independent of the grid; the f32 sums
+    // are tested against the point-by-point grid sum up to 1,001 points.
     pub grid_points: u32 [int ge 3.0, le 1001.0, "-"],
 }
 }

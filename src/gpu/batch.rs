@@ -21,9 +21,10 @@ const SUBMIT_TIMEOUT: Duration = Duration::from_secs(120);
 pub const DEFAULT_STEPS_PER_DISPATCH: u32 = 250;
 
 /// RK4 steps an adaptive attempt counts as against `steps_per_dispatch` (see `run_batch`):
-/// the default 250 gives 15 attempts per dispatch, about 30,000 shader loop iterations at the
-/// worst (a controller sample's 530 fuzzy iterations, 12-step event bisections over the rail
-/// curves and contacts, the peak searches), half lavapipe's 65,535.
+/// the default 250 gives 15 attempts per dispatch, under 30,000 shader loop iterations at the
+/// worst (12-step event bisections over the rail curves and contacts, the peak searches; a
+/// controller sample's fuzzy centroid, 530 iterations when this was set, is now 16), under half
+/// lavapipe's 65,535.
 pub const DP5_ATTEMPT_WEIGHT: u32 = 16;
 
 /// How a batch run is cut up and what it records.

@@ -33,45 +33,81 @@ pub fn fuzzy_output<T: Real>(e_norm: T, rate_norm: T, grid_points: u32) -> T {
             strength[k] = max(strength[k], min(me, fuzzy_membership(j, r)));
         }
     }
+    // The centroid over the grid y_g = (2g − (n−1))/(n−1), g = 0 … n−1, summed in closed form:
+    // with u = 2(y + 1) ∈ [0, 4], set k's membership is max(1 − |u − k|, 0), so on u ∈ [j, j+1]
+    // only sets j and j+1 can be nonzero and the aggregate is piecewise linear with at most
+    // four pieces. Summing each piece's grid points as arithmetic series gives the grid sums
+    // (to rounding) in a few dozen operations where the grid loop took n × 5 memberships: the
+    // loop was most of a UPC sample's cost, on lavapipe in every lane of a UPC workgroup.
+    let span = T::of_u32(grid_points - 1);
     let mut num = T::zero();
     let mut den = T::zero();
-    // y_g = (2g − (n−1)) / (n−1): exactly symmetric about 0, so the output is exactly odd.
-    let span = T::of_u32(grid_points - 1);
-    let (g_lo, g_hi) = active_grid(&strength, grid_points);
-    for g in g_lo..g_hi {
-        let y = (T::of_u32(2 * g) - span) / span;
-        let mut mu = T::zero();
-        for (k, s) in strength.iter().enumerate() {
-            // An unfired set adds max(mu, min(0, m)) = mu (m ≥ 0, mu ≥ 0): skipped, no bit
-            // changes. (The WGSL twin evaluates it: a lane mask would save nothing there.)
-            if *s > T::zero() {
-                mu = max(mu, min(*s, fuzzy_membership(k, y)));
-            }
+    for j in 0..FUZZY_SETS - 1 {
+        let (a, b) = (strength[j], strength[j + 1]);
+        // Neither set fired: μ is 0 on the whole segment and adds exactly nothing. (The WGSL
+        // twin sums it: a lane mask would save nothing there.)
+        if a <= T::zero() && b <= T::zero() {
+            continue;
         }
-        num += y * mu;
-        den += mu;
+        let k = segment_kinks(a, b);
+        let edges = [T::zero(), k[0], k[1], k[2], T::one()];
+        for piece in 0..4 {
+            let last = j == FUZZY_SETS - 2 && piece == 3;
+            let (t0, t1) = (edges[piece], edges[piece + 1]);
+            let (d, n) = centroid_piece(T::of_u32(j as u32), t0, t1, a, b, span, last);
+            den += d;
+            num += n;
+        }
     }
     select(T::zero(), num / den, den > T::zero())
 }
 
-/// The grid points [lo, hi) where some fired output set's membership can be above 0: set k is
-/// nonzero only on (c_k − ½, c_k + ½), c_k = −1 + k/2, i.e. between grid indices
-/// (k − 1)(n − 1)/4 and (k + 1)(n − 1)/4 (k_hi below is one past the highest fired set). Outside them every term of the centroid's sums is
-/// zero, so skipping them changes no bit, and the UPC sample (once per adaptive step) costs a
-/// fraction of the whole grid. Empty when no set fires.
+/// Segment (a, b)'s kinks in [0, 1], sorted: on u ∈ [j, j+1], t = u − j, the aggregate is
+/// μ(t) = max(min(a, 1 − t), min(b, t)) (a, b: the strengths of sets j and j+1), whose terms
+/// bend at 1 − a and b and cross once (the first is non-increasing, the second non-decreasing).
 #[inline]
-pub fn active_grid<T: Real>(strength: &[T; FUZZY_SETS], grid_points: u32) -> (u32, u32) {
-    let mut k_lo = FUZZY_SETS as u32;
-    let mut k_hi = 0u32;
-    for (k, s) in strength.iter().enumerate() {
-        let fired = *s > T::zero();
-        k_lo = select(k_lo, k_lo.min(k as u32), fired);
-        k_hi = select(k_hi, k_hi.max(k as u32 + 1), fired);
-    }
-    let span = grid_points - 1;
-    let lo = (k_lo.max(1) - 1) * span / 4;
-    let hi = (k_hi * span).div_ceil(4).min(span) + 1;
-    select((lo, hi), (0, 0), k_lo >= k_hi)
+pub fn segment_kinks<T: Real>(a: T, b: T) -> [T; 3] {
+    let one = T::one();
+    let cross = min(select(a, one, a >= b), max(one - b, c(0.5)));
+    let k1 = clamp(one - a, T::zero(), one);
+    let k2 = clamp(b, T::zero(), one);
+    let k3 = clamp(cross, T::zero(), one);
+    let lo = min(min(k1, k2), k3);
+    let hi = max(max(k1, k2), k3);
+    let mid = max(min(k1, k2), min(max(k1, k2), k3));
+    [lo, mid, hi]
+}
+
+/// (Σ μ, Σ y μ) over the grid points of one linear piece t ∈ [t0, t1) of segment j (`last`:
+/// also the grid's end point, u = 4). The line is read off at the piece's middle.
+#[inline]
+pub fn centroid_piece<T: Real>(j: T, t0: T, t1: T, a: T, b: T, span: T, last: bool) -> (T, T) {
+    let one = T::one();
+    let m = (t0 + t1) * c(0.5);
+    let upper = min(a, one - m) >= min(b, m);
+    let line_upper = select((one, -one), (a, T::zero()), a <= one - m);
+    let line_lower = select((b, T::zero()), (T::zero(), one), m <= b);
+    let (alpha, beta) = select(line_lower, line_upper, upper);
+    let quarter = span * c(0.25);
+    let g0 = ceil((j + t0) * quarter);
+    let g1 = ceil((j + t1) * quarter) + select(T::zero(), one, last);
+    grid_series(g0, g1, j, alpha, beta, span)
+}
+
+/// (Σ μ_g, Σ y_g μ_g) over the grid points g0 ≤ g < g1 for μ = α + β t, t = 4g/span − j,
+/// y = (2g − span)/span: both linear in k = g − g0, so the sums are those of k and k².
+pub fn grid_series<T: Real>(g0: T, g1: T, j: T, alpha: T, beta: T, span: T) -> (T, T) {
+    let n = max(g1 - g0, T::zero());
+    let sum_k = n * (n - T::one()) * c(0.5);
+    let sum_k2 = sum_k * (c::<T>(2.0) * n - T::one()) / c(3.0);
+    let step_t = c::<T>(4.0) / span;
+    let step_y = c::<T>(2.0) / span;
+    let mu0 = alpha + beta * (g0 * step_t - j);
+    let dmu = beta * step_t;
+    let y0 = (c::<T>(2.0) * g0 - span) / span;
+    let den = n * mu0 + dmu * sum_k;
+    let num = n * mu0 * y0 + (mu0 * step_y + dmu * y0) * sum_k + dmu * step_y * sum_k2;
+    (den, num)
 }
 
 /// Zero a demand that would drive a suspension already at its travel limit further out.
