@@ -136,7 +136,7 @@ fn state_is_finite(y: State) -> bool {
     return ok;
 }
 
-// a == b component by component (Rust compares the vectors).
+// a == b component by component (the Rust twin in state.rs).
 fn state_equal(a: State, b: State) -> bool {
     var same = true;
     same = same & (a.x == b.x);

@@ -945,7 +945,7 @@ fn adaptive_attempt<T: Real, R: Recorder<T>>(sim: &mut Sim<T>, p: &Params, rec: 
     }
     // f(y) at the new point is k7 unless a discrete update changed what the right-hand side
     // sees (the rails' deflection memory does not: at y it gives the same force).
-    sim.fsal = rhs_unchanged(&before.1, &sim.d) && before.0 == sim.y;
+    sim.fsal = rhs_unchanged(&before.1, &sim.d) && state_equal(&before.0, &sim.y);
     sim.fresh = true;
 }
 

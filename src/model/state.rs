@@ -81,6 +81,19 @@ pub const STATE_GROUP: [u32; NS] = [
     GROUP_OCCUPANT,  // OM3
 ];
 
+/// a == b component by component, every component compared: nalgebra's `==` walks the
+/// vectors through an element iterator that stops at the first difference (about 600
+/// instructions for 27 components, once per accepted step: 6 % of the CPU reference's
+/// instructions); this reduction is vectorised.
+#[inline]
+pub fn state_equal<T: Copy + PartialEq>(a: &State<T>, b: &State<T>) -> bool {
+    let mut same = true;
+    for i in 0..NS {
+        same &= a[i] == b[i];
+    }
+    same
+}
+
 /// Discrete state, constant within a step.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Discrete<T> {
