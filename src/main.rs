@@ -522,6 +522,15 @@ fn main_inner() -> Result<bool, AppError> {
 }
 
 fn main() -> ExitCode {
+    let missing = crashsweep::cpu::features::missing_cpu_features();
+    if !missing.is_empty() {
+        eprintln!(
+            "error: this crashsweep was built for x86-64-v3 (.cargo/config.toml) and this CPU \
+             lacks {}: rebuild it with RUSTFLAGS=\"-C target-cpu=x86-64\" cargo build --release",
+            missing.join(", ")
+        );
+        return ExitCode::from(2);
+    }
     crashsweep::io::signals::private_runtime_dir();
     crashsweep::io::signals::install();
     let result = main_inner();

@@ -1,5 +1,6 @@
 //! The CPU reference path: scenarios integrated one per rayon task, in f32 or f64.
 
+pub mod features;
 pub mod recorder;
 
 use crate::metrics::history::History;
