@@ -522,15 +522,22 @@ fn main_inner() -> Result<bool, AppError> {
 }
 
 fn main() -> ExitCode {
-    let missing = crashsweep::cpu::features::missing_cpu_features();
-    if !missing.is_empty() {
-        eprintln!(
-            "error: this crashsweep was built for x86-64-v3 (.cargo/config.toml) and this CPU \
-             lacks {}: rebuild it with RUSTFLAGS=\"-C target-cpu=x86-64\" cargo build --release",
-            missing.join(", ")
+    // First, before any vector instruction: on a CPU without the build's extensions say so
+    // (std's own code, built for the baseline, prints it) rather than die of SIGILL.
+    if !crashsweep::cpu::features::missing_cpu_features().is_empty() {
+        use std::io::Write;
+        let _ = std::io::stderr().write_all(
+            b"error: this crashsweep was built for x86-64-v3 (AVX2, FMA; .cargo/config.toml) and \
+              this CPU lacks them: rebuild it with RUSTFLAGS=\"-C target-cpu=x86-64\" cargo build \
+              --release\n",
         );
         return ExitCode::from(2);
     }
+    run_main()
+}
+
+#[inline(never)]
+fn run_main() -> ExitCode {
     crashsweep::io::signals::private_runtime_dir();
     crashsweep::io::signals::install();
     let result = main_inner();
