@@ -524,7 +524,7 @@ fn main_inner() -> Result<bool, AppError> {
 fn main() -> ExitCode {
     // First, before any vector instruction: on a CPU without the build's extensions say so
     // (std's own code, built for the baseline, prints it) rather than die of SIGILL.
-    if !crashsweep::cpu::features::missing_cpu_features().is_empty() {
+    if !crashsweep::cpu::features::cpu_runs_this_build() {
         use std::io::Write;
         let _ = std::io::stderr().write_all(
             b"error: this crashsweep was built for x86-64-v3 (AVX2, FMA; .cargo/config.toml) and \

@@ -1,6 +1,7 @@
 //! The x86-64-v3 build (`.cargo/config.toml`) on CPUs emulated by `qemu-x86_64`: on one without
-//! AVX2 and FMA (Nehalem) the binary refuses with its message and exit 2 instead of dying of
-//! an illegal instruction; on one with them (Haswell) it runs. With no qemu-x86_64 on the PATH
+//! AVX (Nehalem) or with AVX but not AVX2 and FMA (Sandy Bridge) the binary refuses with its
+//! message and exit 2 instead of dying of an illegal instruction; on one with them (Haswell)
+//! it runs. With no qemu-x86_64 on the PATH
 //! the test prints SKIP, and fails when `CRASHSWEEP_REQUIRE_QEMU=1` (CI).
 
 use std::process::Command;
@@ -28,19 +29,22 @@ fn an_x86_64_v3_build_refuses_an_older_cpu_with_a_message() {
         println!("SKIP an_x86_64_v3_build_refuses_an_older_cpu_with_a_message: {why}");
         return;
     };
-    let stderr = String::from_utf8_lossy(&old.stderr);
-    assert_eq!(
-        old.status.code(),
-        Some(2),
-        "Nehalem: {:?}\n{stderr}",
-        old.status
-    );
-    assert!(
-        stderr.contains("built for x86-64-v3")
-            && stderr.contains("RUSTFLAGS=\"-C target-cpu=x86-64\""),
-        "{stderr}"
-    );
-    assert!(old.stdout.is_empty());
+    for (cpu, run) in [("Nehalem", Some(old)), ("SandyBridge", qemu("SandyBridge"))] {
+        let run = run.expect("qemu-x86_64 ran once already");
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert_eq!(
+            run.status.code(),
+            Some(2),
+            "{cpu}: {:?}\n{stderr}",
+            run.status
+        );
+        assert!(
+            stderr.contains("built for x86-64-v3")
+                && stderr.contains("RUSTFLAGS=\"-C target-cpu=x86-64\""),
+            "{cpu}: {stderr}"
+        );
+        assert!(run.stdout.is_empty(), "{cpu}");
+    }
     let new = qemu("Haswell").expect("qemu-x86_64 ran once already");
     assert!(
         new.status.success(),
