@@ -21,24 +21,6 @@ pub trait Real: RealField + Copy + Default + Send + Sync + std::fmt::Debug + 'st
     fn sincos_fast(self) -> (Self, Self) {
         (ComplexField::sin(self), ComplexField::cos(self))
     }
-    /// ceil without a libm call: on baseline x86-64 (no SSE4.1 `roundsd`) the type's own ceil
-    /// is one, and the fuzzy centroid takes up to 32 per UPC sample. Exact for every finite x.
-    #[inline(always)]
-    fn ceil_fast(self) -> Self {
-        let x = self.to_f64();
-        // |x| ≥ 2^52: already an integer (or not finite); below, truncation through i64 is exact.
-        if x.is_nan() || x.abs() >= 4_503_599_627_370_496.0 {
-            return self;
-        }
-        let t = x as i64 as f64;
-        let up = if t < x { t + 1.0 } else { t };
-        // -0.0 for (-1, 0] with the sign bit, as ceil gives.
-        Self::of_f64(if up == 0.0 && x.is_sign_negative() {
-            -0.0
-        } else {
-            up
-        })
-    }
 }
 
 impl Real for f32 {
@@ -113,10 +95,9 @@ pub fn exp<T: Real>(x: T) -> T {
 pub fn sqrt<T: Real>(x: T) -> T {
     ComplexField::sqrt(x)
 }
-/// WGSL's `ceil` (see `Real::ceil_fast`).
 #[inline(always)]
 pub fn ceil<T: Real>(x: T) -> T {
-    T::ceil_fast(x)
+    ComplexField::ceil(x)
 }
 #[inline(always)]
 pub fn tanh<T: Real>(x: T) -> T {
@@ -301,36 +282,6 @@ impl Precision {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn ceil_fast_is_ceil() {
-        let mut xs = vec![
-            0.0,
-            -0.0,
-            0.5,
-            -0.5,
-            1.0,
-            -1.0,
-            1.5,
-            -1.5,
-            2.0f64.powi(52) - 0.5,
-            2.0f64.powi(53),
-            -2.0f64.powi(60),
-            1e300,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            4.999_999_999_999_999,
-        ];
-        xs.extend((0..2000).map(|i| (i as f64 - 1000.0) * 0.0371));
-        for x in xs {
-            let (a, b) = (ceil(x), x.ceil());
-            assert!(a.to_bits() == b.to_bits(), "f64 ceil({x}) = {a}, not {b}");
-            let x32 = x as f32;
-            let (a, b) = (ceil(x32), x32.ceil());
-            assert!(a.to_bits() == b.to_bits(), "f32 ceil({x32}) = {a}, not {b}");
-        }
-        assert!(ceil(f64::NAN).is_nan() && ceil(f32::NAN).is_nan());
-    }
 
     /// Distance in units in the last place.
     fn ulps(a: f64, b: f64) -> u64 {
