@@ -40,6 +40,7 @@ pub fn fuzzy_output<T: Real>(e_norm: T, rate_norm: T, grid_points: u32) -> T {
     // (to rounding) in a few dozen operations where the grid loop took n × 5 memberships: the
     // loop was most of a UPC sample's cost, on lavapipe in every lane of a UPC workgroup.
     let span = T::of_u32(grid_points - 1);
+    let quarter = span * c(0.25);
     let mut num = T::zero();
     let mut den = T::zero();
     for j in 0..FUZZY_SETS - 1 {
@@ -54,7 +55,7 @@ pub fn fuzzy_output<T: Real>(e_norm: T, rate_norm: T, grid_points: u32) -> T {
         for piece in 0..4 {
             let last = j == FUZZY_SETS - 2 && piece == 3;
             let (t0, t1) = (edges[piece], edges[piece + 1]);
-            let (d, n) = centroid_piece(T::of_u32(j as u32), t0, t1, a, b, span, last);
+            let (d, n) = centroid_piece(T::of_u32(j as u32), t0, t1, a, b, span, quarter, last);
             den += d;
             num += n;
         }
@@ -79,16 +80,26 @@ pub fn segment_kinks<T: Real>(a: T, b: T) -> [T; 3] {
 }
 
 /// (Σ μ, Σ y μ) over the grid points of one linear piece t ∈ [t0, t1) of segment j (`last`:
-/// also the grid's end point, u = 4). The line is read off at the piece's middle.
+/// also the grid's end point, u = 4; quarter = span / 4, grid points per unit of u). The line
+/// is read off at the piece's middle.
+#[allow(clippy::too_many_arguments)]
 #[inline]
-pub fn centroid_piece<T: Real>(j: T, t0: T, t1: T, a: T, b: T, span: T, last: bool) -> (T, T) {
+pub fn centroid_piece<T: Real>(
+    j: T,
+    t0: T,
+    t1: T,
+    a: T,
+    b: T,
+    span: T,
+    quarter: T,
+    last: bool,
+) -> (T, T) {
     let one = T::one();
     let m = (t0 + t1) * c(0.5);
     let upper = min(a, one - m) >= min(b, m);
     let line_upper = select((one, -one), (a, T::zero()), a <= one - m);
     let line_lower = select((b, T::zero()), (T::zero(), one), m <= b);
     let (alpha, beta) = select(line_lower, line_upper, upper);
-    let quarter = span * c(0.25);
     let g0 = ceil((j + t0) * quarter);
     let g1 = ceil((j + t1) * quarter) + select(T::zero(), one, last);
     grid_series(g0, g1, j, alpha, beta, span)
