@@ -1,5 +1,5 @@
 // GENERATED from the Rust definitions by src/gpu/vocabulary.rs: do not edit.
-// tests/wgsl_vocabulary.rs proves this file current; `CRASHSWEEP_BLESS=1 cargo test --release --test wgsl_vocabulary` rewrites it.
+// tests/wgsl_vocabulary.rs proves this file current; `CRASHSWEEP_BLESS=1 cargo test --release --test integration wgsl_vocabulary` rewrites it.
 
 // schedule phases (src/model/integrate.rs)
 const PHASE_PRECRASH: u32 = 0u;

@@ -1,5 +1,5 @@
 // GENERATED from the Rust definitions by src/gpu/vocabulary.rs: do not edit.
-// tests/wgsl_vocabulary.rs proves this file current; `CRASHSWEEP_BLESS=1 cargo test --release --test wgsl_vocabulary` rewrites it.
+// tests/wgsl_vocabulary.rs proves this file current; `CRASHSWEEP_BLESS=1 cargo test --release --test integration wgsl_vocabulary` rewrites it.
 
 // status bits (src/model/outputs.rs): a scenario with any of them set is counted as failed
 const STATUS_NAN: u32 = 1u;

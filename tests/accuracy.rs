@@ -4,7 +4,7 @@
 //! `floor_for`), booleans and statuses in 99.9 % of scenarios; and its cost: at least 10x
 //! fewer right-hand sides than RK4 on the configured steps.
 
-mod common;
+use crate::common;
 use common::paper_config;
 use crashsweep::jobs::accuracy::accuracy_report;
 

@@ -2,7 +2,7 @@
 //! (so a new parameter in the shipped config breaks no user's file), unknown keys are still
 //! refused with file, key and line, and lists replace the base's whole.
 
-mod common;
+use crate::common;
 use common::scratch_dir;
 use crashsweep::config::load_config;
 use std::path::Path;

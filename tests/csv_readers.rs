@@ -3,7 +3,7 @@
 //! Needs a Python with pandas and duckdb (`CRASHSWEEP_PYTHON`, else `python3`); without one
 //! the test prints SKIP, and fails when `CRASHSWEEP_REQUIRE_READERS=1` (CI).
 
-mod common;
+use crate::common;
 use common::{
     edit_file, run_cli, scratch_dir, sensitivity_with_rejected_runs, sweep_cli,
     sweep_with_rejected_draws,

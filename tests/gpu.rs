@@ -10,7 +10,7 @@ use crashsweep::stats::consistency::{compare, compare_at, floor_for, Tolerance};
 use crashsweep::sweep::verify_inputs;
 use std::sync::Mutex;
 
-mod common;
+use crate::common;
 use common::*;
 
 /// One engine per test binary: pipeline creation (shader compile) is the slow part on lavapipe.

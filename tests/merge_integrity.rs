@@ -1,7 +1,7 @@
 //! `merge` gives the files of a single run (scenarios.csv included, every shard's backend and
 //! timing in the manifest) and refuses shards that are damaged, edited or mixed.
 
-mod common;
+use crate::common;
 use common::{names_in, run_cli, scratch_dir, short_sweep, sweep_cli};
 use crashsweep::io::sweep_files::checksum;
 use std::path::{Path, PathBuf};

@@ -13,7 +13,7 @@ use nalgebra::Vector3;
 use statrs::distribution::{ContinuousCDF, Normal};
 use std::sync::OnceLock;
 
-mod common;
+use crate::common;
 use common::*;
 
 fn six() -> &'static [crashsweep::model::Outputs] {

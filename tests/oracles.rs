@@ -3,7 +3,7 @@
 
 use crashsweep::cpu::Precision;
 
-mod common;
+use crate::common;
 use common::*;
 
 /// Single linear lower rail (k = 1 MN/m), upper rail without force, no brakes (case 1), no

@@ -1,7 +1,7 @@
 //! An output directory has one writer, is replaced only on purpose, and an interrupted run
 //! leaves nothing behind: with real processes and real signals.
 
-mod common;
+use crate::common;
 use common::{cli, names_in, run_cli, scratch_dir, short_sweep, sweep_cli, wait_for};
 use std::path::Path;
 use std::process::{Child, Stdio};

@@ -5,7 +5,7 @@ use crashsweep::cpu::Precision;
 use crashsweep::model::Outputs;
 use std::sync::OnceLock;
 
-mod common;
+use crate::common;
 use common::*;
 
 /// The six cases with the default integrator (the adaptive one).

@@ -6,7 +6,7 @@
 //! Chromium: Debian's `chromium` (installed by .ci/run). Without it the browser test prints
 //! SKIP, and fails when `CRASHSWEEP_REQUIRE_BROWSER=1` (CI).
 
-mod common;
+use crate::common;
 
 use common::*;
 use crashsweep::jobs::plot::prepare;

@@ -1,7 +1,7 @@
 //! Progress advances while scenarios run (per GPU dispatch, every 200 ms on the CPU), with a
 //! rate only once there is one; seen through `--progress log`, as a batch log shows it.
 
-mod common;
+use crate::common;
 use common::{cli, edit_file, scratch_dir, short_sweep};
 
 /// The `progress:` lines of a sweep: (done, the rest of the line).

@@ -3,7 +3,7 @@
 //! shard + merge bit for bit, determinism, failed runs dropping exactly their base row, and
 //! bad configs refused naming the key.
 
-mod common;
+use crate::common;
 
 use common::{names_in, run_cli, scratch_dir, sensitivity_with_rejected_runs, short_base};
 use crashsweep::stats::bootstrap::{poisson1_weight, BootstrapSums};

@@ -13,7 +13,7 @@ use crashsweep::sweep::run::{draw, Shard};
 use statrs::distribution::{Continuous, ContinuousCDF, LogNormal, Normal, Triangular};
 use std::path::{Path, PathBuf};
 
-mod common;
+use crate::common;
 use common::short_sweep;
 use std::process::Command;
 

@@ -2,7 +2,7 @@
 //! integrated; draws outside a range are rejected and counted, never clipped; a run in which
 //! every scenario failed says so with exit code 1.
 
-mod common;
+use crate::common;
 use common::{
     edit_file, names_in, run_cli, scratch_dir, short_sweep, sweep_cli, sweep_with_rejected_draws,
 };

@@ -10,7 +10,7 @@ use crashsweep::model::real::sincos;
 use crashsweep::model::suspension::{axle_force, static_loads, suspension_forces};
 use crashsweep::model::tyre::burckhardt_mu;
 
-mod common;
+use crate::common;
 
 fn paper_params(case: u32) -> Params {
     common::paper_config(&[]).resolve(case).unwrap()

@@ -179,7 +179,7 @@ pub fn range_of(key: &str) -> Option<&'static KeyRange> {
 pub fn markdown() -> String {
     let mut s = String::from(
         "# Valid ranges of the model config keys\n\n\
-         Generated from the config schema (`CRASHSWEEP_BLESS=1 cargo test --test config_keys` \
+         Generated from the config schema (`CRASHSWEEP_BLESS=1 cargo test --test integration config_keys` \
          rewrites it; the ranges are declared beside the fields in `src/config/schema.rs`). A config value, a `--set` override or a sweep input's support outside \
          its key's range is refused with exit code 2 before anything runs. `[a, b]` includes \
          both ends, `(a, b]` excludes a. Values, units and provenance of the defaults: \

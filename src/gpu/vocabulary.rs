@@ -113,7 +113,7 @@ const PASS_CONSTANTS: &[Constant] = constants![
 const HEADER: &str =
     "// GENERATED from the Rust definitions by src/gpu/vocabulary.rs: do not edit.\n\
 // tests/wgsl_vocabulary.rs proves this file current; `CRASHSWEEP_BLESS=1 cargo test --release \
---test wgsl_vocabulary` rewrites it.\n";
+--test integration wgsl_vocabulary` rewrites it.\n";
 
 fn write_groups(s: &mut String, groups: &[(&str, &[(&str, u32)])]) {
     for (doc, list) in groups {

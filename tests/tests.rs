@@ -1,0 +1,28 @@
+//! The integration tests, one binary (as ripgrep's `tests/tests.rs`): each module below was a
+//! test binary of its own, and every one linked wgpu, naga and plotters at opt-level 3.
+//! Run one module with `cargo test --release --test integration MODULE::`.
+
+mod common;
+
+mod accuracy;
+mod cli;
+mod config_base;
+mod config_keys;
+mod cpu_features;
+mod csv_readers;
+mod gpu;
+mod layers;
+mod merge_integrity;
+mod occupant;
+mod oracles;
+mod output_ownership;
+mod paper_cases;
+mod plot;
+mod progress;
+mod sensitivity;
+mod sobol_indices;
+mod sweep;
+mod sweep_validation;
+mod vehicle_units;
+mod wgsl_layout;
+mod wgsl_vocabulary;
