@@ -1,13 +1,13 @@
 // GENERATED from the Rust definitions by src/gpu/vocabulary.rs: do not edit.
 // tests/wgsl_vocabulary.rs proves this file current; `CRASHSWEEP_BLESS=1 cargo test --release --test integration wgsl_vocabulary` rewrites it.
 
-// schedule phases (src/model/integrate.rs)
+// schedule phases (src/model/schedule.rs)
 const PHASE_PRECRASH: u32 = 0u;
 const PHASE_CRASH: u32 = 1u;
 const PHASE_POST: u32 = 2u;
 const PHASE_DONE: u32 = 3u;
 
-// the adaptive solver's event and peak searches (src/model/integrate.rs)
+// the adaptive solver's event and peak searches (src/model/events.rs, observe.rs)
 const EVENT_BISECTIONS: u32 = 12u;
 const PEAK_SAMPLES: u32 = 8u;
 const PEAK_GOLDEN_STEPS: u32 = 20u;

@@ -1,5 +1,5 @@
-// Mirror of src/model/dopri.rs: the Dormand–Prince 5(4) pair, its error norm, continuous
-// extension and PI step control. The stages call scenario_rhs (the discrete state d is
+// Mirror of src/model/dopri.rs: the Dormand–Prince 5(4) pair, its error norm and continuous
+// extension (the step-size controller: controller.wgsl). The stages call scenario_rhs (the discrete state d is
 // constant within a step); combinations chain state_axpy in the Rust sums' order.
 
 const A21: f32 = 1.0 / 5.0;
@@ -35,14 +35,9 @@ const D5: f32 = 701980252875.0 / 199316789632.0;
 const D6: f32 = -1453857185.0 / 822651844.0;
 const D7: f32 = 69997945.0 / 29380423.0;
 
-const PI_BETA: f32 = 0.04;
 const DP5_PI_ALPHA: f32 = 1.0 / 5.0 - 0.75 * 0.04;
 
 const DP5_RHS_PER_STEP: u32 = 6u;
-const SAFETY: f32 = 0.9;
-const GROW_MAX: f32 = 10.0;
-const SHRINK_MAX: f32 = 5.0;
-const ERR_FLOOR: f32 = 1e-4;
 // RTOL_EPSILONS (16) times f32's epsilon: the smallest relative tolerance f32 honours.
 const RTOL_FLOOR: f32 = 16.0 * 1.1920929e-7;
 
@@ -162,15 +157,4 @@ fn error_norm(y0: State, y1: State, e: State, occupant: bool) -> f32 {
     occ = max(occ, abs(e.om2) / (p.atol[GROUP_OCCUPANT] + max(p.rtol[GROUP_OCCUPANT], RTOL_FLOOR) * max(abs(y0.om2), abs(y1.om2))));
     occ = max(occ, abs(e.om3) / (p.atol[GROUP_OCCUPANT] + max(p.rtol[GROUP_OCCUPANT], RTOL_FLOOR) * max(abs(y0.om3), abs(y1.om3))));
     return select(m, max(m, occ), occupant);
-}
-
-fn pi_grow(err: f32, err_prev: f32, alpha: f32) -> f32 {
-    let e = max(err, 1e-12);
-    let fac = pow(e, alpha) / pow(err_prev, PI_BETA) / SAFETY;
-    return 1.0 / clamp(fac, 1.0 / GROW_MAX, SHRINK_MAX);
-}
-
-fn pi_shrink(err: f32, alpha: f32) -> f32 {
-    let fac = pow(err, alpha) / SAFETY;
-    return 1.0 / min(fac, SHRINK_MAX);
 }

@@ -262,7 +262,7 @@ fn a_broken_shader_is_a_clear_error_not_a_panic() {
             "let v0: u32 = p.impact_speed_mps",
         );
         match GpuEngine::from_source(ctx, &src) {
-            Err(GpuError::Shader(msg)) => assert!(msg.contains("shaders/integrate.wgsl"), "{msg}"),
+            Err(GpuError::Shader(msg)) => assert!(msg.contains("shaders/schedule.wgsl"), "{msg}"),
             Err(e) => panic!("wrong error kind: {e}"),
             Ok(_) => panic!("a broken shader was accepted"),
         }

@@ -9,14 +9,16 @@
 use super::batch::{Control, PASS_ALL, PASS_CONTACT, PASS_PRECRASH, PASS_SOLVE};
 use super::bindings::{Access, BINDINGS};
 use crate::model::criteria::{ASI_RING, CLIP_RING, HIC_RING};
+use crate::model::events::EVENT_BISECTIONS;
 use crate::model::fuzzy::FUZZY_SETS;
 use crate::model::history::HISTORY_CHANNELS;
-use crate::model::integrate::{EVENT_BISECTIONS, PEAK_GOLDEN_STEPS, PEAK_SAMPLES, PHASES};
 use crate::model::layout::FieldLayout;
+use crate::model::observe::{PEAK_GOLDEN_STEPS, PEAK_SAMPLES};
 use crate::model::occupant::CONTACTS;
 use crate::model::outputs::STATUS_BITS;
 use crate::model::params::*;
 use crate::model::risk::*;
+use crate::model::schedule::PHASES;
 use crate::model::state::STATE_GROUP_IDS;
 use crate::model::vehicle::AXLE_MODES;
 use crate::model::{Outputs, Params};
@@ -59,9 +61,9 @@ const OUTPUTS_GROUPS: &[(&str, &[(&str, u32)])] = &[(
 )];
 
 const MODEL_GROUPS: &[(&str, &[(&str, u32)])] = &[
-    ("schedule phases (src/model/integrate.rs)", PHASES),
+    ("schedule phases (src/model/schedule.rs)", PHASES),
     (
-        "the adaptive solver's event and peak searches (src/model/integrate.rs)",
+        "the adaptive solver's event and peak searches (src/model/events.rs, observe.rs)",
         &[
             ("EVENT_BISECTIONS", EVENT_BISECTIONS),
             ("PEAK_SAMPLES", PEAK_SAMPLES),

@@ -5,7 +5,8 @@
 //! extension is the cubic Hermite interpolant of (y0, f0, y1, f1), Dormand–Prince's `Dense`
 //! with r5 = 0, so every search and observer reads it unchanged.
 
-use super::dopri::{error_norm, stage, Dense, TrialStep, PI_BETA};
+use super::controller::PI_BETA;
+use super::dopri::{error_norm, stage, Dense, TrialStep};
 use super::params::Params;
 use super::real::Real;
 use super::state::State;

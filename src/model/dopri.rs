@@ -1,9 +1,10 @@
 //! The Dormand–Prince 5(4) pair (Dormand & Prince 1980; Hairer, Nørsett & Wanner, *Solving
 //! ODEs I*, II.5): one step with its error estimate, the 4th-order continuous extension, the
-//! error norm over the state groups and the PI step-size controller. Model-free: the right-hand
-//! side comes in as a closure, so integrate.rs decides what a stage sees (the discrete state is
+//! error norm over the state groups (the step-size controller is `controller`). Model-free: the right-hand
+//! side comes in as a closure, so the integrator decides what a stage sees (the discrete state is
 //! constant within a step).
 
+use super::controller::PI_BETA;
 use super::params::Params;
 use super::real::*;
 use super::state::*;
@@ -44,20 +45,12 @@ const D5: f64 = 701980252875.0 / 199316789632.0;
 const D6: f64 = -1453857185.0 / 822651844.0;
 const D7: f64 = 69997945.0 / 29380423.0;
 
-/// PI control (Hairer's dopri5 defaults): err^−α · err_prev^β with β = 0.04, α = 0.2 − 0.75β,
-/// safety 0.9, growth at most 10×, shrink at most 5× per step.
-pub const PI_BETA: f64 = 0.04;
 /// The PI controller's exponent on the current error, 1/k − 0.75 β for a pair whose error
 /// estimate is O(h^k): here k = 5.
 pub const DP5_PI_ALPHA: f64 = 1.0 / 5.0 - 0.75 * PI_BETA;
 
 /// Right-hand sides a step (k1 is the previous step's k7, FSAL).
 pub const DP5_RHS_PER_STEP: u32 = 6;
-const SAFETY: f64 = 0.9;
-const GROW_MAX: f64 = 10.0;
-const SHRINK_MAX: f64 = 5.0;
-/// Floor of the remembered error, so a near-exact step does not make the next one explode.
-pub const ERR_FLOOR: f64 = 1e-4;
 
 #[inline]
 fn k<T: Real>(v: f64) -> T {
@@ -266,21 +259,6 @@ pub fn error_norm<T: Real>(
         m = max(m, abs(e[i]) / scale);
     }
     m
-}
-
-/// The step factor after an accepted step of error `err` (≤ 1), given the last accepted one's.
-#[inline]
-pub fn pi_grow<T: Real>(err: T, err_prev: T, alpha: f64) -> T {
-    let e = max(err, k(1e-12));
-    let fac = e.powf(k(alpha)) / err_prev.powf(k(PI_BETA)) / k::<T>(SAFETY);
-    T::one() / clamp(fac, k(1.0 / GROW_MAX), k(SHRINK_MAX))
-}
-
-/// The step factor after a rejected step of error `err` (> 1): no PI memory, shrink only.
-#[inline]
-pub fn pi_shrink<T: Real>(err: T, alpha: f64) -> T {
-    let fac = err.powf(k(alpha)) / k::<T>(SAFETY);
-    T::one() / min(fac, k(SHRINK_MAX))
 }
 
 #[cfg(test)]

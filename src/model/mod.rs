@@ -4,27 +4,34 @@
 
 pub mod abs;
 pub mod bs3;
+pub mod controller;
 pub mod criteria;
 pub mod curve;
 pub mod derive;
 pub mod dopri;
+pub mod events;
 pub mod fuzzy;
 pub mod history;
 pub mod integrate;
 pub mod layout;
+pub mod observe;
 pub mod occupant;
 pub mod outputs;
 pub mod params;
 pub mod rails;
 pub mod real;
 pub mod risk;
+pub mod rk4;
 pub mod scenario;
+pub mod schedule;
+pub mod sim;
 pub mod state;
 pub mod suspension;
 pub mod tyre;
 pub mod vehicle;
 
-pub use integrate::{simulate, NoRecord, Recorder};
+pub use integrate::simulate;
 pub use outputs::Outputs;
 pub use params::Params;
 pub use real::Real;
+pub use sim::{NoRecord, Recorder};
