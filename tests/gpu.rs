@@ -348,7 +348,7 @@ fn gpu_adaptive_agrees_with_cpu_and_does_not_depend_on_the_dispatch_size() {
             .run(&params, &RunOptions::default(), &mut |_| {})
             .expect("gpu run");
         let one = RunOptions {
-            steps_per_dispatch: crashsweep::gpu::batch::DP5_ATTEMPT_WEIGHT,
+            steps_per_dispatch: crashsweep::model::method::ADAPTIVE_ATTEMPT_WEIGHT,
             ..Default::default()
         };
         let slow = engine.run(&params, &one, &mut |_| {}).expect("gpu run");

@@ -78,13 +78,14 @@ fn a_broken_shader_is_reported_with_its_file_and_line() {
 #[test]
 fn model_files_have_their_shader_mirror() {
     // One model, two implementations: each file of src/model has a WGSL twin (layout.rs, the
-    // Rust-only layout macro, and derive.rs, the host-side parameter derivations whose results
-    // the shaders receive in Params, excepted).
+    // Rust-only layout macro, derive.rs, the host-side parameter derivations whose results
+    // the shaders receive in Params, and method.rs, the method descriptor the host reads and
+    // hands the shaders as pipeline constants, excepted).
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src/model");
     for entry in std::fs::read_dir(dir).unwrap() {
         let name = entry.unwrap().file_name().to_string_lossy().to_string();
         let stem = name.trim_end_matches(".rs");
-        if ["mod", "layout", "derive"].contains(&stem) {
+        if ["mod", "layout", "derive", "method"].contains(&stem) {
             continue;
         }
         let wgsl = format!("{stem}.wgsl");

@@ -268,6 +268,27 @@ impl Schedule {
             Method::Dp5 => (self.time_quantum_s, "schedule.time_quantum_s"),
         }
     }
+
+    /// The integrator this schedule runs, as the model describes it.
+    pub fn method_descriptor(&self) -> crate::model::method::Method {
+        self.method.descriptor(self.precrash_pair)
+    }
+}
+
+impl Method {
+    /// The model's descriptor of this method with the adaptive one's pair before contact.
+    pub fn descriptor(self, precrash_pair: PrecrashPair) -> crate::model::method::Method {
+        use crate::model::method::{Method as M, Pair};
+        match self {
+            Method::Rk4 => M::Rk4,
+            Method::Dp5 => M::Adaptive {
+                precrash: match precrash_pair {
+                    PrecrashPair::Bs3 => Pair::Bs3,
+                    PrecrashPair::Dp5 => Pair::Dp5,
+                },
+            },
+        }
+    }
 }
 
 /// The integrator: `schedule.method`.

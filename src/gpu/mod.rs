@@ -1,6 +1,8 @@
 pub mod batch;
 pub mod bindings;
+mod buffers;
 pub mod context;
+mod kernels;
 pub mod order;
 pub mod shader;
 pub mod vocabulary;

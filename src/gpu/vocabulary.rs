@@ -6,8 +6,9 @@
 //! shaders/constants.wgsl; `tests/wgsl_vocabulary.rs` proves the checked-in files current
 //! (`CRASHSWEEP_BLESS=1` rewrites them), so the shaders can be read and diffed as files.
 
-use super::batch::{Control, PASS_ALL, PASS_CONTACT, PASS_PRECRASH, PASS_SOLVE};
 use super::bindings::{Access, BINDINGS};
+use super::buffers::Control;
+use super::kernels::{PASS_ALL, PASS_CONTACT, PASS_PRECRASH, PASS_SOLVE};
 use crate::model::criteria::{ASI_RING, CLIP_RING, HIC_RING};
 use crate::model::events::EVENT_BISECTIONS;
 use crate::model::fuzzy::FUZZY_SETS;

@@ -97,8 +97,11 @@ pub fn accuracy_report(
         n,
         seed,
     )?;
-    let rk4 = solve("rk4", &variant(cfg, Method::Rk4, 1.0), n, seed)?;
-    let dp5 = solve("dp5", &variant(cfg, Method::Dp5, 1.0), n, seed)?;
+    let [rk4, dp5] = [Method::Rk4, Method::Dp5].map(|m| {
+        let v = variant(cfg, m, 1.0);
+        solve(v.config.schedule.method_descriptor().name(), &v, n, seed)
+    });
+    let (rk4, dp5) = (rk4?, dp5?);
     let cases = cfg.config.cases.len();
     let tol = Tolerance {
         rel: ACCURACY_REL_TOL,

@@ -28,7 +28,7 @@ impl Manifest<'_> {
     fn solver(&self, all: &crate::stats::aggregate::GroupAgg) -> serde_json::Value {
         let s = &self.base.schedule;
         let mut m = json!({ "method": s.method });
-        if s.method == crate::config::schema::Method::Dp5 {
+        if s.method_descriptor().adaptive() {
             m["precrash_pair"] = json!(s.precrash_pair);
         }
         for name in ["steps", "steps_rejected", "rhs_evals"] {

@@ -14,6 +14,7 @@ pub mod fuzzy;
 pub mod history;
 pub mod integrate;
 pub mod layout;
+pub mod method;
 pub mod observe;
 pub mod occupant;
 pub mod outputs;
