@@ -12,14 +12,16 @@
 //! 5. `cpu` and `gpu`: the CPU reference path (rayon) and the WGSL twin with its batch engine;
 //!    neither uses the other.
 //! 6. `backend`: choosing and running one of them.
-//! 7. `sweep`: sweep configs, distributions, sampling plans, scenario inputs, sensitivity
-//!    designs.
-//! 8. `stats`: streaming mergeable statistics, intervals, the CPU-GPU comparison, the
+//! 7. `eval`: the evaluation seam: a model (the crash model, the analytic test models)
+//!    declares its inputs and output columns and evaluates rows of inputs in chunks on a
+//!    backend, with time histories of any rows on request; one pipeline driver for every job.
+//! 8. `sweep`: sweep configs, distributions, sampling plans, sensitivity designs.
+//! 9. `stats`: streaming mergeable statistics, intervals, the CPU-GPU comparison, the
 //!    sensitivity estimators.
-//! 9. `io`: file formats (CSV, the sweep files), output directories, progress, signals.
-//! 10. `plot`: figures of the output files (what a figure shows, its PNG/SVG drawing) and the
+//! 10. `io`: file formats (CSV, the sweep files), output directories, progress, signals.
+//! 11. `plot`: figures of the output files (what a figure shows, its PNG/SVG drawing) and the
 //!     HTML report.
-//! 11. `jobs`: paper, run, sweep, sensitivity, merge, verify, plot, devices.
+//! 12. `jobs`: paper, run, sweep, sensitivity, merge, verify, plot, devices.
 //!
 //! The `crashsweep` binary (src/main.rs) parses arguments and calls a job.
 
@@ -27,6 +29,7 @@ pub mod backend;
 pub mod config;
 pub mod cpu;
 pub mod error;
+pub mod eval;
 pub mod gpu;
 pub mod io;
 pub mod jobs;

@@ -407,3 +407,59 @@ fn the_step_cap_flags_a_scenario_on_both_paths() {
         assert!(crashsweep::metrics::status_name(gpu.outputs[0].status).contains("step_cap"));
     });
 }
+
+/// The seam records the histories of any rows on the GPU, not only the first batch's first
+/// scenarios: rows past the first batch, in groups within the budget.
+#[test]
+fn gpu_histories_for_any_row_through_the_seam() {
+    use crashsweep::eval::{Histories, Model, Row, RowResult};
+    with_engine("histories through the seam", |slot| {
+        let dir = scratch_dir("gpu-seam-histories");
+        let sweep =
+            crashsweep::sweep::config::load_sweep(&short_sweep(&dir, 10, "random", "")).unwrap();
+        let m = sweep.model();
+        let rows: Vec<Row> = (0..10)
+            .map(|i| crashsweep::sweep::run::draw(&sweep, i))
+            .collect();
+        let opts = RunOptions {
+            batch_size: Some(4),
+            ..Default::default()
+        };
+        let e = as_runner(slot, opts, |runner| {
+            m.evaluate(
+                Some(runner),
+                &rows,
+                &Histories::of([8, 1]).within(1),
+                &mut |_| {},
+            )
+            .expect("gpu evaluation")
+        });
+        let got: Vec<usize> = e.histories.iter().map(|(i, _)| *i).collect();
+        assert_eq!(got, [1, 8]);
+        let params = m.resolve_rows(&rows);
+        for (i, h) in &e.histories {
+            let p = params[*i].as_ref().unwrap();
+            let (_, cpu) = crashsweep::cpu::run_with_history(p, Precision::F32);
+            assert_eq!(h.rows.len(), cpu.rows.len(), "row {i}");
+            assert_eq!(
+                h.column("t_s"),
+                cpu.column("t_s"),
+                "row {i}: the output grid"
+            );
+            let (g, c) = (
+                h.column("speed_mps").unwrap(),
+                cpu.column("speed_mps").unwrap(),
+            );
+            for (a, b) in g.iter().zip(&c) {
+                assert!(
+                    (a - b).abs() <= 1e-3 * b.abs().max(1.0),
+                    "row {i}: {a} vs {b}"
+                );
+            }
+        }
+        assert!(e
+            .results
+            .iter()
+            .all(|r| matches!(r, RowResult::Outputs(o) if o.status == 0)));
+    });
+}

@@ -16,11 +16,12 @@ const LAYERS: &[(&str, u32)] = &[
     ("cpu", 4),
     ("gpu", 4),
     ("backend", 5),
-    ("sweep", 6),
-    ("stats", 7),
-    ("io", 8),
-    ("plot", 9),
-    ("jobs", 10),
+    ("eval", 6),
+    ("sweep", 7),
+    ("stats", 8),
+    ("io", 9),
+    ("plot", 10),
+    ("jobs", 11),
 ];
 
 fn rank(module: &str) -> u32 {

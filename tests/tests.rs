@@ -10,6 +10,7 @@ mod config_base;
 mod config_keys;
 mod cpu_features;
 mod csv_readers;
+mod eval;
 mod gpu;
 mod layers;
 mod merge_integrity;

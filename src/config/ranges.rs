@@ -50,6 +50,14 @@ impl KeyRange {
     }
 
     /// Whether every value of [lo, hi] is valid (the support of a bounded distribution).
+    /// The ends' values (whether or not each is included).
+    pub fn bounds(&self) -> (f64, f64) {
+        let value = |e: End| match e {
+            End::Incl(v) | End::Excl(v) => v,
+        };
+        (value(self.lo), value(self.hi))
+    }
+
     pub fn contains_interval(&self, lo: f64, hi: f64) -> bool {
         self.contains(lo) && self.contains(hi)
     }

@@ -5,6 +5,7 @@
 use super::sweep::{report_rejected, JobOutcome, ProgressOptions};
 use crate::backend::Runner;
 use crate::error::AppError;
+use crate::eval::pipeline::{drive, Stopped};
 use crate::io::output_dir::OutputDir;
 use crate::io::progress::Progress;
 use crate::io::sensitivity_files::*;
@@ -126,46 +127,43 @@ type DesignWriter = DesignCsv<std::io::BufWriter<std::fs::File>>;
 /// What folds a chunk's runs and their results into a method's state.
 type Fold<'a> = dyn FnMut(&[DesignRun], &[Evaluated]) + Send + 'a;
 
-/// Evaluate every chunk on the engine while a consumer thread writes the previous one's
-/// design.csv rows and folds it into the estimators (in chunk order: the same state as folding
-/// each after its evaluation, with the host's work off the engine's path). The failed runs.
+/// Evaluate every chunk on the engine while the pipeline's consumer thread (`eval::pipeline`)
+/// writes the previous one's design.csv rows and folds it into the estimators (in chunk
+/// order: the same state as folding each after its evaluation, with the host's work off the
+/// engine's path). The failed runs.
 fn run_chunks(
     engine: &mut Engine,
     design: &mut Option<DesignWriter>,
     chunks: &mut dyn Iterator<Item = Vec<DesignRun>>,
     fold: &mut Fold,
 ) -> Result<u64, AppError> {
-    std::thread::scope(|scope| {
-        let (tx, rx) = std::sync::mpsc::sync_channel::<(Vec<DesignRun>, Vec<Evaluated>)>(1);
-        let consumer = scope.spawn(move || -> std::io::Result<u64> {
-            let mut failed = 0;
-            for (runs, evals) in rx {
-                if let Some(csv) = design.as_mut() {
-                    for (r, e) in runs.iter().zip(&evals) {
-                        csv.row(r, e)?;
-                    }
-                }
-                failed += evals.iter().filter(|e| e.status != 0).count() as u64;
-                fold(&runs, &evals);
+    let mut failed = 0;
+    let mut produce = || -> Result<Option<Chunk>, AppError> {
+        let Some(runs) = chunks.next() else {
+            return Ok(None);
+        };
+        let evals = engine.evaluate(&runs)?;
+        Ok(Some((runs, evals)))
+    };
+    drive(&mut produce, &mut |(runs, evals): Chunk| {
+        if let Some(csv) = design.as_mut() {
+            for (r, e) in runs.iter().zip(&evals) {
+                csv.row(r, e)?;
             }
-            Ok(failed)
-        });
-        let produced = (|| -> Result<(), AppError> {
-            for runs in chunks {
-                let evals = engine.evaluate(&runs)?;
-                if tx.send((runs, evals)).is_err() {
-                    // The consumer stopped on a write error: reported below.
-                    break;
-                }
-            }
-            Ok(())
-        })();
-        drop(tx);
-        let consumed = consumer.join().expect("the consumer thread does not panic");
-        produced?;
-        Ok(consumed?)
+        }
+        failed += evals.iter().filter(|e| e.status != 0).count() as u64;
+        fold(&runs, &evals);
+        Ok(())
     })
+    .map_err(|e| match e {
+        Stopped::Produce(e) => e,
+        Stopped::Consume(e) => AppError::from(e),
+    })?;
+    Ok(failed)
 }
+
+/// A chunk of runs and what they gave.
+type Chunk = (Vec<DesignRun>, Vec<Evaluated>);
 
 /// Run a sensitivity design (or one shard of it) into `dir`, prepared (and locked) by the
 /// caller; `runner` is the backend for the crash model (none for the analytic models).

@@ -1,11 +1,13 @@
-//! The `verify` job: N random scenarios on the GPU and on the CPU reference, every metric
-//! compared against its tolerance; a failure names the tolerance and the scenario.
+//! The `verify` job: N random scenarios through the evaluation seam on the GPU and on the CPU
+//! reference, every metric compared against its tolerance; a failure names the tolerance and the scenario.
 
 use crate::backend::Runner;
 use crate::config::schema::Method;
 use crate::config::LoadedConfig;
 use crate::cpu::Precision;
 use crate::error::AppError;
+use crate::eval::{CrashModel, Histories, Model, Row, RowResult};
+use crate::model::Outputs;
 use crate::stats::consistency::{compare_at, Tolerance};
 use crate::sweep::verify_inputs;
 
@@ -27,24 +29,57 @@ pub fn verify_job(
     }
     let cases: Vec<u32> = cfg.config.cases.iter().map(|c| c.id).collect();
     let inputs = verify_inputs(seed, n, &cases);
-    let params = inputs
+    // The crash model of the seam with the four first-class inputs verify draws.
+    let model = CrashModel::new(
+        &cfg.source,
+        cfg,
+        None,
+        vec![
+            "impact_speed_kmh",
+            "mass_kg",
+            "cg_height_m",
+            "belt_total_stiffness_npm",
+        ],
+    )?;
+    let rows: Vec<Row> = inputs
         .iter()
-        .map(|s| s.resolve(cfg))
-        .collect::<Result<Vec<_>, _>>()?;
-    let t = std::time::Instant::now();
-    let g = gpu.run(&params, 0, &mut |_| {})?;
-    let gpu_s = t.elapsed().as_secs_f64();
+        .enumerate()
+        .map(|(i, s)| Row {
+            index: i as u64,
+            case: s.case,
+            values: vec![
+                s.impact_speed_kmh,
+                s.mass_kg,
+                s.cg_height_m,
+                s.belt_total_stiffness_npm,
+            ],
+        })
+        .collect();
+    let outputs_on = |runner: &mut Runner| -> Result<(Vec<Outputs>, f64), AppError> {
+        let t = std::time::Instant::now();
+        let e = model.evaluate(Some(runner), &rows, &Histories::NONE, &mut |_| {})?;
+        let seconds = t.elapsed().as_secs_f64();
+        let outputs = e
+            .results
+            .into_iter()
+            .map(|r| match r {
+                RowResult::Outputs(o) => Ok(o),
+                RowResult::Rejected(e) => Err(AppError::from(e)),
+                RowResult::Values(_) => unreachable!("the crash model integrates"),
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok((outputs, seconds))
+    };
+    let (g, gpu_s) = outputs_on(gpu)?;
     let mut cpu = Runner::Cpu(reference);
-    let t = std::time::Instant::now();
-    let c = cpu.run(&params, 0, &mut |_| {})?;
-    let cpu_s = t.elapsed().as_secs_f64();
+    let (c, cpu_s) = outputs_on(&mut cpu)?;
     // The adaptive solver's step counts differ between f32 and f64 by design (each float type
     // estimates its own error): they are reported, not judged.
     let tolerance = Tolerance {
         steps: cfg.config.schedule.method == Method::Rk4,
         ..Tolerance::VERIFY
     };
-    let report = compare_at(&cfg.columns(), &c.outputs, &g.outputs, tolerance);
+    let report = compare_at(&cfg.columns(), &c, &g, tolerance);
     print!("{}", report.table());
     println!(
         "reference {}: {:.1} s ({:.1} scenarios/s); {}: {:.1} s ({:.1} scenarios/s)",

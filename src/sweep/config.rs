@@ -9,31 +9,7 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::Path;
 
-/// Inputs with their own propagation rules (MODEL.md section 7); every other input names a
-/// scalar of the base model config by its dotted key.
-pub const FIRST_CLASS: [&str; 5] = [
-    "case",
-    "impact_speed_kmh",
-    "mass_kg",
-    "cg_height_m",
-    "belt_total_stiffness_npm",
-];
-
-/// The model config key a first-class input sets (its valid range is that key's).
-pub fn first_class_key(name: &str) -> Option<&'static str> {
-    match name {
-        "impact_speed_kmh" => Some("scenario.impact_speed_kmh"),
-        "mass_kg" => Some("vehicle.mass_kg"),
-        "cg_height_m" => Some("vehicle.cg_height_m"),
-        "belt_total_stiffness_npm" => Some("restraints.belt_total_stiffness_npm"),
-        _ => None,
-    }
-}
-
-/// The valid range of an input: its config key's (a first-class input's is the key it sets).
-pub fn input_range(name: &str) -> Option<&'static crate::config::ranges::KeyRange> {
-    crate::config::ranges::range_of(first_class_key(name).unwrap_or(name))
-}
+pub use crate::eval::inputs::{first_class_key, input_range, is_scalar_key, FIRST_CLASS};
 
 /// Largest sizes a sweep config may ask for, checked before anything runs.
 pub const MAX_N: u64 = 1_000_000_000;
@@ -271,22 +247,18 @@ fn check_support(source: &str, key: &str, name: &str, dist: &Dist) -> Result<(),
     Ok(())
 }
 
-fn is_scalar_key(t: &toml::Table, key: &str) -> bool {
-    let mut node = t;
-    let parts: Vec<&str> = key.split('.').collect();
-    for (i, p) in parts.iter().enumerate() {
-        match node.get(*p) {
-            Some(toml::Value::Table(sub)) if i + 1 < parts.len() => node = sub,
-            Some(toml::Value::Float(_)) | Some(toml::Value::Integer(_)) if i + 1 == parts.len() => {
-                return true
-            }
-            _ => return false,
+impl LoadedSweep {
+    /// The crash model of this sweep: the base config, its inputs in the file's order.
+    pub fn model(&self) -> crate::eval::CrashModel<'_> {
+        crate::eval::CrashModel {
+            source: &self.source,
+            base: &self.base,
+            base_table: Some(&self.base_table),
+            names: self.file.inputs.keys().map(String::as_str).collect(),
+            columns: std::sync::OnceLock::new(),
         }
     }
-    false
-}
 
-impl LoadedSweep {
     /// A stable identity of the sweep (both configs' text and the crate version): shards of
     /// different configs or versions must not merge.
     pub fn identity(&self) -> String {

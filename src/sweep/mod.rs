@@ -3,7 +3,6 @@
 pub mod config;
 pub mod dist;
 pub mod grid;
-pub mod inputs;
 pub mod joe_kuo;
 pub mod morris;
 pub mod plan;
@@ -13,7 +12,7 @@ pub mod saltelli;
 pub mod sensitivity_config;
 pub mod sensitivity_run;
 
-pub use inputs::ScenarioInputs;
+pub use crate::eval::inputs::ScenarioInputs;
 
 /// The group holding every scenario (sweep statistics) or the one analysis of a design.
 pub const ALL_GROUP: &str = "all";

@@ -1,13 +1,14 @@
 //! Running a sweep: draw scenario i's inputs from (seed, i) alone, resolve them into
-//! parameters, integrate in chunks on the chosen backend, and fold the outputs into the
-//! streaming aggregate. Memory holds one chunk at a time, whatever N is.
+//! parameters, integrate in chunks through the evaluation seam (`eval`), and fold the outputs
+//! into the streaming aggregate on the pipeline's consumer thread. Memory holds one chunk at a time, whatever N is.
 
-use super::config::{LoadedSweep, FIRST_CLASS};
+use super::config::LoadedSweep;
 use super::dist::Dist;
-use super::inputs::apply_first_class;
 use crate::backend::Runner;
-use crate::config::{validate_scenario, Config, LoadedConfig};
 use crate::error::InputError;
+use crate::eval::model::EvalError;
+use crate::eval::pipeline::{drive, Stopped};
+use crate::eval::{Histories, Model, RowResult};
 use crate::model::{Outputs, Params};
 use rayon::prelude::*;
 
@@ -50,13 +51,8 @@ impl Shard {
     }
 }
 
-/// One scenario's drawn inputs, in the sweep file's input order.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Draw {
-    pub index: u64,
-    pub case: u32,
-    pub values: Vec<f64>,
-}
+/// One scenario's drawn inputs, in the sweep file's input order: a row of the crash model.
+pub use crate::eval::Row as Draw;
 
 /// Scenario i's inputs: dimension d of the plan feeds the d-th input (sorted by name).
 pub fn draw(sweep: &LoadedSweep, i: u64) -> Draw {
@@ -82,96 +78,36 @@ pub fn draw(sweep: &LoadedSweep, i: u64) -> Draw {
     }
 }
 
-fn set_key(t: &mut toml::Table, key: &str, v: f64) {
-    let parts: Vec<&str> = key.split('.').collect();
-    let mut node = t;
-    for p in &parts[..parts.len() - 1] {
-        node = node
-            .get_mut(*p)
-            .and_then(|x| x.as_table_mut())
-            .expect("key checked at load");
-    }
-    node.insert(parts[parts.len() - 1].to_string(), toml::Value::Float(v));
-}
-
 /// The flat parameters of one drawn scenario.
 pub fn resolve(sweep: &LoadedSweep, d: &Draw) -> Result<Params, InputError> {
-    let names: Vec<&String> = sweep.file.inputs.keys().collect();
-    let generic = names.iter().any(|n| !FIRST_CLASS.contains(&n.as_str()));
-    let mut config: Config = if generic {
-        let mut t = sweep.base_table.clone();
-        for (n, v) in names.iter().zip(&d.values) {
-            if !FIRST_CLASS.contains(&n.as_str()) {
-                set_key(&mut t, n, *v);
-            }
-        }
-        t.try_into()
-            .map_err(|e: toml::de::Error| InputError::new(&sweep.source, "inputs", e.to_string()))?
-    } else {
-        sweep.base.config.clone()
-    };
-    for (n, v) in names.iter().zip(&d.values) {
-        apply_first_class(&mut config, n, *v);
-    }
-    let source = format!("{} (scenario {})", sweep.source, d.index);
-    validate_scenario(&source, &config)?;
-    LoadedConfig { source, config }.resolve(d.case)
+    sweep.model().resolve(d)
 }
 
-/// Resolve a chunk's draws and integrate, in one batch, those that resolve: per draw its
-/// outputs, or the error that refused it (it was not integrated). Sweeps and sensitivity
-/// designs both run their chunks through here.
+/// Resolve a chunk's draws, in parallel (see `CrashModel::resolve_rows`).
+pub fn resolve_chunk(sweep: &LoadedSweep, draws: &[Draw]) -> Vec<Result<Params, InputError>> {
+    sweep.model().resolve_rows(draws)
+}
+
+/// Integrate a chunk's draws through the seam, in one batch: per draw its outputs, or the
+/// error that refused it (it was not integrated).
 pub fn integrate_chunk(
     runner: &mut Runner,
     sweep: &LoadedSweep,
     draws: &[Draw],
     progress: &mut dyn FnMut(f64),
 ) -> Result<Vec<Result<Outputs, InputError>>, SweepError> {
-    let resolved = resolve_chunk(sweep, draws);
-    let params: Vec<Params> = resolved
-        .iter()
-        .filter_map(|r| r.as_ref().ok().copied())
-        .collect();
-    let result = runner.run(&params, 0, progress)?;
-    let mut integrated = result.outputs.into_iter();
-    Ok(resolved
+    let evaluation = sweep
+        .model()
+        .evaluate(Some(runner), draws, &Histories::NONE, progress)?;
+    Ok(evaluation
+        .results
         .into_iter()
-        .map(|r| r.map(|_| integrated.next().expect("one output per resolved scenario")))
+        .map(|r| match r {
+            RowResult::Outputs(o) => Ok(o),
+            RowResult::Rejected(e) => Err(e),
+            RowResult::Values(_) => unreachable!("the crash model integrates"),
+        })
         .collect())
-}
-
-/// Resolve a chunk's draws, in parallel. With first-class inputs only (the usual sweep) each
-/// thread keeps one copy of the base config and, per scenario, restores the sections the
-/// first-class inputs touch (`apply_first_class`: scenario, vehicle, restraints), applies the
-/// draw, checks and resolves it in place: the same `Params` and errors as `resolve`, without
-/// copying the whole config (its curves, cases, risks) for every scenario.
-pub fn resolve_chunk(sweep: &LoadedSweep, draws: &[Draw]) -> Vec<Result<Params, InputError>> {
-    let names: Vec<&String> = sweep.file.inputs.keys().collect();
-    if names.iter().any(|n| !FIRST_CLASS.contains(&n.as_str())) {
-        return draws.par_iter().map(|d| resolve(sweep, d)).collect();
-    }
-    let base = &sweep.base.config;
-    draws
-        .par_iter()
-        .map_init(
-            || base.clone(),
-            |config, d| {
-                config.scenario = base.scenario.clone();
-                config.vehicle = base.vehicle.clone();
-                config.restraints = base.restraints.clone();
-                for (n, v) in names.iter().zip(&d.values) {
-                    apply_first_class(config, n, *v);
-                }
-                let scenario = |mut e: InputError| {
-                    e.source = format!("{} (scenario {})", sweep.source, d.index);
-                    e
-                };
-                validate_scenario(&sweep.source, config).map_err(scenario)?;
-                crate::config::resolve::resolve_config(&sweep.source, config, d.case)
-                    .map_err(scenario)
-            },
-        )
-        .collect()
 }
 
 /// What stops a running sweep.
@@ -179,6 +115,8 @@ pub fn resolve_chunk(sweep: &LoadedSweep, draws: &[Draw]) -> Vec<Result<Params, 
 pub enum SweepError {
     #[error(transparent)]
     Backend(#[from] crate::gpu::GpuError),
+    #[error(transparent)]
+    Eval(#[from] EvalError),
     /// The consumer of the outputs (scenarios.csv) failed to write.
     #[error("scenarios.csv: {0}")]
     Consume(#[source] std::io::Error),
@@ -188,6 +126,7 @@ impl From<SweepError> for crate::error::AppError {
     fn from(e: SweepError) -> Self {
         match e {
             SweepError::Backend(g) => g.into(),
+            SweepError::Eval(e) => e.into(),
             SweepError::Consume(source) => crate::error::AppError::Io {
                 what: "scenarios.csv".into(),
                 source,
@@ -283,48 +222,40 @@ pub fn run_sweep(
     progress: &mut dyn FnMut(f64),
 ) -> Result<RunReport, SweepError> {
     let range = shard.range(sweep.file.sweep.n);
-    std::thread::scope(|scope| {
-        let (tx, rx) = std::sync::mpsc::sync_channel::<(Vec<Draw>, Vec<Outputs>)>(1);
-        let consumer = scope.spawn(move || -> std::io::Result<()> {
-            for (draws, outputs) in rx {
-                consume(&draws, &outputs)?;
-            }
-            Ok(())
-        });
-        let produced = (|| -> Result<RunReport, SweepError> {
-            let mut report = RunReport::default();
-            let mut start = range.start;
-            while start < range.end {
-                let end = (start + CHUNK).min(range.end);
-                let draws: Vec<Draw> = (start..end)
-                    .into_par_iter()
-                    .map(|i| draw(sweep, i))
-                    .collect();
-                let done_before = (start - range.start) as f64;
-                let integrated =
-                    integrate_chunk(runner, sweep, &draws, &mut |k| progress(done_before + k))?;
-                let mut outputs = Vec::with_capacity(draws.len());
-                for (d, r) in draws.iter().zip(integrated) {
-                    outputs.push(r.unwrap_or_else(|e| {
-                        report.reject(|| format!("scenario {}: {e}", d.index));
-                        Outputs::rejected()
-                    }));
-                }
-                progress((end - range.start) as f64);
-                if tx.send((draws, outputs)).is_err() {
-                    // The consumer stopped on an error: it is reported below.
-                    break;
-                }
-                start = end;
-            }
-            Ok(report)
-        })();
-        drop(tx);
-        let consumed = consumer.join().expect("the consumer thread does not panic");
-        let report = produced?;
-        consumed.map_err(SweepError::Consume)?;
-        Ok(report)
+    let mut report = RunReport::default();
+    let mut start = range.start;
+    type Chunk = (Vec<Draw>, Vec<Outputs>);
+    let mut produce = || -> Result<Option<Chunk>, SweepError> {
+        if start >= range.end {
+            return Ok(None);
+        }
+        let end = (start + CHUNK).min(range.end);
+        let draws: Vec<Draw> = (start..end)
+            .into_par_iter()
+            .map(|i| draw(sweep, i))
+            .collect();
+        let done_before = (start - range.start) as f64;
+        let integrated =
+            integrate_chunk(runner, sweep, &draws, &mut |k| progress(done_before + k))?;
+        let mut outputs = Vec::with_capacity(draws.len());
+        for (d, r) in draws.iter().zip(integrated) {
+            outputs.push(r.unwrap_or_else(|e| {
+                report.reject(|| format!("scenario {}: {e}", d.index));
+                Outputs::rejected()
+            }));
+        }
+        progress((end - range.start) as f64);
+        start = end;
+        Ok(Some((draws, outputs)))
+    };
+    drive(&mut produce, &mut |(draws, outputs)| {
+        consume(&draws, &outputs)
     })
+    .map_err(|e| match e {
+        Stopped::Produce(e) => e,
+        Stopped::Consume(e) => SweepError::Consume(e),
+    })?;
+    Ok(report)
 }
 
 /// The inputs' distributions by name (for the manifest and scenarios.csv header).

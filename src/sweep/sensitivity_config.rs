@@ -36,10 +36,19 @@ pub enum AnalysedModel {
     GFunction,
 }
 
-/// The G-function's coefficients (the issue's, Saltelli et al. 2010's test case).
-pub const G_FUNCTION_A: [f64; 8] = [0.0, 1.0, 4.5, 9.0, 99.0, 99.0, 99.0, 99.0];
+pub use crate::eval::analytic::G_FUNCTION_A;
 
 impl AnalysedModel {
+    /// The seam's analytic model, for the analytic ones.
+    pub fn analytic(&self) -> Option<crate::eval::analytic::Analytic> {
+        use crate::eval::analytic::Analytic;
+        match self {
+            AnalysedModel::Crash => None,
+            AnalysedModel::Ishigami => Some(Analytic::Ishigami),
+            AnalysedModel::GFunction => Some(Analytic::GFunction),
+        }
+    }
+
     /// The analytic models' own inputs (none for the crash model: its come from `[inputs]`).
     pub fn analytic_inputs(&self) -> usize {
         match self {

@@ -1,14 +1,15 @@
 //! The runs of a sensitivity design and their evaluation: each run's unit-cube point mapped
 //! through the factors' distributions into inputs, resolved into parameters like a sweep's
-//! scenario, and integrated in batches on the chosen backend (or, for the analytic test
-//! models, evaluated directly). Outputs come back as one f64 per output column.
+//! scenario, and evaluated through the seam (`eval`): integrated in batches on the chosen
+//! backend, or, for the analytic test models, evaluated directly. Outputs come back as one f64
+//! per output column.
 
 use super::morris::Trajectory;
-use super::run::{integrate_chunk, Draw, RunReport, SweepError};
-use super::saltelli::{analytic, SaltelliRow};
-use super::sensitivity_config::{AnalysedModel, LoadedSensitivity, Settings, G_FUNCTION_A};
+use super::run::{RunReport, SweepError};
+use super::saltelli::SaltelliRow;
+use super::sensitivity_config::{LoadedSensitivity, Settings};
 use crate::backend::Runner;
-use crate::model::outputs::STATUS_INPUT_REJECTED;
+use crate::eval::{Histories, Model, Row, RowResult};
 use rayon::prelude::*;
 
 /// Which matrix of the design a run belongs to.
@@ -197,7 +198,8 @@ fn sweep_values(an: &LoadedSensitivity, run: &DesignRun) -> Vec<f64> {
         .collect()
 }
 
-/// Evaluate `runs` (crash runs on `runner`), handing progress in runs done.
+/// Evaluate `runs` through the seam (crash runs on `runner`, the analytic models directly),
+/// handing progress in runs done. A refused run is counted in `report` and gives NaN values.
 pub fn evaluate(
     an: &LoadedSensitivity,
     runner: Option<&mut Runner>,
@@ -205,56 +207,42 @@ pub fn evaluate(
     report: &mut RunReport,
     progress: &mut dyn FnMut(f64),
 ) -> Result<Vec<Evaluated>, SweepError> {
-    let Some(sweep) = &an.sweep else {
-        let out = runs
-            .par_iter()
-            .map(|r| Evaluated {
-                status: 0,
-                values: vec![match an.model {
-                    AnalysedModel::Ishigami => analytic::ishigami(&r.coords),
-                    _ => analytic::g_function(&r.coords, &G_FUNCTION_A),
-                }],
-            })
-            .collect();
-        progress(runs.len() as f64);
-        return Ok(out);
+    let crash = an.sweep.as_ref().map(|s| s.model());
+    let analytic = an.model.analytic();
+    let model: &dyn Model = match (&crash, &analytic) {
+        (Some(c), _) => c,
+        (None, Some(a)) => a,
+        (None, None) => unreachable!("the crash model has a sweep"),
     };
-    let runner = runner.expect("a backend for the crash model");
-    let columns = sweep.base.columns();
-    let draws: Vec<Draw> = runs
+    let rows: Vec<Row> = runs
         .par_iter()
-        .map(|r| Draw {
+        .map(|r| Row {
             index: r.unit,
             case: r.case,
-            values: sweep_values(an, r),
+            values: match crash {
+                Some(_) => sweep_values(an, r),
+                None => r.coords.clone(),
+            },
         })
         .collect();
-    let integrated = integrate_chunk(runner, sweep, &draws, progress)?;
+    let evaluation = model.evaluate(runner, &rows, &Histories::NONE, progress)?;
     let mut out = Vec::with_capacity(runs.len());
-    for (r, res) in runs.iter().zip(integrated) {
-        match res {
-            Ok(o) => out.push(Evaluated {
-                status: o.status,
-                values: columns
-                    .iter()
-                    .map(|c| c.get(&o).num().unwrap_or(f64::NAN))
-                    .collect(),
-            }),
-            Err(e) => {
-                report.reject(|| {
-                    format!(
-                        "{} {} of unit {}: {e}",
-                        an.groups[r.group].name,
-                        r.matrix.label(),
-                        r.unit
-                    )
-                });
-                out.push(Evaluated {
-                    status: STATUS_INPUT_REJECTED,
-                    values: vec![f64::NAN; columns.len()],
-                });
-            }
+    for (r, res) in runs.iter().zip(evaluation.results) {
+        let values = model.values(&res);
+        if let RowResult::Rejected(e) = &res {
+            report.reject(|| {
+                format!(
+                    "{} {} of unit {}: {e}",
+                    an.groups[r.group].name,
+                    r.matrix.label(),
+                    r.unit
+                )
+            });
         }
+        out.push(Evaluated {
+            status: res.status(),
+            values,
+        });
     }
     Ok(out)
 }

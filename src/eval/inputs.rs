@@ -1,10 +1,37 @@
 //! The first-class scenario inputs (MODEL.md section 7) and how each propagates into the model:
 //! mass scales I_yy (same radius of gyration) and the static loads; CG height moves e1, e2 and
-//! the occupant points; belt stiffness keeps the 2 : 3 split and recomputes damping.
+//! the occupant points; belt stiffness keeps the 2 : 3 split and recomputes damping. Every other
+//! input of the crash model names a scalar of the base model config by its dotted key.
 
 use crate::config::{Config, LoadedConfig};
 use crate::error::InputError;
 use crate::model::Params;
+
+/// Inputs with their own propagation rules (MODEL.md section 7); every other input names a
+/// scalar of the base model config by its dotted key.
+pub const FIRST_CLASS: [&str; 5] = [
+    "case",
+    "impact_speed_kmh",
+    "mass_kg",
+    "cg_height_m",
+    "belt_total_stiffness_npm",
+];
+
+/// The model config key a first-class input sets (its valid range is that key's).
+pub fn first_class_key(name: &str) -> Option<&'static str> {
+    match name {
+        "impact_speed_kmh" => Some("scenario.impact_speed_kmh"),
+        "mass_kg" => Some("vehicle.mass_kg"),
+        "cg_height_m" => Some("vehicle.cg_height_m"),
+        "belt_total_stiffness_npm" => Some("restraints.belt_total_stiffness_npm"),
+        _ => None,
+    }
+}
+
+/// The valid range of an input: its config key's (a first-class input's is the key it sets).
+pub fn input_range(name: &str) -> Option<&'static crate::config::ranges::KeyRange> {
+    crate::config::ranges::range_of(first_class_key(name).unwrap_or(name))
+}
 
 /// One scenario's varied inputs.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -47,7 +74,7 @@ impl ScenarioInputs {
 }
 
 /// Apply a first-class input with its propagation rule. It changes only the `scenario`,
-/// `vehicle` and `restraints` sections (`run::resolve_chunk` restores exactly those).
+/// `vehicle` and `restraints` sections (`CrashModel::resolve_rows` restores exactly those).
 pub fn apply_first_class(c: &mut Config, name: &str, v: f64) {
     match name {
         "impact_speed_kmh" => c.scenario.impact_speed_kmh = v,
@@ -66,4 +93,20 @@ pub fn apply_first_class(c: &mut Config, name: &str, v: f64) {
         "belt_total_stiffness_npm" => c.restraints.belt_total_stiffness_npm = v,
         _ => {}
     }
+}
+
+/// `key` names a number (float or integer) in the TOML table `t`.
+pub fn is_scalar_key(t: &toml::Table, key: &str) -> bool {
+    let mut node = t;
+    let parts: Vec<&str> = key.split('.').collect();
+    for (i, p) in parts.iter().enumerate() {
+        match node.get(*p) {
+            Some(toml::Value::Table(sub)) if i + 1 < parts.len() => node = sub,
+            Some(toml::Value::Float(_)) | Some(toml::Value::Integer(_)) if i + 1 == parts.len() => {
+                return true
+            }
+            _ => return false,
+        }
+    }
+    false
 }
