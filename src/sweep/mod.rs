@@ -9,6 +9,7 @@ pub mod plan;
 pub mod rng;
 pub mod run;
 pub mod saltelli;
+pub mod sensitivity_checks;
 pub mod sensitivity_config;
 pub mod sensitivity_run;
 
