@@ -10,39 +10,39 @@
 mod common;
 use common::{env_list, open_runner};
 use crashsweep::backend::{BackendSpec, Runner};
+use crashsweep::sensitivity::config::{load_sensitivity, LoadedSensitivity, Settings};
+use crashsweep::sensitivity::runs::{evaluate, output_names, sobol_runs, Evaluated};
 use crashsweep::stats::design_failures::RunValues;
 use crashsweep::stats::sobol_analysis::SobolGroup;
 use crashsweep::stats::sobol_indices::TermLayout;
 use crashsweep::sweep::run::RunReport;
-use crashsweep::sweep::sensitivity_config::{load_sensitivity, LoadedSensitivity, Settings};
-use crashsweep::sweep::sensitivity_run::{evaluate, output_names, sobol_runs, Evaluated};
 use criterion::{
     criterion_group, criterion_main, BenchmarkId, Criterion, SamplingMode, Throughput,
 };
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-fn group_for(an: &LoadedSensitivity) -> SobolGroup {
+fn group_for(study: &LoadedSensitivity) -> SobolGroup {
     let Settings::Sobol {
         second_order,
         resamples,
         ..
-    } = an.settings
+    } = study.settings
     else {
         panic!("the default config is a Sobol design")
     };
     SobolGroup::new(
         "all",
-        TermLayout::new(an.factors.len(), second_order),
-        output_names(an).len(),
-        an.seed,
+        TermLayout::new(study.factors.len(), second_order),
+        output_names(study).len(),
+        study.seed,
         resamples as usize,
     )
 }
 
 /// Fold `rows` base rows of evaluated runs into a fresh group, as the job does.
-fn estimate(an: &LoadedSensitivity, evals: &[Evaluated], rows: u64) -> SobolGroup {
-    let per = an.runs_per_unit() as usize;
+fn estimate(study: &LoadedSensitivity, evals: &[Evaluated], rows: u64) -> SobolGroup {
+    let per = study.runs_per_unit() as usize;
     let values: Vec<RunValues> = evals
         .iter()
         .map(|e| RunValues {
@@ -50,7 +50,7 @@ fn estimate(an: &LoadedSensitivity, evals: &[Evaluated], rows: u64) -> SobolGrou
             values: &e.values,
         })
         .collect();
-    let mut g = group_for(an);
+    let mut g = group_for(study);
     for i in 0..rows as usize {
         g.add_row(i as u64, &values[i * per..(i + 1) * per]);
     }
@@ -60,12 +60,12 @@ fn estimate(an: &LoadedSensitivity, evals: &[Evaluated], rows: u64) -> SobolGrou
 
 fn bench(c: &mut Criterion) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/sensitivity_default.toml");
-    let an = load_sensitivity(&path).expect("the default sensitivity config loads");
+    let study = load_sensitivity(&path).expect("the default sensitivity config loads");
     let rows: u64 = std::env::var("CRASHSWEEP_BENCH_ROWS")
         .ok()
         .map(|s| s.parse().expect("CRASHSWEEP_BENCH_ROWS: base rows"))
         .unwrap_or(128);
-    let runs = sobol_runs(&an, 0..rows);
+    let runs = sobol_runs(&study, 0..rows);
     let n_runs = runs.len() as u64;
     let mut g = c.benchmark_group("sensitivity");
     g.sample_size(10)
@@ -85,14 +85,14 @@ fn bench(c: &mut Criterion) {
                     let t = Instant::now();
                     for _ in 0..iters {
                         let evals = evaluate(
-                            &an,
+                            &study,
                             Some(&mut runner),
                             &runs,
                             &mut RunReport::default(),
                             &mut |_| {},
                         )
                         .expect("runs");
-                        std::hint::black_box(estimate(&an, &evals, rows));
+                        std::hint::black_box(estimate(&study, &evals, rows));
                         cached.get_or_insert(evals);
                     }
                     t.elapsed()
@@ -105,7 +105,7 @@ fn bench(c: &mut Criterion) {
     let evals = cached.unwrap_or_else(|| {
         let (mut runner, _) = Runner::open(&BackendSpec::default()).expect("the CPU path");
         evaluate(
-            &an,
+            &study,
             Some(&mut runner),
             &runs,
             &mut RunReport::default(),
@@ -115,7 +115,7 @@ fn bench(c: &mut Criterion) {
     });
     g.sample_size(20).measurement_time(Duration::from_secs(3));
     g.bench_function(BenchmarkId::new("estimators only", n_runs), |bch| {
-        bch.iter(|| std::hint::black_box(estimate(&an, &evals, rows)))
+        bch.iter(|| std::hint::black_box(estimate(&study, &evals, rows)))
     });
     g.finish();
 }

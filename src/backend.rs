@@ -1,10 +1,10 @@
 //! Choosing where scenarios run: the CPU reference path (rayon) or the GPU engine (wgpu), with
 //! `auto` taking a working adapter when there is one and falling back to the CPU otherwise.
 
+use crate::catalogue::history::History;
 use crate::cpu::{self, Precision};
 use crate::gpu::order::lane_order;
 use crate::gpu::{GpuContext, GpuEngine, GpuError, RunOptions};
-use crate::metrics::history::History;
 use crate::model::history::HISTORY_CHANNELS;
 use crate::model::{Outputs, Params};
 use rayon::prelude::*;

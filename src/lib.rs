@@ -6,7 +6,7 @@
 //! 1. `model`: the physics and the parameter derivations, generic over f32/f64, no I/O; the
 //!    flat `Params` and `Outputs` every path shares.
 //! 2. `error`: input errors that name file, key and problem; the CLI's error kinds.
-//! 3. `metrics`: the output catalogue (names, units, time-history channels, status names).
+//! 3. `catalogue`: the output catalogue (names, units, time-history channels, status names).
 //! 4. `config`: model configs (schema, loading with `--set`, valid ranges, checks, resolution
 //!    into `Params`).
 //! 5. `cpu` and `gpu`: the CPU reference path (rayon) and the WGSL twin with its batch engine;
@@ -15,7 +15,8 @@
 //! 7. `eval`: the evaluation seam: a model (the crash model, the analytic test models)
 //!    declares its inputs and output columns and evaluates rows of inputs in chunks on a
 //!    backend, with time histories of any rows on request; one pipeline driver for every job.
-//! 8. `sweep`: sweep configs, distributions, sampling plans, sensitivity designs.
+//! 8. `sweep` and `sensitivity`, side by side: sweep configs, distributions, sampling plans;
+//!    sensitivity configs and designs (Sobol, Morris, grid).
 //! 9. `stats`: streaming mergeable statistics, intervals, the CPU-GPU comparison, the
 //!    sensitivity estimators.
 //! 10. `io`: file formats (CSV, the sweep files), output directories, progress, signals.
@@ -26,6 +27,7 @@
 //! The `crashsweep` binary (src/main.rs) parses arguments and calls a job.
 
 pub mod backend;
+pub mod catalogue;
 pub mod config;
 pub mod cpu;
 pub mod error;
@@ -33,8 +35,8 @@ pub mod eval;
 pub mod gpu;
 pub mod io;
 pub mod jobs;
-pub mod metrics;
 pub mod model;
 pub mod plot;
+pub mod sensitivity;
 pub mod stats;
 pub mod sweep;

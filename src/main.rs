@@ -1,5 +1,6 @@
 //! The `crashsweep` command line: argument parsing only; the work lives in the library.
 
+use clap::builder::TypedValueParser as _;
 use clap::{Args, Parser, Subcommand};
 use crashsweep::backend::{BackendChoice, BackendSpec, Runner};
 use crashsweep::config::load_config;
@@ -8,10 +9,10 @@ use crashsweep::error::AppError;
 use crashsweep::gpu::RunOptions;
 use crashsweep::io::output_dir::OutputDir;
 use crashsweep::io::progress::ProgressMode;
+use crashsweep::jobs::outcome::{JobOutcome, ProgressOptions};
 use crashsweep::jobs::plot::{plot_job, PlotOptions};
-use crashsweep::jobs::sweep::{JobOutcome, ProgressOptions};
 use crashsweep::jobs::{
-    accuracy, cases, merge, open_runner, sensitivity, sensitivity_merge, sweep, verify,
+    accuracy, merge, open_runner, paper, sensitivity, sensitivity_merge, sweep, verify,
 };
 use crashsweep::plot::{ImageFormat, Outputs};
 use crashsweep::sweep::run::Shard;
@@ -22,6 +23,16 @@ use std::process::ExitCode;
 const MAX_VERIFY_N: usize = 1_000_000;
 /// Most RK4 steps per GPU dispatch: lavapipe ends shader loops after 65,535 iterations.
 const MAX_STEPS_PER_DISPATCH: u32 = 10_000;
+
+/// `--precision f64|f32`: the model's Precision by its own names (the model knows no clap).
+fn precision_parser() -> impl clap::builder::TypedValueParser<Value = Precision> {
+    clap::builder::PossibleValuesParser::new(Precision::ALL.map(Precision::name)).map(|s| {
+        *Precision::ALL
+            .iter()
+            .find(|p| p.name() == s)
+            .expect("one of the possible values")
+    })
+}
 
 #[derive(Parser)]
 #[command(
@@ -59,7 +70,7 @@ struct BackendArgs {
     adapter: Option<String>,
     /// CPU float type: f64 (the reference, default) or f32. The GPU path is always f32, so
     /// `--backend gpu --precision f64` is refused; for verify it is the CPU reference's type.
-    #[arg(long)]
+    #[arg(long, value_parser = precision_parser())]
     precision: Option<Precision>,
     /// RK4 steps per GPU dispatch, 1 to 10,000; an adaptive (dp5) attempt counts as 16 (lavapipe
     /// ends shader loops past 65,535 iterations, counted together: keep it low there).
@@ -393,7 +404,7 @@ fn main_inner() -> Result<bool, AppError> {
             let cfg = load_config(&config, &sets)?;
             backend.spec()?;
             let dir = OutputDir::prepare(&out, out_args.force)?;
-            let worked = outcome(cases::paper_job(&cfg, &mut backend.open()?, dir)?)?;
+            let worked = outcome(paper::paper_job(&cfg, &mut backend.open()?, dir)?)?;
             plot.after(&out, worked)
         }
         Command::Run {
@@ -409,7 +420,7 @@ fn main_inner() -> Result<bool, AppError> {
             cfg.case(case)?;
             backend.spec()?;
             let dir = OutputDir::prepare(&out, out_args.force)?;
-            let worked = outcome(cases::run_job(&cfg, case, &mut backend.open()?, dir)?)?;
+            let worked = outcome(paper::run_job(&cfg, case, &mut backend.open()?, dir)?)?;
             plot.after(&out, worked)
         }
         Command::Devices => {
@@ -427,17 +438,17 @@ fn main_inner() -> Result<bool, AppError> {
             job.plot.after(&job.out, worked)
         }
         Command::Sensitivity { config, job } => {
-            let an = crashsweep::sweep::sensitivity_config::load_sensitivity(&config)?;
-            let (shard, progress, args) = job.checked(an.backend, an.batch_size)?;
-            sensitivity::unit_range(&an, shard)?;
+            let study = crashsweep::sensitivity::config::load_sensitivity(&config)?;
+            let (shard, progress, args) = job.checked(study.backend, study.batch_size)?;
+            sensitivity::unit_range(&study, shard)?;
             let dir = OutputDir::prepare(&job.out, job.out_args.force)?;
             // The analytic test models are evaluated directly: no backend to open.
-            let mut runner = match an.sweep {
+            let mut runner = match study.sweep {
                 Some(_) => Some(args.open()?),
                 None => None,
             };
             let worked = outcome(sensitivity::sensitivity_job(
-                &an,
+                &study,
                 runner.as_mut(),
                 shard,
                 dir,

@@ -506,7 +506,7 @@ fn job_array_errors_name_the_variables_and_arrays_may_start_at_1() {
 
 #[test]
 fn a_verify_failure_names_the_tolerance_and_the_scenario() {
-    use crashsweep::stats::consistency::compare;
+    use crashsweep::stats::agreement::compare;
     let cfg = paper_config();
     let cols = cfg.columns();
     let reference: Vec<crashsweep::model::Outputs> = (0..4)

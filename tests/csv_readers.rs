@@ -8,7 +8,7 @@ use common::{
     edit_file, run_cli, scratch_dir, sensitivity_with_rejected_runs, sweep_cli,
     sweep_with_rejected_draws,
 };
-use crashsweep::metrics::status_text;
+use crashsweep::catalogue::status_text;
 use crashsweep::model::outputs::*;
 use crashsweep::model::Outputs;
 

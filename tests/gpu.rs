@@ -6,7 +6,7 @@ use crashsweep::cpu::Precision;
 use crashsweep::gpu::{GpuContext, GpuEngine, GpuError, RunOptions};
 use crashsweep::model::outputs::STATUS_STEP_CAP;
 use crashsweep::model::Params;
-use crashsweep::stats::consistency::{compare, compare_at, floor_for, Tolerance};
+use crashsweep::stats::agreement::{compare, compare_at, floor_for, Tolerance};
 use crashsweep::sweep::verify_inputs;
 use std::sync::Mutex;
 
@@ -129,7 +129,7 @@ fn paper_cases_on_gpu_with(method: &str, pair: &str) {
                 "case {}: history length",
                 case + 1
             );
-            for (ci, (name, _)) in crashsweep::metrics::history::HISTORY_COLUMNS
+            for (ci, (name, _)) in crashsweep::catalogue::history::HISTORY_COLUMNS
                 .iter()
                 .enumerate()
             {
@@ -142,7 +142,7 @@ fn paper_cases_on_gpu_with(method: &str, pair: &str) {
                     .iter()
                     .map(|r| r[ci].abs())
                     .fold(0.0, f64::max)
-                    .max(floor_for(name, crashsweep::metrics::Unit::Dimensionless));
+                    .max(floor_for(name, crashsweep::catalogue::Unit::Dimensionless));
                 let mut d: Vec<f64> = h_gpu
                     .rows
                     .iter()
@@ -299,14 +299,14 @@ fn sweep_statistics_on_gpu_match_the_cpu_and_ignore_batch_size() {
         let (ga, ca) = (&a.groups["all"], &c.groups["all"]);
         assert_eq!(ga.failed, ca.failed);
         for (i, name) in a.continuous.iter().enumerate() {
-            if crashsweep::stats::consistency::PRECISION_DIAGNOSTICS.contains(&name.as_str()) {
+            if crashsweep::stats::agreement::PRECISION_DIAGNOSTICS.contains(&name.as_str()) {
                 continue;
             }
             let unit = cols
                 .iter()
                 .find(|c| &c.name == name)
                 .map(|c| c.unit)
-                .unwrap_or(crashsweep::metrics::Unit::Dimensionless);
+                .unwrap_or(crashsweep::catalogue::Unit::Dimensionless);
             let floor = floor_for(name, unit);
             let (x, y) = (
                 ga.metrics[i].mean().unwrap_or(0.0),
@@ -404,7 +404,7 @@ fn the_step_cap_flags_a_scenario_on_both_paths() {
             assert!(o.failed());
             assert_eq!(o.steps + o.steps_rejected, 300);
         }
-        assert!(crashsweep::metrics::status_name(gpu.outputs[0].status).contains("step_cap"));
+        assert!(crashsweep::catalogue::status_name(gpu.outputs[0].status).contains("step_cap"));
     });
 }
 

@@ -10,7 +10,7 @@ const LAYERS: &[(&str, u32)] = &[
     ("flat_struct", 0),
     ("shared_consts", 0),
     ("error", 1),
-    ("metrics", 2),
+    ("catalogue", 2),
     ("config", 3),
     ("config_section", 3), // the config schema's macro, exported at the crate root
     ("cpu", 4),
@@ -18,6 +18,7 @@ const LAYERS: &[(&str, u32)] = &[
     ("backend", 5),
     ("eval", 6),
     ("sweep", 7),
+    ("sensitivity", 7),
     ("stats", 8),
     ("io", 9),
     ("plot", 10),

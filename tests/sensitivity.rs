@@ -6,8 +6,8 @@
 use crate::common;
 
 use common::{names_in, run_cli, scratch_dir, sensitivity_with_rejected_runs, short_base};
+use crashsweep::sensitivity::saltelli::analytic;
 use crashsweep::stats::bootstrap::{poisson1_weight, BootstrapSums};
-use crashsweep::sweep::saltelli::analytic;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -68,8 +68,8 @@ fn ishigami_and_g_function_indices_match_the_analytic_values_at_n_2_14() {
         }),
         (
             "g_function",
-            analytic::g_function_indices(&crashsweep::sweep::sensitivity_config::G_FUNCTION_A).0,
-            analytic::g_function_indices(&crashsweep::sweep::sensitivity_config::G_FUNCTION_A).1,
+            analytic::g_function_indices(&crashsweep::sensitivity::config::G_FUNCTION_A).0,
+            analytic::g_function_indices(&crashsweep::sensitivity::config::G_FUNCTION_A).1,
         ),
     ];
     for (model, s1, st) in cases {

@@ -120,7 +120,7 @@ fn shards_merge_into_the_single_run_bit_for_bit() {
 
 #[test]
 fn ishigami_second_order_indices_are_within_0_01_of_the_analytic_values() {
-    use crashsweep::sweep::saltelli::{analytic, SaltelliRow};
+    use crashsweep::sensitivity::saltelli::{analytic, SaltelliRow};
     let (n, d) = (1u64 << 14, 3usize);
     let f = analytic::ishigami;
     let mut s = SaltelliSums::new(d, true);
@@ -148,7 +148,7 @@ fn analyse(
     n: u64,
     d: usize,
 ) -> crashsweep::stats::sobol_indices::SobolIndices {
-    use crashsweep::sweep::saltelli::SaltelliRow;
+    use crashsweep::sensitivity::saltelli::SaltelliRow;
     let mut s = SaltelliSums::new(d, false);
     for i in 0..n {
         let r = SaltelliRow::new(Plan::Sobol, 11, n, i, d);
@@ -160,7 +160,7 @@ fn analyse(
 
 #[test]
 fn the_design_recovers_ishigami_and_the_g_function_at_n_2_14() {
-    use crashsweep::sweep::saltelli::analytic::*;
+    use crashsweep::sensitivity::saltelli::analytic::*;
     let n = 1u64 << 14;
     let got = analyse(&ishigami, n, 3);
     let (s1, st) = ishigami_indices();

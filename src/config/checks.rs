@@ -241,7 +241,7 @@ fn column_name_free<'a>(
     name: &str,
     mut others: impl Iterator<Item = &'a str>,
 ) -> Result<(), InputError> {
-    if crate::metrics::metric(name).is_some() {
+    if crate::catalogue::metric(name).is_some() {
         return Err(k.err(
             key,
             format!("`{name}` is the name of a summary metric; give the column its own name"),

@@ -36,8 +36,8 @@ impl LoadedConfig {
         self.config.limits.iter().map(|l| l.name.clone()).collect()
     }
     /// The per-scenario output columns of this config.
-    pub fn columns(&self) -> Vec<crate::metrics::Column> {
-        crate::metrics::columns(&self.risk_names(), &self.limit_names())
+    pub fn columns(&self) -> Vec<crate::catalogue::Column> {
+        crate::catalogue::columns(&self.risk_names(), &self.limit_names())
     }
 
     pub fn case(&self, id: u32) -> Result<&CaseDef, InputError> {
@@ -198,7 +198,7 @@ pub fn resolve_config(source: &str, c: &Config, case_id: u32) -> Result<Params, 
         headrest_k_nmprad: se.headrest_stiffness_nmprad as f32,
         headrest_c_nmsprad: damping(se.headrest_zeta, se.headrest_stiffness_nmprad, i_head),
         criteria_period_s: c.criteria.sample_period_s as f32,
-        gravity_unit_mps2: crate::metrics::G0_MPS2 as f32,
+        gravity_unit_mps2: crate::catalogue::G0_MPS2 as f32,
         asi_limit_g: c.criteria.asi_limit_g as f32,
         bric_omega_crit_radps: c.criteria.bric_omega_crit_radps as f32,
         risk_a,

@@ -120,8 +120,8 @@ impl Criterion {
         CRITERION_NAMES[self.index() as usize]
     }
 
-    pub fn unit(self) -> crate::metrics::Unit {
-        use crate::metrics::Unit;
+    pub fn unit(self) -> crate::catalogue::Unit {
+        use crate::catalogue::Unit;
         match self {
             Criterion::Hic15 | Criterion::Bric | Criterion::Asi => Unit::Dimensionless,
             Criterion::HeadAngAccRadps2 => Unit::Radps2,

@@ -3,7 +3,7 @@
 pub mod features;
 pub mod recorder;
 
-use crate::metrics::history::History;
+use crate::catalogue::history::History;
 use crate::model::integrate::simulate;
 use crate::model::{NoRecord, Outputs, Params};
 use rayon::prelude::*;

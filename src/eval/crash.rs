@@ -7,10 +7,10 @@
 use super::inputs::{apply_first_class, input_range, FIRST_CLASS};
 use super::model::*;
 use crate::backend::Runner;
+use crate::catalogue::history::History;
+use crate::catalogue::Column;
 use crate::config::{validate_scenario, Config, LoadedConfig};
 use crate::error::InputError;
-use crate::metrics::history::History;
-use crate::metrics::Column;
 use crate::model::history::HISTORY_CHANNELS;
 use crate::model::{Outputs, Params};
 use rayon::prelude::*;

@@ -2,9 +2,9 @@
 //! evaluation of rows of inputs on a backend, with time histories of chosen rows.
 
 use crate::backend::Runner;
+use crate::catalogue::history::History;
 use crate::error::InputError;
 use crate::gpu::GpuError;
-use crate::metrics::history::History;
 use crate::model::outputs::STATUS_INPUT_REJECTED;
 use crate::model::Outputs;
 

@@ -9,7 +9,7 @@
 //! - Non-finite values (a failed scenario's NaN) are empty cells: `inf` or `NaN` in a numeric
 //!   column turns it into text in DuckDB's detection.
 
-use crate::metrics::{Unit, Value};
+use crate::catalogue::{Unit, Value};
 
 /// Rust's shortest round-trip form (`{:?}`: `0.1`, `1.0`, `1e20`), with `.0` before a bare
 /// exponent so that no reader can take it for an integer.

@@ -2,7 +2,7 @@
 //! section 9). The paper's values are reference data for display, not model inputs.
 
 use super::results::CaseResult;
-use crate::metrics::{value, Value};
+use crate::catalogue::{value, Value};
 
 /// The paper's figures for one of its cases (MODEL.md section 9).
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -2,11 +2,11 @@
 
 use super::csv::{fmt_cell, fmt_f32, fmt_f64, CsvDoc};
 use super::output_dir::OutputDir;
+use crate::catalogue::history::{History, HISTORY_COLUMNS};
+use crate::catalogue::status_text;
+use crate::catalogue::Column;
 use crate::cpu::Precision;
 use crate::error::AppError;
-use crate::metrics::history::{History, HISTORY_COLUMNS};
-use crate::metrics::status_text;
-use crate::metrics::Column;
 use crate::model::Outputs;
 
 /// One integrated case, ready to write.

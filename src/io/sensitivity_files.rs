@@ -3,9 +3,9 @@
 //! streamed run by run.
 
 use super::csv::{fmt_f64, CsvDoc};
+use crate::sensitivity::runs::{DesignRun, Evaluated};
 use crate::stats::morris_effects::MorrisStat;
 use crate::stats::sobol_analysis::{SobolGroup, SobolResult};
-use crate::sweep::sensitivity_run::{DesignRun, Evaluated};
 use std::io::Write;
 
 /// sobol.csv: `group, output, parameter, S1, S1_conf, ST, ST_conf, n_effective`.
@@ -161,7 +161,7 @@ fn run_cells(run: &DesignRun, e: &Evaluated) -> Vec<String> {
         .iter()
         .chain(&e.values)
         .map(|v| fmt_f64(*v))
-        .chain(std::iter::once(crate::metrics::status_name(e.status)))
+        .chain(std::iter::once(crate::catalogue::status_name(e.status)))
         .collect()
 }
 
@@ -260,8 +260,8 @@ pub const SENSITIVITY_PARTIAL_FORMAT: &str = "crashsweep-sensitivity-partial-1";
 /// writes them.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct DesignMeta {
-    pub method: crate::sweep::sensitivity_config::Method,
-    pub model: crate::sweep::sensitivity_config::AnalysedModel,
+    pub method: crate::sensitivity::config::Method,
+    pub model: crate::sensitivity::config::AnalysedModel,
     /// Varied inputs (grid: axes).
     pub parameters: Vec<String>,
     pub outputs: Vec<String>,
@@ -298,7 +298,7 @@ pub struct SensitivityPartial {
     pub end: u64,
     pub design_csv: bool,
     pub run: super::sweep_files::RunInfo,
-    pub config: crate::sweep::sensitivity_config::SensitivityFile,
+    pub config: crate::sensitivity::config::SensitivityFile,
     pub base: Option<crate::config::Config>,
     pub meta: DesignMeta,
     pub state: DesignState,

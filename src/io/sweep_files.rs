@@ -2,9 +2,9 @@
 //! manifest.json, and a shard's partial.json (the mergeable aggregate).
 
 use super::csv::{fmt_cell, fmt_f64, CsvDoc};
+use crate::catalogue::{Column, Kind, Source, Unit};
 use crate::config::LoadedConfig;
 use crate::error::AppError;
-use crate::metrics::{Column, Kind, Source, Unit};
 use crate::model::Outputs;
 use crate::stats::aggregate::{FlagAgg, GroupAgg, MetricAgg};
 use crate::stats::interval::clopper_pearson;
@@ -261,7 +261,7 @@ fn scenario_cells(columns: &[Column], keep: &[bool], d: &Draw, o: &Outputs) -> V
     } else {
         cells.extend(columns.iter().map(|c| fmt_cell(c.unit, c.get(o))));
     }
-    cells.push(crate::metrics::status_text(o));
+    cells.push(crate::catalogue::status_text(o));
     cells
 }
 

@@ -11,7 +11,7 @@ use crate::config::LoadedConfig;
 use crate::cpu::Precision;
 use crate::error::AppError;
 use crate::model::{Outputs, Params};
-use crate::stats::consistency::{compare_at, Report, Tolerance, ACCURACY_REL_TOL};
+use crate::stats::agreement::{compare_at, Report, Tolerance, ACCURACY_REL_TOL};
 use crate::sweep::verify_inputs;
 
 /// The reference's steps, as a fraction of the configured ones.

@@ -1,7 +1,8 @@
 //! The `merge` job: check shard directories, then combine them into the files of a single run.
 
 use super::manifest::Manifest;
-use super::sweep::{report_rejected, write_final, JobOutcome};
+use super::outcome::{report_rejected, JobOutcome};
+use super::sweep::write_final;
 use crate::config::LoadedConfig;
 use crate::error::AppError;
 use crate::io::output_dir::OutputDir;

@@ -3,10 +3,11 @@
 //! opens its backend, runs and writes; `main.rs` only parses arguments and calls one.
 
 pub mod accuracy;
-pub mod cases;
 pub mod devices;
 pub mod manifest;
 pub mod merge;
+pub mod outcome;
+pub mod paper;
 pub mod plot;
 pub mod sensitivity;
 pub mod sensitivity_merge;

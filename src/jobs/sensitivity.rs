@@ -2,7 +2,7 @@
 //! engine, fold every run into the streaming estimators as it comes, and write the tidy files
 //! (or, for a shard, the mergeable partial.json that `merge` combines bit for bit).
 
-use super::sweep::{report_rejected, JobOutcome, ProgressOptions};
+use super::outcome::{report_rejected, JobOutcome, ProgressOptions};
 use crate::backend::Runner;
 use crate::error::AppError;
 use crate::eval::pipeline::{drive, Stopped};
@@ -10,13 +10,13 @@ use crate::io::output_dir::OutputDir;
 use crate::io::progress::Progress;
 use crate::io::sensitivity_files::*;
 use crate::io::sweep_files::{envelope_json, to_json, RunInfo};
+use crate::sensitivity::config::{LoadedSensitivity, Method, Settings};
+use crate::sensitivity::runs::*;
 use crate::stats::design_failures::{DesignFailures, RunValues};
 use crate::stats::morris_effects::MorrisGroup;
 use crate::stats::sobol_analysis::SobolGroup;
 use crate::stats::sobol_indices::TermLayout;
 use crate::sweep::run::{RunReport, Shard};
-use crate::sweep::sensitivity_config::{LoadedSensitivity, Method, Settings};
-use crate::sweep::sensitivity_run::*;
 use serde_json::json;
 use std::path::PathBuf;
 
@@ -26,9 +26,12 @@ pub const CHUNK_RUNS: u64 = 16_384;
 /// The design units of a shard: Sobol base rows cut at bootstrap blocks (a block is never
 /// split, see stats::bootstrap), trajectories or grid runs evenly. Refused, before anything
 /// runs, when there are more shards than pieces.
-pub fn unit_range(an: &LoadedSensitivity, shard: Shard) -> Result<std::ops::Range<u64>, AppError> {
-    let units = an.units();
-    let (pieces, what) = match an.method {
+pub fn unit_range(
+    study: &LoadedSensitivity,
+    shard: Shard,
+) -> Result<std::ops::Range<u64>, AppError> {
+    let units = study.units();
+    let (pieces, what) = match study.method {
         Method::Sobol => (
             units.div_ceil(crate::stats::bootstrap::BLOCK_ROWS),
             "blocks of base rows",
@@ -42,7 +45,7 @@ pub fn unit_range(an: &LoadedSensitivity, shard: Shard) -> Result<std::ops::Rang
             shard.index, shard.count
         )));
     }
-    Ok(design_range(an.method, units, shard))
+    Ok(design_range(study.method, units, shard))
 }
 
 /// A shard's design units (see `unit_range`).
@@ -53,8 +56,8 @@ pub fn design_range(method: Method, units: u64, shard: Shard) -> std::ops::Range
     }
 }
 
-fn meta(an: &LoadedSensitivity) -> DesignMeta {
-    let (resamples, confidence_level) = match an.settings {
+fn meta(study: &LoadedSensitivity) -> DesignMeta {
+    let (resamples, confidence_level) = match study.settings {
         Settings::Sobol {
             resamples,
             confidence_level,
@@ -68,17 +71,17 @@ fn meta(an: &LoadedSensitivity) -> DesignMeta {
         Settings::Grid { .. } => (0, 0.0),
     };
     DesignMeta {
-        method: an.method,
-        model: an.model,
-        parameters: varied_names(an),
-        outputs: output_names(an),
-        groups: an.groups.iter().map(|g| g.name.clone()).collect(),
-        units: an.units(),
-        runs_per_unit: an.runs_per_unit(),
-        seed: an.seed,
+        method: study.method,
+        model: study.model,
+        parameters: varied_names(study),
+        outputs: output_names(study),
+        groups: study.groups.iter().map(|g| g.name.clone()).collect(),
+        units: study.units(),
+        runs_per_unit: study.runs_per_unit(),
+        seed: study.seed,
         resamples,
         confidence_level,
-        cases: match &an.settings {
+        cases: match &study.settings {
             Settings::Grid { cases, .. } => cases.len(),
             _ => 1,
         },
@@ -97,20 +100,20 @@ fn run_values<'a>(evals: &'a [Evaluated]) -> Vec<RunValues<'a>> {
 
 /// Integrates a design's chunks of runs; what folds them into the estimators runs on its own
 /// thread (`run_chunks`).
-struct Engine<'a> {
-    an: &'a LoadedSensitivity,
+struct DesignEvaluator<'a> {
+    study: &'a LoadedSensitivity,
     runner: Option<&'a mut Runner>,
     bar: Progress,
     done: u64,
     report: RunReport,
 }
 
-impl Engine<'_> {
+impl DesignEvaluator<'_> {
     fn evaluate(&mut self, runs: &[DesignRun]) -> Result<Vec<Evaluated>, AppError> {
         let before = self.done as f64;
         let bar = &mut self.bar;
         let evals = evaluate(
-            self.an,
+            self.study,
             self.runner.as_deref_mut(),
             runs,
             &mut self.report,
@@ -127,12 +130,12 @@ type DesignWriter = DesignCsv<std::io::BufWriter<std::fs::File>>;
 /// What folds a chunk's runs and their results into a method's state.
 type Fold<'a> = dyn FnMut(&[DesignRun], &[Evaluated]) + Send + 'a;
 
-/// Evaluate every chunk on the engine while the pipeline's consumer thread (`eval::pipeline`)
+/// Evaluate every chunk on the evaluator while the pipeline's consumer thread (`eval::pipeline`)
 /// writes the previous one's design.csv rows and folds it into the estimators (in chunk
 /// order: the same state as folding each after its evaluation, with the host's work off the
 /// engine's path). The failed runs.
 fn run_chunks(
-    engine: &mut Engine,
+    evaluator: &mut DesignEvaluator,
     design: &mut Option<DesignWriter>,
     chunks: &mut dyn Iterator<Item = Vec<DesignRun>>,
     fold: &mut Fold,
@@ -142,7 +145,7 @@ fn run_chunks(
         let Some(runs) = chunks.next() else {
             return Ok(None);
         };
-        let evals = engine.evaluate(&runs)?;
+        let evals = evaluator.evaluate(&runs)?;
         Ok(Some((runs, evals)))
     };
     drive(&mut produce, &mut |(runs, evals): Chunk| {
@@ -168,19 +171,19 @@ type Chunk = (Vec<DesignRun>, Vec<Evaluated>);
 /// Run a sensitivity design (or one shard of it) into `dir`, prepared (and locked) by the
 /// caller; `runner` is the backend for the crash model (none for the analytic models).
 pub fn sensitivity_job(
-    an: &LoadedSensitivity,
+    study: &LoadedSensitivity,
     runner: Option<&mut Runner>,
     shard: Shard,
     dir: OutputDir,
     progress: ProgressOptions,
 ) -> Result<JobOutcome, AppError> {
-    let range = unit_range(an, shard)?;
-    let meta = meta(an);
-    let groups = an.groups.len() as u64;
-    let runs_total = (range.end - range.start) * an.runs_per_unit() * groups;
-    let design = if an.design_csv {
+    let range = unit_range(study, shard)?;
+    let meta = meta(study);
+    let groups = study.groups.len() as u64;
+    let runs_total = (range.end - range.start) * study.runs_per_unit() * groups;
+    let design = if study.design_csv {
         let f = std::fs::File::create(dir.staging_path("design.csv"))?;
-        let unit = match an.method {
+        let unit = match study.method {
             Method::Sobol => "base_row",
             Method::Morris => "trajectory",
             Method::Grid => "run",
@@ -188,7 +191,7 @@ pub fn sensitivity_job(
         Some(DesignCsv::new(
             std::io::BufWriter::new(f),
             unit,
-            an.sweep.is_some(),
+            study.sweep.is_some(),
             meta.groups.clone(),
             &meta.parameters,
             &meta.outputs,
@@ -207,21 +210,21 @@ pub fn sensitivity_job(
     };
     let (backend, adapter, precision) = run_info(&runner);
     let mut design = design;
-    let mut engine = Engine {
-        an,
+    let mut evaluator = DesignEvaluator {
+        study,
         runner,
         bar: Progress::new(progress.mode, runs_total, progress.interval),
         done: 0,
         report: RunReport::default(),
     };
-    let (state, failed_runs) = match &an.settings {
+    let (state, failed_runs) = match &study.settings {
         Settings::Sobol {
             second_order,
             resamples,
             ..
         } => {
-            let layout = TermLayout::new(an.factors.len(), *second_order);
-            let mut sobol: Vec<SobolGroup> = an
+            let layout = TermLayout::new(study.factors.len(), *second_order);
+            let mut sobol: Vec<SobolGroup> = study
                 .groups
                 .iter()
                 .map(|g| {
@@ -229,28 +232,33 @@ pub fn sensitivity_job(
                         &g.name,
                         layout,
                         meta.outputs.len(),
-                        an.seed,
+                        study.seed,
                         *resamples as usize,
                     )
                 })
                 .collect();
-            let per_row = an.runs_per_unit() as usize;
+            let per_row = study.runs_per_unit() as usize;
             let rows_per_chunk = (CHUNK_RUNS / (per_row as u64 * groups)).max(1);
             let mut chunks = range
                 .clone()
                 .step_by(rows_per_chunk as usize)
-                .map(|start| sobol_runs(an, start..(start + rows_per_chunk).min(range.end)));
-            let failed = run_chunks(&mut engine, &mut design, &mut chunks, &mut |runs, evals| {
-                let values = run_values(evals);
-                let rows = runs.len() / (per_row * sobol.len());
-                let start = runs[0].unit;
-                for (g, group) in sobol.iter_mut().enumerate() {
-                    for k in 0..rows {
-                        let at = (g * rows + k) * per_row;
-                        group.add_row(start + k as u64, &values[at..at + per_row]);
+                .map(|start| sobol_runs(study, start..(start + rows_per_chunk).min(range.end)));
+            let failed = run_chunks(
+                &mut evaluator,
+                &mut design,
+                &mut chunks,
+                &mut |runs, evals| {
+                    let values = run_values(evals);
+                    let rows = runs.len() / (per_row * sobol.len());
+                    let start = runs[0].unit;
+                    for (g, group) in sobol.iter_mut().enumerate() {
+                        for k in 0..rows {
+                            let at = (g * rows + k) * per_row;
+                            group.add_row(start + k as u64, &values[at..at + per_row]);
+                        }
                     }
-                }
-            })?;
+                },
+            )?;
             sobol.iter_mut().for_each(SobolGroup::finish);
             (DesignState::Sobol(sobol), failed)
         }
@@ -260,10 +268,15 @@ pub fn sensitivity_job(
             optimal_from,
             ..
         } => {
-            let d = an.factors.len();
-            let all =
-                crate::sweep::morris::design(an.seed, *trajectories, d, *levels, *optimal_from);
-            let mut morris: Vec<MorrisGroup> = an
+            let d = study.factors.len();
+            let all = crate::sensitivity::morris::design(
+                study.seed,
+                *trajectories,
+                d,
+                *levels,
+                *optimal_from,
+            );
+            let mut morris: Vec<MorrisGroup> = study
                 .groups
                 .iter()
                 .map(|g| MorrisGroup::new(&g.name, d, meta.outputs.len()))
@@ -277,19 +290,24 @@ pub fn sensitivity_job(
                         .collect::<Vec<_>>()
                 })
             };
-            let mut chunks = trajectory_chunks().map(|c| morris_runs(an, &c));
+            let mut chunks = trajectory_chunks().map(|c| morris_runs(study, &c));
             let all = &all;
-            let failed = run_chunks(&mut engine, &mut design, &mut chunks, &mut |runs, evals| {
-                let values = run_values(evals);
-                let count = runs.len() / (per * morris.len());
-                for (g, group) in morris.iter_mut().enumerate() {
-                    for k in 0..count {
-                        let at = (g * count + k) * per;
-                        let t = runs[at].unit;
-                        group.add_trajectory(t, &values[at..at + per], &all[t as usize].steps);
+            let failed = run_chunks(
+                &mut evaluator,
+                &mut design,
+                &mut chunks,
+                &mut |runs, evals| {
+                    let values = run_values(evals);
+                    let count = runs.len() / (per * morris.len());
+                    for (g, group) in morris.iter_mut().enumerate() {
+                        for k in 0..count {
+                            let at = (g * count + k) * per;
+                            let t = runs[at].unit;
+                            group.add_trajectory(t, &values[at..at + per], &all[t as usize].steps);
+                        }
                     }
-                }
-            })?;
+                },
+            )?;
             (DesignState::Morris(morris), failed)
         }
         Settings::Grid { .. } => {
@@ -297,48 +315,53 @@ pub fn sensitivity_job(
             let mut chunks = range
                 .clone()
                 .step_by(CHUNK_RUNS as usize)
-                .map(|start| grid_runs(an, start..(start + CHUNK_RUNS).min(range.end)));
-            let failed = run_chunks(&mut engine, &mut design, &mut chunks, &mut |runs, evals| {
-                for (r, e) in runs.iter().zip(evals) {
-                    rows.push(grid_row(r, e, meta.cases));
-                }
-            })?;
+                .map(|start| grid_runs(study, start..(start + CHUNK_RUNS).min(range.end)));
+            let failed = run_chunks(
+                &mut evaluator,
+                &mut design,
+                &mut chunks,
+                &mut |runs, evals| {
+                    for (r, e) in runs.iter().zip(evals) {
+                        rows.push(grid_row(r, e, meta.cases));
+                    }
+                },
+            )?;
             (DesignState::Grid(rows), failed)
         }
     };
-    engine.bar.finish();
+    evaluator.bar.finish();
     if let Some(c) = design.take() {
         c.finish()?
             .into_inner()
             .map_err(|e| e.into_error())?
             .sync_all()?;
     }
-    let wall = engine.bar.elapsed_s();
+    let wall = evaluator.bar.elapsed_s();
     let run = RunInfo {
         backend,
         adapter,
         precision,
         description: description.unwrap_or_else(|| "analytic model (no integration)".into()),
         wall_time_s: wall,
-        scenarios_per_s: engine.done as f64 / wall.max(1e-9),
-        rejected: engine.report.rejected,
-        rejected_examples: engine.report.rejected_examples.clone(),
+        scenarios_per_s: evaluator.done as f64 / wall.max(1e-9),
+        rejected: evaluator.report.rejected,
+        rejected_examples: evaluator.report.rejected_examples.clone(),
     };
     let whole = shard.count == 1;
     if whole {
         write_final(&dir, &meta, &state)?;
     } else {
         let partial = SensitivityPartial {
-            identity: an.identity(),
+            identity: study.identity(),
             version: env!("CARGO_PKG_VERSION").into(),
             shard_index: shard.index,
             shard_count: shard.count,
             first: range.start,
             end: range.end,
-            design_csv: an.design_csv,
+            design_csv: study.design_csv,
             run: run.clone(),
-            config: an.file.clone(),
-            base: an.sweep.as_ref().map(|s| s.base.config.clone()),
+            config: study.file.clone(),
+            base: study.sweep.as_ref().map(|s| s.base.config.clone()),
             meta: meta.clone(),
             state: state.clone(),
         };
@@ -348,9 +371,9 @@ pub fn sensitivity_job(
         )?;
     }
     let manifest = manifest_json(
-        &an.identity(),
-        &an.file,
-        an.sweep.as_ref().map(|s| &s.base.config),
+        &study.identity(),
+        &study.file,
+        study.sweep.as_ref().map(|s| &s.base.config),
         &meta,
         &state,
         std::slice::from_ref(&run),
@@ -361,8 +384,8 @@ pub fn sensitivity_job(
     let path = dir.commit()?;
     eprintln!(
         "sensitivity ({}): {} runs ({} failed) in {}, {:.1} runs/s on {}{} -> {}",
-        format!("{:?}", an.method).to_lowercase(),
-        engine.done,
+        format!("{:?}", study.method).to_lowercase(),
+        evaluator.done,
         failed_runs,
         crate::io::progress::fmt_duration(wall),
         run.scenarios_per_s,
@@ -374,7 +397,10 @@ pub fn sensitivity_job(
         },
         path.display()
     );
-    report_rejected(engine.report.rejected, &engine.report.rejected_examples);
+    report_rejected(
+        evaluator.report.rejected,
+        &evaluator.report.rejected_examples,
+    );
     Ok(unit_outcome(path, &meta, &state))
 }
 
@@ -497,7 +523,7 @@ fn group_counts(state: &DesignState) -> serde_json::Value {
 #[allow(clippy::too_many_arguments)]
 pub(super) fn manifest_json(
     identity: &str,
-    config: &crate::sweep::sensitivity_config::SensitivityFile,
+    config: &crate::sensitivity::config::SensitivityFile,
     base: Option<&crate::config::Config>,
     meta: &DesignMeta,
     state: &DesignState,

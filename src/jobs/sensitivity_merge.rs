@@ -3,15 +3,15 @@
 //! effects, or grid rows) together and write the files of a single run, bit for bit.
 
 use super::merge::{check_index, check_same_run, check_shard_set_and_mix, concat_csv};
+use super::outcome::{report_rejected, JobOutcome};
 use super::sensitivity::{design_range, manifest_json, unit_outcome, write_final};
-use super::sweep::{report_rejected, JobOutcome};
 
 use crate::error::AppError;
 use crate::io::output_dir::OutputDir;
 use crate::io::sensitivity_files::*;
 use crate::io::sweep_files::{partial_format, read_envelope, to_json, RunInfo};
+use crate::sensitivity::config::Method;
 use crate::sweep::run::Shard;
-use crate::sweep::sensitivity_config::Method;
 use std::path::PathBuf;
 
 /// Whether the shards are a sensitivity design's (by the first one's partial.json).

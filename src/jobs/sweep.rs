@@ -1,6 +1,7 @@
 //! The `sweep` job: run (a shard of) a sweep into an output directory.
 
 use super::manifest::Manifest;
+use super::outcome::{report_rejected, JobOutcome, ProgressOptions};
 use crate::backend::Runner;
 use crate::config::LoadedConfig;
 use crate::error::AppError;
@@ -10,7 +11,6 @@ use crate::io::sweep_files::*;
 use crate::stats::SweepAgg;
 use crate::sweep::config::LoadedSweep;
 use crate::sweep::run::{run_sweep, Shard};
-use std::path::PathBuf;
 
 /// The shard from `--shard I/N`, else from a job array's index, else the whole sweep:
 /// Slurm's SLURM_ARRAY_TASK_ID − SLURM_ARRAY_TASK_MIN of SLURM_ARRAY_TASK_COUNT (so
@@ -89,30 +89,6 @@ pub(super) fn write_final(
     dir.write("summary.csv", &summary_csv(agg, &cols))?;
     dir.write("risk.csv", &risk_csv(agg, base))?;
     dir.write("histograms.csv", &histograms_csv(agg, bins))
-}
-
-/// How a sweep shows its progress.
-#[derive(Debug, Clone, Copy)]
-pub struct ProgressOptions {
-    pub mode: crate::io::progress::ProgressMode,
-    pub interval: std::time::Duration,
-}
-
-/// What a finished sweep or merge reports to the command line.
-#[derive(Debug, Clone, PartialEq)]
-pub struct JobOutcome {
-    pub path: PathBuf,
-    /// What `scenarios` and `failed` count: "scenario", or a design's unit ("base row", ...).
-    pub unit: &'static str,
-    pub scenarios: u64,
-    pub failed: u64,
-}
-
-impl JobOutcome {
-    /// Every scenario (unit) failed: the files are written and flagged, but the run did not work.
-    pub fn all_failed(&self) -> bool {
-        self.scenarios > 0 && self.failed == self.scenarios
-    }
 }
 
 /// Run a sweep (or one shard of it) into `dir`, which the caller prepared (and locked) before
@@ -231,14 +207,4 @@ pub fn sweep_job(
         scenarios: count,
         failed: all.failed,
     })
-}
-
-pub(super) fn report_rejected(rejected: u64, examples: &[String]) {
-    if rejected > 0 {
-        eprintln!(
-            "warning: {rejected} scenario(s) drawn outside their inputs' valid ranges were not \
-             integrated (status input_rejected, counted as failed); first: {}",
-            examples.first().map(String::as_str).unwrap_or("")
-        );
-    }
 }

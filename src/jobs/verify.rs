@@ -8,7 +8,7 @@ use crate::cpu::Precision;
 use crate::error::AppError;
 use crate::eval::{CrashModel, Histories, Model, Row, RowResult};
 use crate::model::Outputs;
-use crate::stats::consistency::{compare_at, Tolerance};
+use crate::stats::agreement::{compare_at, Tolerance};
 use crate::sweep::verify_inputs;
 
 /// Whether every tolerance holds. `gpu` is the opened GPU runner, `reference` the CPU float

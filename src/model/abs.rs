@@ -41,12 +41,12 @@ pub fn abs_sample<T: Real>(
     normal_n: T,
     torque_max_nm: T,
 ) -> AbsChannel<T> {
-    let r = c::<T>(p.wheel_radius_m);
-    let slip_target = c::<T>(p.abs_target_slip);
+    let r = to_real::<T>(p.wheel_radius_m);
+    let slip_target = to_real::<T>(p.abs_target_slip);
     let err = omega - (T::one() - slip_target) * vx / r;
     let feed = r * burckhardt_mu(p, slip_target) * normal_n;
-    let integral = ch.integral_rad + err * c::<T>(p.controller_period_s);
-    let raw = feed + c::<T>(p.abs_kp_nms) * err + c::<T>(p.abs_ki_nm) * integral;
+    let integral = ch.integral_rad + err * to_real::<T>(p.controller_period_s);
+    let raw = feed + to_real::<T>(p.abs_kp_nms) * err + to_real::<T>(p.abs_ki_nm) * integral;
     let cmd = clamp(raw, T::zero(), torque_max_nm);
     // Integrate only while the command is not saturated in the error's direction.
     let winding = (raw > torque_max_nm && err > T::zero()) || (raw < T::zero() && err < T::zero());

@@ -50,7 +50,7 @@ pub fn forced_accept(crossing: bool, n: u32) -> bool {
 /// non-finite error shrinks 5×).
 #[inline]
 pub fn rejected_ticks<T: Real>(n: u32, err: T, alpha: f64) -> T {
-    let shrink = select(pi_shrink(err, alpha), c(0.2), !err.is_finite());
+    let shrink = select(pi_shrink(err, alpha), to_real(0.2), !err.is_finite());
     max(T::of_u32(n) * shrink, T::one())
 }
 
@@ -78,5 +78,5 @@ pub fn accepted_ticks<T: Real>(
 /// The error the PI formula remembers of an accepted step.
 #[inline]
 pub fn err_memory<T: Real>(err: T) -> T {
-    max(err, c(ERR_FLOOR as f32))
+    max(err, to_real(ERR_FLOOR as f32))
 }

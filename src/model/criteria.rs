@@ -56,14 +56,14 @@ impl<T: Real> Default for Criteria<T> {
 /// sample over `dt`, from 0 at the first sample (HIC and ASI keep it in their rings).
 #[inline]
 pub fn running_integral<T: Real>(prev: T, last: T, x: T, dt: T, first: bool) -> T {
-    select(prev + c::<T>(0.5) * (last + x) * dt, T::zero(), first)
+    select(prev + to_real::<T>(0.5) * (last + x) * dt, T::zero(), first)
 }
 
 /// HIC: max over windows of at most `hic_window_samples` intervals ending at this sample of
 /// (t2 − t1) [∫a dt / (t2 − t1)]^2.5, with ∫a dt by the trapezoid rule on the sample grid.
 #[inline]
 pub fn hic_sample<T: Real>(p: &Params, cr: &mut Criteria<T>, head_g: T) {
-    let dt = c::<T>(p.criteria_period_s);
+    let dt = to_real::<T>(p.criteria_period_s);
     let n = cr.hic_samples;
     let prev = cr.hic_cum[((n + HIC_RING as u32 - 1) % HIC_RING as u32) as usize];
     let cum = running_integral(prev, cr.hic_last_g, head_g, dt, n == 0);
@@ -101,7 +101,7 @@ pub fn clip_sample<T: Real>(p: &Params, cr: &mut Criteria<T>, chest_g: T) {
 /// average of the deceleration.
 #[inline]
 pub fn asi_sample<T: Real>(p: &Params, cr: &mut Criteria<T>, decel_g: T) {
-    let dt = c::<T>(p.criteria_period_s);
+    let dt = to_real::<T>(p.criteria_period_s);
     let n = cr.asi_samples;
     let prev = cr.asi_cum[((n + ASI_RING as u32 - 1) % ASI_RING as u32) as usize];
     let cum = running_integral(prev, cr.asi_last_g, decel_g, dt, n == 0);
@@ -109,7 +109,7 @@ pub fn asi_sample<T: Real>(p: &Params, cr: &mut Criteria<T>, decel_g: T) {
     let w = p.asi_window_samples;
     if n >= w {
         let avg = (cum - cr.asi_cum[((n - w) % ASI_RING as u32) as usize]) / (T::of_u32(w) * dt);
-        cr.asi = max(cr.asi, abs(avg) / c::<T>(p.asi_limit_g));
+        cr.asi = max(cr.asi, abs(avg) / to_real::<T>(p.asi_limit_g));
     }
     cr.asi_last_g = decel_g;
     cr.asi_samples = n + 1;

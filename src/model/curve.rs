@@ -13,13 +13,14 @@ pub fn curve_load<T: Real>(
     slope_npm: &[f32; CURVE_POINTS],
     d: T,
 ) -> T {
-    let mut f = c::<T>(force0_n);
+    let mut f = to_real::<T>(force0_n);
     for i in 0..CURVE_POINTS - 1 {
-        let lo = c::<T>(defl_m[i]);
-        let width = c::<T>(defl_m[i + 1]) - lo;
-        f += c::<T>(slope_npm[i]) * clamp(d - lo, T::zero(), width);
+        let lo = to_real::<T>(defl_m[i]);
+        let width = to_real::<T>(defl_m[i + 1]) - lo;
+        f += to_real::<T>(slope_npm[i]) * clamp(d - lo, T::zero(), width);
     }
-    f + c::<T>(slope_npm[CURVE_POINTS - 1]) * max(d - c::<T>(defl_m[CURVE_POINTS - 1]), T::zero())
+    f + to_real::<T>(slope_npm[CURVE_POINTS - 1])
+        * max(d - to_real::<T>(defl_m[CURVE_POINTS - 1]), T::zero())
 }
 
 /// Force of a crushable member with memory of its largest deflection: on the loading curve at a
@@ -41,5 +42,5 @@ pub fn curve_force<T: Real>(
         return curve_load(force0_n, defl_m, slope_npm, d);
     }
     let f_top = curve_load(force0_n, defl_m, slope_npm, d_max);
-    max(f_top - c::<T>(unload_npm) * (d_max - d), T::zero())
+    max(f_top - to_real::<T>(unload_npm) * (d_max - d), T::zero())
 }

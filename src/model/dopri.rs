@@ -53,7 +53,8 @@ pub const DP5_PI_ALPHA: f64 = 1.0 / 5.0 - 0.75 * PI_BETA;
 pub const DP5_RHS_PER_STEP: u32 = 6;
 
 #[inline]
-fn k<T: Real>(v: f64) -> T {
+/// A tableau coefficient (f64) in the float type T.
+fn coef<T: Real>(v: f64) -> T {
     T::of_f64(v)
 }
 
@@ -117,7 +118,7 @@ impl<T: Real> Dense<T> {
     #[inline]
     pub fn rate(&self, theta: T) -> State<T> {
         let u = T::one() - theta;
-        let two = c::<T>(2.0);
+        let two = to_real::<T>(2.0);
         self.r2
             + self.r3 * (u - theta)
             + self.r4 * (theta * (two * u - theta))
@@ -131,7 +132,7 @@ impl<T: Real> Dense<T> {
     #[inline]
     pub fn rate_of(&self, theta: T, which: &[usize]) -> State<T> {
         let u = T::one() - theta;
-        let two = c::<T>(2.0);
+        let two = to_real::<T>(2.0);
         let (a, b, d) = (
             u - theta,
             theta * (two * u - theta),
@@ -148,8 +149,8 @@ impl<T: Real> Dense<T> {
     #[inline]
     pub fn curvature(&self, theta: T) -> State<T> {
         let u = T::one() - theta;
-        let two = c::<T>(2.0);
-        let four = c::<T>(4.0);
+        let two = to_real::<T>(2.0);
+        let four = to_real::<T>(4.0);
         -(self.r3 * two)
             + self.r4 * (two * (u - two * theta))
             + self.r5 * (two * (u * u - four * theta * u + theta * theta))
@@ -161,7 +162,7 @@ impl<T: Real> Dense<T> {
 pub(super) fn stage<T: Real>(y: &State<T>, h: T, terms: &[(f64, &State<T>)]) -> State<T> {
     let mut s = *y;
     for (a, kk) in terms {
-        s += *kk * (h * k::<T>(*a));
+        s += *kk * (h * coef::<T>(*a));
     }
     s
 }
@@ -248,14 +249,14 @@ pub fn error_norm<T: Real>(
     occupant: bool,
 ) -> T {
     let mut m = T::zero();
-    let rtol_floor = k::<T>(RTOL_EPSILONS) * T::epsilon();
+    let rtol_floor = coef::<T>(RTOL_EPSILONS) * T::epsilon();
     for i in 0..NS {
         let g = STATE_GROUP[i] as usize;
         if !occupant && STATE_GROUP[i] == GROUP_OCCUPANT {
             continue;
         }
-        let rtol = max(c::<T>(p.rtol[g]), rtol_floor);
-        let scale = c::<T>(p.atol[g]) + rtol * max(abs(y0[i]), abs(y1[i]));
+        let rtol = max(to_real::<T>(p.rtol[g]), rtol_floor);
+        let scale = to_real::<T>(p.atol[g]) + rtol * max(abs(y0[i]), abs(y1[i]));
         m = max(m, abs(e[i]) / scale);
     }
     m

@@ -42,21 +42,23 @@ pub fn after_step<T: Real>(sim: &mut Sim<T>, p: &Params, t_before: T, vx_before:
                 o.t_rails_off_s = t.to_f32();
             }
         }
-        if p.eb_on != 0 && !d.bottomed && y[XCL] >= c(p.bumper_stroke_m) {
+        if p.eb_on != 0 && !d.bottomed && y[XCL] >= to_real(p.bumper_stroke_m) {
             // Plastic stop of the cross member on the bottomed cylinders.
             d.bottomed = true;
-            d.energy_bottoming_j += c::<T>(0.5) * c::<T>(p.cross_member_mass_kg) * y[VCL] * y[VCL];
-            y[XCL] = c(p.bumper_stroke_m);
+            d.energy_bottoming_j +=
+                to_real::<T>(0.5) * to_real::<T>(p.cross_member_mass_kg) * y[VCL] * y[VCL];
+            y[XCL] = to_real(p.bumper_stroke_m);
             y[VCL] = T::zero();
             o.bumper_bottomed = 1;
             o.bumper_bottom_time_s = t.to_f32();
             o.bumper_bottom_speed_mps = y[VX].to_f32();
         }
-        let reach = c::<T>(p.wheel_reach_m) + select(T::zero(), c(p.bumper_stroke_m), p.eb_on != 0);
+        let reach = to_real::<T>(p.wheel_reach_m)
+            + select(T::zero(), to_real(p.bumper_stroke_m), p.eb_on != 0);
         if !d.front_at_barrier && y[X] >= reach {
             // Front wheels crushed against the barrier: their spin is lost, no more tyre force.
             d.front_at_barrier = true;
-            let lost = c::<T>(0.5) * c::<T>(p.wheel_inertia_kgm2) * y[WF] * y[WF];
+            let lost = to_real::<T>(0.5) * to_real::<T>(p.wheel_inertia_kgm2) * y[WF] * y[WF];
             y[E_TYRE_F] += lost;
             y[WF] = T::zero();
             y[TBF] = T::zero();
@@ -64,9 +66,9 @@ pub fn after_step<T: Real>(sim: &mut Sim<T>, p: &Params, t_before: T, vx_before:
             o.t_front_wheels_barrier_s = t.to_f32();
         }
     }
-    if p.abs_on != 0 && abs(y[VX]) < c(p.low_speed_mps) {
+    if p.abs_on != 0 && abs(y[VX]) < to_real(p.low_speed_mps) {
         // Below the ABS's working speed the braked wheels lock and slide.
-        let half_j = c::<T>(0.5) * c::<T>(p.wheel_inertia_kgm2);
+        let half_j = to_real::<T>(0.5) * to_real::<T>(p.wheel_inertia_kgm2);
         if !d.locked_front {
             d.locked_front = true;
             let lost = half_j * y[WF] * y[WF];
@@ -102,17 +104,18 @@ pub fn after_step<T: Real>(sim: &mut Sim<T>, p: &Params, t_before: T, vx_before:
 /// has happened).
 pub fn state_event<T: Real>(sim: &Sim<T>, p: &Params, at: &EventStart<T>, y: &State<T>) -> T {
     let d = &sim.d;
-    let never = c::<T>(-1.0);
+    let never = to_real::<T>(-1.0);
     let bottom = select(
         never,
-        y[XCL] - c::<T>(p.bumper_stroke_m),
+        y[XCL] - to_real::<T>(p.bumper_stroke_m),
         d.crash && p.eb_on != 0 && !d.bottomed,
     );
-    let reach = c::<T>(p.wheel_reach_m) + select(T::zero(), c(p.bumper_stroke_m), p.eb_on != 0);
+    let reach =
+        to_real::<T>(p.wheel_reach_m) + select(T::zero(), to_real(p.bumper_stroke_m), p.eb_on != 0);
     let wheels = select(never, y[X] - reach, d.crash && !d.front_at_barrier);
     let lock = select(
         never,
-        c::<T>(p.low_speed_mps) - abs(y[VX]),
+        to_real::<T>(p.low_speed_mps) - abs(y[VX]),
         p.abs_on != 0 && !(d.locked_front && d.locked_rear),
     );
     let pitch = sincos(y[TH]);
@@ -159,7 +162,7 @@ pub fn rail_events<T: Real>(
     y: &State<T>,
     pitch: SinCos<T>,
 ) -> [T; 6] {
-    let never = c::<T>(-1.0);
+    let never = to_real::<T>(-1.0);
     // A rail on its loading curve that turns back: its deflection memory must take the peak,
     // or the stages after it would still load it (the unloading line is 40x stiffer).
     let (loading_u, loading_l) = at.loading;
@@ -252,7 +255,7 @@ pub fn next_breakpoints<T: Real>(p: &Params, defl: (T, T)) -> (T, T) {
     let above = |defl: &[f32; CURVE_POINTS], d: T| {
         let mut next = T::one() / T::zero();
         for b in defl.iter() {
-            let b = c::<T>(*b);
+            let b = to_real::<T>(*b);
             next = select(next, min(next, b), b > d);
         }
         next
@@ -293,9 +296,9 @@ pub fn rail_deflections<T: Real>(p: &Params, y: &State<T>, pitch: SinCos<T>) -> 
 /// (a = sincos(θ)).
 pub fn rail_rates<T: Real>(p: &Params, d: &Discrete<T>, y: &State<T>, a: SinCos<T>) -> (T, T) {
     let vcl = select(T::zero(), y[VCL], cross_member_free(p, d));
-    let lf = c::<T>(p.l_f_m);
-    let up = y[VX] + y[OM] * (c::<T>(p.e1_m) * a.c - lf * a.s);
-    let low = y[VX] - vcl - y[OM] * (c::<T>(p.e2_m) * a.c + lf * a.s);
+    let lf = to_real::<T>(p.l_f_m);
+    let up = y[VX] + y[OM] * (to_real::<T>(p.e1_m) * a.c - lf * a.s);
+    let low = y[VX] - vcl - y[OM] * (to_real::<T>(p.e2_m) * a.c + lf * a.s);
     (up, low)
 }
 
@@ -314,7 +317,7 @@ pub fn bisect<T: Real, G: Fn(T) -> T>(g: G) -> (T, T) {
     let mut lo = T::zero();
     let mut hi = T::one();
     for _ in 0..EVENT_BISECTIONS {
-        let mid = (lo + hi) * c(0.5);
+        let mid = (lo + hi) * to_real(0.5);
         let crossed = g(mid) >= T::zero();
         hi = select(hi, mid, crossed);
         lo = select(mid, lo, crossed);

@@ -14,9 +14,9 @@ pub const FUZZY_SETS: usize = 5;
 /// Membership of x in set i (0 = NB … 4 = PB); half-width 0.5, shoulders outside [−1, 1].
 #[inline]
 pub fn fuzzy_membership<T: Real>(i: usize, x: T) -> T {
-    let centre = c::<T>(-1.0) + c::<T>(0.5) * T::of_u32(i as u32);
-    let tri = max(T::one() - abs(x - centre) * c(2.0), T::zero());
-    let left_shoulder = i == 0 && x <= c(-1.0);
+    let centre = to_real::<T>(-1.0) + to_real::<T>(0.5) * T::of_u32(i as u32);
+    let tri = max(T::one() - abs(x - centre) * to_real(2.0), T::zero());
+    let left_shoulder = i == 0 && x <= to_real(-1.0);
     let right_shoulder = i == FUZZY_SETS - 1 && x >= T::one();
     select(tri, T::one(), left_shoulder || right_shoulder)
 }
@@ -40,7 +40,7 @@ pub fn fuzzy_output<T: Real>(e_norm: T, rate_norm: T, grid_points: u32) -> T {
     // (to rounding) in a few dozen operations where the grid loop took n × 5 memberships: the
     // loop was most of a UPC sample's cost, on lavapipe in every lane of a UPC workgroup.
     let span = T::of_u32(grid_points - 1);
-    let quarter = span * c(0.25);
+    let quarter = span * to_real(0.25);
     let mut num = T::zero();
     let mut den = T::zero();
     for j in 0..FUZZY_SETS - 1 {
@@ -69,7 +69,7 @@ pub fn fuzzy_output<T: Real>(e_norm: T, rate_norm: T, grid_points: u32) -> T {
 #[inline]
 pub fn segment_kinks<T: Real>(a: T, b: T) -> [T; 3] {
     let one = T::one();
-    let cross = min(select(a, one, a >= b), max(one - b, c(0.5)));
+    let cross = min(select(a, one, a >= b), max(one - b, to_real(0.5)));
     let k1 = clamp(one - a, T::zero(), one);
     let k2 = clamp(b, T::zero(), one);
     let k3 = clamp(cross, T::zero(), one);
@@ -95,7 +95,7 @@ pub fn centroid_piece<T: Real>(
     last: bool,
 ) -> (T, T) {
     let one = T::one();
-    let m = (t0 + t1) * c(0.5);
+    let m = (t0 + t1) * to_real(0.5);
     let upper = min(a, one - m) >= min(b, m);
     let line_upper = select((one, -one), (a, T::zero()), a <= one - m);
     let line_lower = select((b, T::zero()), (T::zero(), one), m <= b);
@@ -109,13 +109,13 @@ pub fn centroid_piece<T: Real>(
 /// y = (2g − span)/span: both linear in k = g − g0, so the sums are those of k and k².
 pub fn grid_series<T: Real>(g0: T, g1: T, j: T, alpha: T, beta: T, span: T) -> (T, T) {
     let n = max(g1 - g0, T::zero());
-    let sum_k = n * (n - T::one()) * c(0.5);
-    let sum_k2 = sum_k * (c::<T>(2.0) * n - T::one()) / c(3.0);
-    let step_t = c::<T>(4.0) / span;
-    let step_y = c::<T>(2.0) / span;
+    let sum_k = n * (n - T::one()) * to_real(0.5);
+    let sum_k2 = sum_k * (to_real::<T>(2.0) * n - T::one()) / to_real(3.0);
+    let step_t = to_real::<T>(4.0) / span;
+    let step_y = to_real::<T>(2.0) / span;
     let mu0 = alpha + beta * (g0 * step_t - j);
     let dmu = beta * step_t;
-    let y0 = (c::<T>(2.0) * g0 - span) / span;
+    let y0 = (to_real::<T>(2.0) * g0 - span) / span;
     let den = n * mu0 + dmu * sum_k;
     let num = n * mu0 * y0 + (mu0 * step_y + dmu * y0) * sum_k + dmu * step_y * sum_k2;
     (den, num)
@@ -131,12 +131,12 @@ pub fn travel_cut<T: Real>(demand_n: T, travel_m: T, limit_m: T) -> T {
 
 /// One UPC sample: the demanded actuator forces (u_f, u_r), u_r = −u_f before the travel cut.
 pub fn upc_sample<T: Real>(p: &Params, z: T, th: T, om: T) -> (T, T) {
-    let e = (th - c(p.upc_pitch_ref_rad)) / c::<T>(p.upc_pitch_scale_rad);
-    let r = om / c::<T>(p.upc_rate_scale_radps);
-    let u = fuzzy_output(e, r, p.upc_grid_points) * c::<T>(p.upc_force_max_n);
-    let fmax = c::<T>(p.upc_force_max_n);
+    let e = (th - to_real(p.upc_pitch_ref_rad)) / to_real::<T>(p.upc_pitch_scale_rad);
+    let r = om / to_real::<T>(p.upc_rate_scale_radps);
+    let u = fuzzy_output(e, r, p.upc_grid_points) * to_real::<T>(p.upc_force_max_n);
+    let fmax = to_real::<T>(p.upc_force_max_n);
     let uf = clamp(u, -fmax, fmax);
-    let limit = c::<T>(p.susp_travel_m);
+    let limit = to_real::<T>(p.susp_travel_m);
     let a = sincos(th);
     (
         travel_cut(uf, front_travel(p, z, a), limit),

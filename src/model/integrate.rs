@@ -33,7 +33,7 @@ fn rk4_attempt<T: Real, R: Recorder<T>>(sim: &mut Sim<T>, p: &Params, rec: &mut 
     }
     let n = step_ticks(sim, p);
     let t = time_at::<T>(p, sim.tick);
-    let h = T::of_u32(n) * c::<T>(p.tick_s);
+    let h = T::of_u32(n) * to_real::<T>(p.tick_s);
     let (k1, aux) = scenario_rhs(p, &sim.d, &sim.y);
     let y = sim.y;
     observe(sim, p, sim.tick, &y, &aux, rec);
@@ -103,7 +103,7 @@ fn adaptive_attempt<T: Real, R: Recorder<T>>(sim: &mut Sim<T>, p: &Params, rec: 
     }
     let crossing = target > tick && sim.land_tick <= tick && tick + n == sim.cross_tick;
     let clipped = n < wanted_ticks;
-    let h = T::of_u32(n) * c::<T>(p.tick_s);
+    let h = T::of_u32(n) * to_real::<T>(p.tick_s);
     let bs3 = uses_bs3(sim, p);
     let step = trial_step(sim, p, h, bs3);
     sim.out.rhs_evals += select(DP5_RHS_PER_STEP, BS3_RHS_PER_STEP, bs3);
@@ -155,7 +155,7 @@ fn adaptive_attempt<T: Real, R: Recorder<T>>(sim: &mut Sim<T>, p: &Params, rec: 
                 // Outside the occupant window the grid feeds only ASI, whose deceleration is
                 // −dẋ/dt: the dense output's derivative, no right-hand side.
                 let decel = -step.dense.rate_of(theta, &[VX])[VX] / h;
-                asi_sample(p, &mut sim.cr, decel / c::<T>(p.gravity_unit_mps2));
+                asi_sample(p, &mut sim.cr, decel / to_real::<T>(p.gravity_unit_mps2));
             }
             g = next_grid_tick(g, p, record);
         }

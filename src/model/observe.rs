@@ -26,18 +26,18 @@ pub fn observe<T: Real, R: Recorder<T>>(
     }
     observe_peaks(sim, p, tick, y, aux);
     if tick.is_multiple_of(p.criteria_ticks) {
-        let decel_g = aux.decel_mps2 / c::<T>(p.gravity_unit_mps2);
+        let decel_g = aux.decel_mps2 / to_real::<T>(p.gravity_unit_mps2);
         asi_sample(p, &mut sim.cr, decel_g);
         if in_occupant_window(sim, p, tick) {
             hic_sample(
                 p,
                 &mut sim.cr,
-                aux.occ.head_acc_mps2 / c::<T>(p.gravity_unit_mps2),
+                aux.occ.head_acc_mps2 / to_real::<T>(p.gravity_unit_mps2),
             );
             clip_sample(
                 p,
                 &mut sim.cr,
-                aux.occ.chest_acc_mps2 / c::<T>(p.gravity_unit_mps2),
+                aux.occ.chest_acc_mps2 / to_real::<T>(p.gravity_unit_mps2),
             );
         }
     }
@@ -271,14 +271,14 @@ pub fn step_peak<T: Real>(
     if best_k == 0 || best_k == PEAK_SAMPLES {
         return (theta, best);
     }
-    let curve = before - c::<T>(2.0) * best + after;
+    let curve = before - to_real::<T>(2.0) * best + after;
     if curve >= T::zero() {
         return (theta, best);
     }
-    let delta = (before - after) / (c::<T>(2.0) * curve);
+    let delta = (before - after) / (to_real::<T>(2.0) * curve);
     (
         theta + delta * dt,
-        best - c::<T>(0.25) * (before - after) * delta,
+        best - to_real::<T>(0.25) * (before - after) * delta,
     )
 }
 
@@ -294,7 +294,7 @@ pub fn step_peak_located<T: Real>(
     let (theta, best) = step_peak(samples, &|r| s * r[i]);
     let dt = T::one() / T::of_u32(PEAK_SAMPLES);
     let (mut a, mut b) = (max(theta - dt, T::zero()), min(theta + dt, T::one()));
-    let g = c::<T>(0.381_966_02);
+    let g = to_real::<T>(0.381_966_02);
     let (mut x1, mut x2) = (a + g * (b - a), b - g * (b - a));
     let (mut f1, mut f2) = (f(x1), f(x2));
     for _ in 0..PEAK_GOLDEN_STEPS {

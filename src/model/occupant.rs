@@ -55,13 +55,16 @@ impl<T: Real> Deflection<T> {
 /// Angles of the body-fixed points, as (sin, cos).
 #[inline]
 fn point_angle<T: Real>(s: f32, co: f32) -> SinCos<T> {
-    SinCos { s: c(s), c: c(co) }
+    SinCos {
+        s: to_real(s),
+        c: to_real(co),
+    }
 }
 
 /// Pelvis carried round the vehicle CG by pitch: p(θ) = l1 (sin β − sin(β − θ)), and dp/dθ.
 #[inline]
 pub fn pelvis_pitch_travel<T: Real>(p: &Params, pitch: SinCos<T>) -> (T, T) {
-    let l1 = c::<T>(p.occ_l1_m);
+    let l1 = to_real::<T>(p.occ_l1_m);
     let beta = point_angle::<T>(p.occ_sin_beta, p.occ_cos_beta);
     let bt = angle_sub(beta, pitch);
     (l1 * (beta.s - bt.s), l1 * bt.c)
@@ -95,7 +98,7 @@ pub fn shoulder_deflection<T: Real>(
 ) -> Deflection<T> {
     let (pp, dpp) = pelvis_pitch_travel(p, pitch);
     let keep = select(T::one(), T::zero(), paper_restraints(p));
-    let (l4, l5) = (c::<T>(p.occ_l4_m), c::<T>(p.occ_l5_m));
+    let (l4, l5) = (to_real::<T>(p.occ_l4_m), to_real::<T>(p.occ_l5_m));
     let gamma = point_angle::<T>(p.occ_sin_gamma, p.occ_cos_gamma);
     let gt = angle_sub(gamma, pitch);
     Deflection {
@@ -118,8 +121,11 @@ pub fn airbag_deflection<T: Real>(
 ) -> Deflection<T> {
     let (pp, dpp) = pelvis_pitch_travel(p, pitch);
     let keep = select(T::one(), T::zero(), paper_restraints(p));
-    let (l2, a3) = (c::<T>(p.occ_l2_m), c::<T>(p.occ_l3_m) * c(0.5));
-    let l6 = c::<T>(p.occ_l6_m);
+    let (l2, a3) = (
+        to_real::<T>(p.occ_l2_m),
+        to_real::<T>(p.occ_l3_m) * to_real(0.5),
+    );
+    let l6 = to_real::<T>(p.occ_l6_m);
     let eps = point_angle::<T>(p.occ_sin_eps, p.occ_cos_eps);
     let et = angle_add(eps, pitch);
     Deflection {
@@ -152,10 +158,10 @@ pub fn restraint_force<T: Real>(
     def: &Deflection<T>,
     rate: T,
 ) -> T {
-    let pen = def.delta - c(slack);
-    let two_sided = c::<T>(k) * pen + c::<T>(cd) * rate;
+    let pen = def.delta - to_real(slack);
+    let two_sided = to_real::<T>(k) * pen + to_real::<T>(cd) * rate;
     select(
-        contact_force(c(k), c(cd), pen, rate),
+        contact_force(to_real(k), to_real(cd), pen, rate),
         two_sided,
         paper_restraints(p),
     )
@@ -176,11 +182,11 @@ pub fn contact_penetrations<T: Real>(
 ) -> [T; CONTACTS] {
     let pitch = sincos(th);
     let (t2, t3) = (sincos(q[1]), sincos(q[2]));
-    let never = c::<T>(-1.0);
+    let never = to_real::<T>(-1.0);
     let one_sided = !paper_restraints(p);
-    let lap = lap_deflection(q).delta - c(p.lap_slack_m);
-    let sh = shoulder_deflection(p, pitch, q, t2).delta - c(p.shoulder_slack_m);
-    let ab = airbag_deflection(p, pitch, q, t2, t3).delta - c(p.airbag_slack_m);
+    let lap = lap_deflection(q).delta - to_real(p.lap_slack_m);
+    let sh = shoulder_deflection(p, pitch, q, t2).delta - to_real(p.shoulder_slack_m);
+    let ab = airbag_deflection(p, pitch, q, t2, t3).delta - to_real(p.airbag_slack_m);
     [
         select(never, lap, one_sided),
         select(never, sh, one_sided),
@@ -194,22 +200,22 @@ pub fn contact_penetrations<T: Real>(
 /// M(q): symmetric positive definite for any angles (it is a kinetic energy's Hessian).
 pub fn mass_matrix<T: Real>(p: &Params, t2: SinCos<T>, t3: SinCos<T>) -> Matrix3<T> {
     let (m1, m2, m3) = (
-        c::<T>(p.occ_m1_kg),
-        c::<T>(p.occ_m2_kg),
-        c::<T>(p.occ_m3_kg),
+        to_real::<T>(p.occ_m1_kg),
+        to_real::<T>(p.occ_m2_kg),
+        to_real::<T>(p.occ_m3_kg),
     );
     let (l2, a2, a3) = (
-        c::<T>(p.occ_l2_m),
-        c::<T>(p.occ_l2_m) * c(0.5),
-        c::<T>(p.occ_l3_m) * c(0.5),
+        to_real::<T>(p.occ_l2_m),
+        to_real::<T>(p.occ_l2_m) * to_real(0.5),
+        to_real::<T>(p.occ_l3_m) * to_real(0.5),
     );
     let b2 = m2 * a2 + m3 * l2;
     let m11 = m1 + m2 + m3;
     let m12 = b2 * t2.c;
     let m13 = m3 * a3 * t3.c;
-    let m22 = m2 * a2 * a2 + m3 * l2 * l2 + c::<T>(p.occ_i2_kgm2);
+    let m22 = m2 * a2 * a2 + m3 * l2 * l2 + to_real::<T>(p.occ_i2_kgm2);
     let m23 = m3 * l2 * a3 * angle_sub(t2, t3).c;
-    let m33 = m3 * a3 * a3 + c::<T>(p.occ_i3_kgm2);
+    let m33 = m3 * a3 * a3 + to_real::<T>(p.occ_i3_kgm2);
     Matrix3::new(m11, m12, m13, m12, m22, m23, m13, m23, m33)
 }
 
@@ -221,20 +227,20 @@ pub fn occupant_rhs<T: Real>(
     qd: &Vector3<T>,
     airbag_on: bool,
 ) -> (Vector3<T>, OccupantAux<T>) {
-    let (m2, m3) = (c::<T>(p.occ_m2_kg), c::<T>(p.occ_m3_kg));
-    let mtot = c::<T>(p.occ_m1_kg) + m2 + m3;
-    let l1 = c::<T>(p.occ_l1_m);
+    let (m2, m3) = (to_real::<T>(p.occ_m2_kg), to_real::<T>(p.occ_m3_kg));
+    let mtot = to_real::<T>(p.occ_m1_kg) + m2 + m3;
+    let l1 = to_real::<T>(p.occ_l1_m);
     let (l2, a2, a3) = (
-        c::<T>(p.occ_l2_m),
-        c::<T>(p.occ_l2_m) * c(0.5),
-        c::<T>(p.occ_l3_m) * c(0.5),
+        to_real::<T>(p.occ_l2_m),
+        to_real::<T>(p.occ_l2_m) * to_real(0.5),
+        to_real::<T>(p.occ_l3_m) * to_real(0.5),
     );
     let b2 = m2 * a2 + m3 * l2;
     let pitch = dr.pitch;
     let (t2, t3) = (sincos(q[1]), sincos(q[2]));
     let (s2, c2, s3, c3) = (t2.s, t2.c, t3.s, t3.c);
     let (w2, w3) = (qd[1], qd[2]);
-    let g = c::<T>(p.gravity_mps2);
+    let g = to_real::<T>(p.gravity_mps2);
 
     // Acceleration of the pelvis point carried by the body (x and pitch prescribed).
     let bt = angle_sub(point_angle::<T>(p.occ_sin_beta, p.occ_cos_beta), pitch);
@@ -244,8 +250,10 @@ pub fn occupant_rhs<T: Real>(
 
     // Generalised forces: gravity, joint springs (and optional dampers).
     let mut f = Vector3::new(T::zero(), g * b2 * s2, g * m3 * a3 * s3);
-    let hip = c::<T>(p.hip_k_nmprad) * (q[1] - dr.th) + c::<T>(p.hip_c_nmsprad) * (w2 - dr.om);
-    let neck = c::<T>(p.neck_k_nmprad) * (q[2] - q[1]) + c::<T>(p.neck_c_nmsprad) * (w3 - w2);
+    let hip = to_real::<T>(p.hip_k_nmprad) * (q[1] - dr.th)
+        + to_real::<T>(p.hip_c_nmsprad) * (w2 - dr.om);
+    let neck =
+        to_real::<T>(p.neck_k_nmprad) * (q[2] - q[1]) + to_real::<T>(p.neck_c_nmsprad) * (w3 - w2);
     f[1] += neck - hip;
     f[2] -= neck;
 
@@ -290,16 +298,16 @@ pub fn occupant_rhs<T: Real>(
     }
 
     // Seat pan (ξ < 0), seat back (θ2 < θ), head restraint (θ3 < θ): one-sided.
-    aux.seat_pan_n = contact_force(c(p.pan_k_npm), c(p.pan_c_nspm), -q[0], -qd[0]);
+    aux.seat_pan_n = contact_force(to_real(p.pan_k_npm), to_real(p.pan_c_nspm), -q[0], -qd[0]);
     aux.seat_back_nm = contact_force(
-        c(p.back_k_nmprad),
-        c(p.back_c_nmsprad),
+        to_real(p.back_k_nmprad),
+        to_real(p.back_c_nmsprad),
         dr.th - q[1],
         dr.om - w2,
     );
     aux.head_restraint_nm = contact_force(
-        c(p.headrest_k_nmprad),
-        c(p.headrest_c_nmsprad),
+        to_real(p.headrest_k_nmprad),
+        to_real(p.headrest_c_nmsprad),
         dr.th - q[2],
         dr.om - w3,
     );
@@ -347,17 +355,17 @@ pub fn occupant_energy<T: Real>(
     airbag_on: bool,
 ) -> (T, T) {
     let (m1, m2, m3) = (
-        c::<T>(p.occ_m1_kg),
-        c::<T>(p.occ_m2_kg),
-        c::<T>(p.occ_m3_kg),
+        to_real::<T>(p.occ_m1_kg),
+        to_real::<T>(p.occ_m2_kg),
+        to_real::<T>(p.occ_m3_kg),
     );
-    let l1 = c::<T>(p.occ_l1_m);
+    let l1 = to_real::<T>(p.occ_l1_m);
     let (l2, a2, a3) = (
-        c::<T>(p.occ_l2_m),
-        c::<T>(p.occ_l2_m) * c(0.5),
-        c::<T>(p.occ_l3_m) * c(0.5),
+        to_real::<T>(p.occ_l2_m),
+        to_real::<T>(p.occ_l2_m) * to_real(0.5),
+        to_real::<T>(p.occ_l3_m) * to_real(0.5),
     );
-    let half = c::<T>(0.5);
+    let half = to_real::<T>(0.5);
     let pitch = sincos(th);
     let (t2, t3) = (sincos(q[1]), sincos(q[2]));
     let (s2, c2, s3, c3) = (t2.s, t2.c, t3.s, t3.c);
@@ -373,18 +381,24 @@ pub fn occupant_energy<T: Real>(
         * (m1 * (vx1 * vx1 + vy1 * vy1)
             + m2 * (vx2 * vx2 + vy2 * vy2)
             + m3 * (vx3 * vx3 + vy3 * vy3)
-            + c::<T>(p.occ_i1_kgm2) * om * om
-            + c::<T>(p.occ_i2_kgm2) * qd[1] * qd[1]
-            + c::<T>(p.occ_i3_kgm2) * qd[2] * qd[2]);
+            + to_real::<T>(p.occ_i1_kgm2) * om * om
+            + to_real::<T>(p.occ_i2_kgm2) * qd[1] * qd[1]
+            + to_real::<T>(p.occ_i3_kgm2) * qd[2] * qd[2]);
     let y1 = l1 * (bt.c - beta.c);
     let y2 = y1 + a2 * c2;
     let y3 = y1 + l2 * c2 + a3 * c3;
-    let spring = |k: f32, pen: T| select(T::zero(), half * c::<T>(k) * pen * pen, pen > T::zero());
+    let spring = |k: f32, pen: T| {
+        select(
+            T::zero(),
+            half * to_real::<T>(k) * pen * pen,
+            pen > T::zero(),
+        )
+    };
     let restraint = |k: f32, slack: f32, def: Deflection<T>| {
-        let pen = def.delta - c(slack);
+        let pen = def.delta - to_real(slack);
         select(
             spring(k, pen),
-            half * c::<T>(k) * pen * pen,
+            half * to_real::<T>(k) * pen * pen,
             paper_restraints(p),
         )
     };
@@ -393,9 +407,9 @@ pub fn occupant_energy<T: Real>(
         p.airbag_slack_m,
         airbag_deflection(p, pitch, q, t2, t3),
     );
-    let potential = c::<T>(p.gravity_mps2) * (m1 * y1 + m2 * y2 + m3 * y3)
-        + half * c::<T>(p.hip_k_nmprad) * (q[1] - th) * (q[1] - th)
-        + half * c::<T>(p.neck_k_nmprad) * (q[2] - q[1]) * (q[2] - q[1])
+    let potential = to_real::<T>(p.gravity_mps2) * (m1 * y1 + m2 * y2 + m3 * y3)
+        + half * to_real::<T>(p.hip_k_nmprad) * (q[1] - th) * (q[1] - th)
+        + half * to_real::<T>(p.neck_k_nmprad) * (q[2] - q[1]) * (q[2] - q[1])
         + restraint(p.lap_k_npm, p.lap_slack_m, lap_deflection(q))
         + restraint(
             p.shoulder_k_npm,

@@ -16,33 +16,33 @@ pub fn chord_drop<T: Real>(l: T, a: SinCos<T>) -> T {
 /// (the paper's Eq. 5 prints +, kept as `d1_mode = "paper"`).
 #[inline]
 pub fn moment_arm_upper<T: Real>(p: &Params, a: SinCos<T>) -> T {
-    let e1 = c::<T>(p.e1_m) * a.c;
-    let lf = c::<T>(p.l_f_m) * a.s;
+    let e1 = to_real::<T>(p.e1_m) * a.c;
+    let lf = to_real::<T>(p.l_f_m) * a.s;
     select(e1 - lf, e1 + lf, p.d1_mode == D1_MODE_PAPER)
 }
 
 /// Vertical offset d2 of the lower rail force from the CG (paper Eq. 6).
 #[inline]
 pub fn moment_arm_lower<T: Real>(p: &Params, a: SinCos<T>) -> T {
-    c::<T>(p.e2_m) * a.c + c::<T>(p.l_f_m) * a.s
+    to_real::<T>(p.e2_m) * a.c + to_real::<T>(p.l_f_m) * a.s
 }
 
 /// δ_u: the upper attachment point (l_f, +e1) rotated with θ, minus the gap to the barrier.
 #[inline]
 pub fn upper_rail_deflection<T: Real>(p: &Params, x: T, a: SinCos<T>, gap: T) -> T {
-    x + c::<T>(p.e1_m) * a.s + chord_drop(c(p.l_f_m), a) - gap
+    x + to_real::<T>(p.e1_m) * a.s + chord_drop(to_real(p.l_f_m), a) - gap
 }
 
 /// δ_l: the lower attachment point (l_f, −e2) rotated with θ, against the lower cross member.
 #[inline]
 pub fn lower_rail_deflection<T: Real>(p: &Params, x: T, x_cl: T, a: SinCos<T>) -> T {
-    x - x_cl - c::<T>(p.e2_m) * a.s + chord_drop(c(p.l_f_m), a)
+    x - x_cl - to_real::<T>(p.e2_m) * a.s + chord_drop(to_real(p.l_f_m), a)
 }
 
 /// Gap the upper rails close before they load: the bumper stroke comes first with the EB.
 #[inline]
 pub fn upper_rail_gap<T: Real>(p: &Params) -> T {
-    c::<T>(p.upper_gap_m) + select(T::zero(), c(p.bumper_stroke_m), p.eb_on != 0)
+    to_real::<T>(p.upper_gap_m) + select(T::zero(), to_real(p.bumper_stroke_m), p.eb_on != 0)
 }
 
 #[inline]

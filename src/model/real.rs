@@ -72,7 +72,8 @@ impl Real for f64 {
 }
 
 #[inline(always)]
-pub fn c<T: Real>(v: f32) -> T {
+/// A config value or literal (f32, as Params holds them) in the float type T.
+pub fn to_real<T: Real>(v: f32) -> T {
     T::of(v)
 }
 #[inline(always)]
@@ -261,8 +262,7 @@ pub fn angle_add<T: Real>(a: SinCos<T>, b: SinCos<T>) -> SinCos<T> {
 }
 
 /// The float type a path integrates in (the CPU path runs either; the GPU path is f32).
-/// Command-line value and name (`f32`, `f64`) by clap's `ValueEnum`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Precision {
     F32,
     #[default]
@@ -270,6 +270,9 @@ pub enum Precision {
 }
 
 impl Precision {
+    /// Both, by name.
+    pub const ALL: [Precision; 2] = [Precision::F64, Precision::F32];
+
     /// `f32` or `f64`, as manifests and reports write it.
     pub fn name(self) -> &'static str {
         match self {

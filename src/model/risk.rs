@@ -44,26 +44,27 @@ pub const CRITERION_NAMES: [&str; 5] = [
 #[allow(clippy::excessive_precision)] // the published coefficients, as printed
 #[inline]
 pub fn normal_cdf<T: Real>(z: T) -> T {
-    let x = -z * c(std::f32::consts::FRAC_1_SQRT_2);
-    let t = T::one() / (T::one() + c::<T>(0.5) * abs(x));
-    let poly = c::<T>(-1.265_512_2)
-        + t * (c::<T>(1.000_023_7)
-            + t * (c::<T>(0.374_091_96)
-                + t * (c::<T>(0.096_784_18)
-                    + t * (c::<T>(-0.186_288_06)
-                        + t * (c::<T>(0.278_868_07)
-                            + t * (c::<T>(-1.135_203_98)
-                                + t * (c::<T>(1.488_515_87)
-                                    + t * (c::<T>(-0.822_152_23) + t * c::<T>(0.170_872_77)))))))));
+    let x = -z * to_real(std::f32::consts::FRAC_1_SQRT_2);
+    let t = T::one() / (T::one() + to_real::<T>(0.5) * abs(x));
+    let poly = to_real::<T>(-1.265_512_2)
+        + t * (to_real::<T>(1.000_023_7)
+            + t * (to_real::<T>(0.374_091_96)
+                + t * (to_real::<T>(0.096_784_18)
+                    + t * (to_real::<T>(-0.186_288_06)
+                        + t * (to_real::<T>(0.278_868_07)
+                            + t * (to_real::<T>(-1.135_203_98)
+                                + t * (to_real::<T>(1.488_515_87)
+                                    + t * (to_real::<T>(-0.822_152_23)
+                                        + t * to_real::<T>(0.170_872_77)))))))));
     let erfc_abs = t * exp(-x * x + poly);
-    c::<T>(0.5) * select(c::<T>(2.0) - erfc_abs, erfc_abs, x >= T::zero())
+    to_real::<T>(0.5) * select(to_real::<T>(2.0) - erfc_abs, erfc_abs, x >= T::zero())
 }
 
 /// Probability of one curve at criterion value x.
 #[inline]
 pub fn risk_curve<T: Real>(kind: u32, a: T, b: T, x: T) -> T {
     let positive = x > T::zero();
-    let xs = max(x, c(1e-30));
+    let xs = max(x, to_real(1e-30));
     if kind == RISK_LOGNORMAL {
         select(T::zero(), normal_cdf((xs.ln() - a) / b), positive)
     } else if kind == RISK_LOGISTIC {

@@ -15,9 +15,9 @@ pub fn rk4_rest<T: Real>(
     k1: &State<T>,
     h: T,
 ) -> State<T> {
-    let half = h * c(0.5);
+    let half = h * to_real(0.5);
     let (k2, _) = scenario_rhs(p, d, &(y + k1 * half));
     let (k3, _) = scenario_rhs(p, d, &(y + k2 * half));
     let (k4, _) = scenario_rhs(p, d, &(y + k3 * h));
-    y + (k1 + (k2 + k3) * c::<T>(2.0) + k4) * (h / c(6.0))
+    y + (k1 + (k2 + k3) * to_real::<T>(2.0) + k4) * (h / to_real(6.0))
 }

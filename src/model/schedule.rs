@@ -33,12 +33,12 @@ pub fn solve_iterations(p: &Params) -> u32 {
 /// (t0 + tick · dt is not, and the sign of t decides which history rows precede contact).
 #[inline]
 pub fn time_at<T: Real>(p: &Params, tick: u32) -> T {
-    (T::of_u32(tick) - T::of_u32(p.precrash_ticks)) * c::<T>(p.tick_s)
+    (T::of_u32(tick) - T::of_u32(p.precrash_ticks)) * to_real::<T>(p.tick_s)
 }
 
 pub fn sim_new<T: Real>(p: &Params) -> Sim<T> {
-    let braking = -c::<T>(p.t0_s) * c::<T>(p.v0_guess_decel_mps2);
-    let v0 = c::<T>(p.impact_speed_mps) + select(T::zero(), braking, p.abs_on != 0);
+    let braking = -to_real::<T>(p.t0_s) * to_real::<T>(p.v0_guess_decel_mps2);
+    let v0 = to_real::<T>(p.impact_speed_mps) + select(T::zero(), braking, p.abs_on != 0);
     let mut sim = Sim {
         y: State::zeros(),
         d: Discrete::new(),
@@ -73,7 +73,11 @@ pub fn precrash_start<T: Real>(sim: &mut Sim<T>, p: &Params) {
     sim.y = State::zeros();
     sim.y[VX] = sim.v0_mps;
     let spinning = p.abs_on != 0 && p.abs_model == ABS_MODEL_SLIP;
-    let omega = select(T::zero(), sim.v0_mps / c::<T>(p.wheel_radius_m), spinning);
+    let omega = select(
+        T::zero(),
+        sim.v0_mps / to_real::<T>(p.wheel_radius_m),
+        spinning,
+    );
     sim.y[WF] = omega;
     sim.y[WR] = omega;
     sim.d = Discrete::new();
@@ -99,7 +103,7 @@ pub fn precrash_start<T: Real>(sim: &mut Sim<T>, p: &Params) {
 /// `dt_initial_s`, no PI memory, no k1.
 pub fn adaptive_restart<T: Real>(sim: &mut Sim<T>, p: &Params) {
     sim.h_ticks = T::of_u32(p.dt_initial_ticks);
-    sim.err_prev = c(ERR_FLOOR as f32);
+    sim.err_prev = to_real(ERR_FLOOR as f32);
     sim.fsal = false;
     sim.fresh = true;
     sim.land_tick = 0;
@@ -119,20 +123,21 @@ pub fn final_run_next<T: Real>(sim: &Sim<T>, p: &Params) -> bool {
         return fixed;
     }
     let predicted = sim.err_prev_mps * sim.err_prev_mps / abs(sim.err_before_mps);
-    let close = sim.iteration >= 2 && predicted <= c::<T>(p.v0_tolerance_mps);
+    let close = sim.iteration >= 2 && predicted <= to_real::<T>(p.v0_tolerance_mps);
     fixed || close || sim.final_run
 }
 
 /// End of a pre-crash integration at t = 0: next secant guess, or contact.
 pub fn precrash_end<T: Real>(sim: &mut Sim<T>, p: &Params) {
-    let err = sim.y[VX] - c::<T>(p.impact_speed_mps);
+    let err = sim.y[VX] - to_real::<T>(p.impact_speed_mps);
     sim.iteration += 1;
     let again = if p.method == METHOD_RK4 {
         sim.iteration < solve_iterations(p)
     } else {
         // A trial always leads on; a final run that missed the tolerance is run again (with
         // the occupant), while the iteration cap allows.
-        let missed = abs(err) > c(p.v0_tolerance_mps) && sim.iteration < p.v0_iterations.max(1);
+        let missed =
+            abs(err) > to_real(p.v0_tolerance_mps) && sim.iteration < p.v0_iterations.max(1);
         !sim.final_run || missed
     };
     if again {
@@ -149,7 +154,7 @@ pub fn precrash_end<T: Real>(sim: &mut Sim<T>, p: &Params) {
         return;
     }
     sim.out.v0_error_mps = abs(err).to_f32();
-    if abs(err) > c(p.v0_tolerance_mps) {
+    if abs(err) > to_real(p.v0_tolerance_mps) {
         sim.out.status |= STATUS_V0_NOT_CONVERGED;
     }
     impact_start(sim, p);
@@ -165,7 +170,7 @@ pub fn impact_start<T: Real>(sim: &mut Sim<T>, p: &Params) {
     sim.y[XCL] = T::zero();
     let eb = p.eb_on != 0;
     sim.y[VCL] = select(T::zero(), vx, eb);
-    let released = c::<T>(0.5) * c::<T>(p.cross_member_mass_kg) * vx * vx;
+    let released = to_real::<T>(0.5) * to_real::<T>(p.cross_member_mass_kg) * vx * vx;
     sim.d.energy_released_j = select(T::zero(), released, eb);
     sim.out.impact_speed_mps = vx.to_f32();
     sim.out.pitch_at_impact_rad = sim.y[TH].to_f32();
@@ -181,25 +186,25 @@ pub fn controllers_sample<T: Real>(sim: &mut Sim<T>, p: &Params) {
     if p.abs_on != 0 && p.abs_model == ABS_MODEL_SLIP {
         let (fsf, fsr) = suspension_forces(p, y[Z], y[VZ], sincos(y[TH]), y[OM], y[UF], y[UR]);
         if axle_regime(p, d, true) == AXLE_WHEEL {
-            let nf = c::<T>(p.static_load_front_n) - fsf;
+            let nf = to_real::<T>(p.static_load_front_n) - fsf;
             d.abs_front = abs_sample(
                 p,
                 d.abs_front,
                 y[VX],
                 y[WF],
                 nf,
-                c(p.brake_torque_max_front_nm),
+                to_real(p.brake_torque_max_front_nm),
             );
         }
         if axle_regime(p, d, false) == AXLE_WHEEL {
-            let nr = c::<T>(p.static_load_rear_n) - fsr;
+            let nr = to_real::<T>(p.static_load_rear_n) - fsr;
             d.abs_rear = abs_sample(
                 p,
                 d.abs_rear,
                 y[VX],
                 y[WR],
                 nr,
-                c(p.brake_torque_max_rear_nm),
+                to_real(p.brake_torque_max_rear_nm),
             );
         }
     }

@@ -16,13 +16,13 @@ pub fn static_loads(mass_kg: f64, gravity_mps2: f64, l_f_m: f64, l_r_m: f64) -> 
 /// Front suspension extension z − l_f sinθ (positive: body above its static height).
 #[inline]
 pub fn front_travel<T: Real>(p: &Params, z: T, a: SinCos<T>) -> T {
-    z - c::<T>(p.l_f_m) * a.s
+    z - to_real::<T>(p.l_f_m) * a.s
 }
 
 /// Rear suspension extension z + l_r sinθ.
 #[inline]
 pub fn rear_travel<T: Real>(p: &Params, z: T, a: SinCos<T>) -> T {
-    z + c::<T>(p.l_r_m) * a.s
+    z + to_real::<T>(p.l_r_m) * a.s
 }
 
 /// Spring/damper/actuator force of one axle, positive in tension, capped at the static load
@@ -45,20 +45,20 @@ pub fn suspension_forces<T: Real>(
 ) -> (T, T) {
     let cth = a.c;
     let ff = axle_force(
-        c(p.k_f_npm),
-        c(p.c_f_nspm),
+        to_real(p.k_f_npm),
+        to_real(p.c_f_nspm),
         front_travel(p, z, a),
-        vz - c::<T>(p.l_f_m) * om * cth,
+        vz - to_real::<T>(p.l_f_m) * om * cth,
         uf,
-        c(p.static_load_front_n),
+        to_real(p.static_load_front_n),
     );
     let fr = axle_force(
-        c(p.k_r_npm),
-        c(p.c_r_nspm),
+        to_real(p.k_r_npm),
+        to_real(p.c_r_nspm),
         rear_travel(p, z, a),
-        vz + c::<T>(p.l_r_m) * om * cth,
+        vz + to_real::<T>(p.l_r_m) * om * cth,
         ur,
-        c(p.static_load_rear_n),
+        to_real(p.static_load_rear_n),
     );
     (ff, fr)
 }
@@ -69,14 +69,14 @@ pub fn suspension_forces<T: Real>(
 #[inline]
 pub fn lift_margins<T: Real>(p: &Params, z: T, vz: T, a: SinCos<T>, om: T, uf: T, ur: T) -> (T, T) {
     let cth = a.c;
-    let front = c::<T>(p.k_f_npm) * front_travel(p, z, a)
-        + c::<T>(p.c_f_nspm) * (vz - c::<T>(p.l_f_m) * om * cth)
+    let front = to_real::<T>(p.k_f_npm) * front_travel(p, z, a)
+        + to_real::<T>(p.c_f_nspm) * (vz - to_real::<T>(p.l_f_m) * om * cth)
         - uf;
-    let rear = c::<T>(p.k_r_npm) * rear_travel(p, z, a)
-        + c::<T>(p.c_r_nspm) * (vz + c::<T>(p.l_r_m) * om * cth)
+    let rear = to_real::<T>(p.k_r_npm) * rear_travel(p, z, a)
+        + to_real::<T>(p.c_r_nspm) * (vz + to_real::<T>(p.l_r_m) * om * cth)
         - ur;
     (
-        c::<T>(p.static_load_front_n) - front,
-        c::<T>(p.static_load_rear_n) - rear,
+        to_real::<T>(p.static_load_front_n) - front,
+        to_real::<T>(p.static_load_rear_n) - rear,
     )
 }

@@ -7,8 +7,8 @@ use super::real::*;
 #[inline]
 pub fn burckhardt_mu<T: Real>(p: &Params, slip: T) -> T {
     let s = abs(slip);
-    let mu = c::<T>(p.burckhardt_c1) * (T::one() - exp(-c::<T>(p.burckhardt_c2) * s))
-        - c::<T>(p.burckhardt_c3) * s;
+    let mu = to_real::<T>(p.burckhardt_c1) * (T::one() - exp(-to_real::<T>(p.burckhardt_c2) * s))
+        - to_real::<T>(p.burckhardt_c3) * s;
     sign(slip) * mu
 }
 
@@ -20,13 +20,13 @@ pub fn burckhardt_mu_f64(c1: f64, c2: f64, c3: f64, slip: f64) -> f64 {
 /// λ = (ẋ − ω r) / max(|ẋ|, v_ε).
 #[inline]
 pub fn wheel_slip<T: Real>(p: &Params, vx: T, omega: T) -> T {
-    (vx - omega * c::<T>(p.wheel_radius_m)) / max(abs(vx), c(p.slip_speed_floor_mps))
+    (vx - omega * to_real::<T>(p.wheel_radius_m)) / max(abs(vx), to_real(p.slip_speed_floor_mps))
 }
 
 /// Sliding friction of a locked wheel: reverses smoothly with the body's speed.
 #[inline]
 pub fn sliding_force<T: Real>(p: &Params, mu: T, normal_n: T, vx: T) -> T {
-    mu * normal_n * tanh(vx / c::<T>(p.slide_speed_mps))
+    mu * normal_n * tanh(vx / to_real::<T>(p.slide_speed_mps))
 }
 
 /// Brake torque that reaches the wheel: a friction torque fades out as the wheel stops, so the
@@ -35,7 +35,7 @@ pub fn sliding_force<T: Real>(p: &Params, mu: T, normal_n: T, vx: T) -> T {
 pub fn effective_brake_torque<T: Real>(p: &Params, torque_nm: T, omega: T) -> T {
     torque_nm
         * clamp(
-            omega * c::<T>(p.wheel_radius_m) / c::<T>(p.slip_speed_floor_mps),
+            omega * to_real::<T>(p.wheel_radius_m) / to_real::<T>(p.slip_speed_floor_mps),
             T::zero(),
             T::one(),
         )
@@ -44,5 +44,5 @@ pub fn effective_brake_torque<T: Real>(p: &Params, torque_nm: T, omega: T) -> T 
 /// ω̇ = (r F_x − T_b) / J.
 #[inline]
 pub fn wheel_spin_acc<T: Real>(p: &Params, force_n: T, torque_nm: T) -> T {
-    (c::<T>(p.wheel_radius_m) * force_n - torque_nm) / c::<T>(p.wheel_inertia_kgm2)
+    (to_real::<T>(p.wheel_radius_m) * force_n - torque_nm) / to_real::<T>(p.wheel_inertia_kgm2)
 }

@@ -63,7 +63,7 @@ pub fn axle_tyre<T: Real>(
         slip: T::zero(),
     };
     if regime == AXLE_SLIDE {
-        let mu = select(c::<T>(p.mu_abs_ideal), c(p.mu_slide), locked);
+        let mu = select(to_real::<T>(p.mu_abs_ideal), to_real(p.mu_slide), locked);
         out.force_n = sliding_force(p, mu, normal_n, vx);
         out.power_w = out.force_n * v_contact;
         out.slip = select(T::zero(), T::one(), locked);
@@ -72,7 +72,8 @@ pub fn axle_tyre<T: Real>(
         out.force_n = burckhardt_mu(p, out.slip) * normal_n;
         let t_eff = effective_brake_torque(p, torque_nm, omega);
         out.omega_dot = wheel_spin_acc(p, out.force_n, t_eff);
-        out.power_w = out.force_n * (v_contact - omega * c::<T>(p.wheel_radius_m)) + t_eff * omega;
+        out.power_w =
+            out.force_n * (v_contact - omega * to_real::<T>(p.wheel_radius_m)) + t_eff * omega;
     }
     out
 }
@@ -86,13 +87,13 @@ pub fn cross_member_free<T: Real>(p: &Params, d: &Discrete<T>) -> bool {
 /// Kinetic energy of everything that moves: body (x, z, θ), wheels, lower cross member.
 #[inline]
 pub fn kinetic_energy<T: Real>(p: &Params, d: &Discrete<T>, y: &State<T>) -> T {
-    let half = c::<T>(0.5);
-    let body =
-        c::<T>(p.mass_kg) * (y[VX] * y[VX] + y[VZ] * y[VZ]) + c::<T>(p.iyy_kgm2) * y[OM] * y[OM];
-    let wheels = c::<T>(p.wheel_inertia_kgm2) * (y[WF] * y[WF] + y[WR] * y[WR]);
+    let half = to_real::<T>(0.5);
+    let body = to_real::<T>(p.mass_kg) * (y[VX] * y[VX] + y[VZ] * y[VZ])
+        + to_real::<T>(p.iyy_kgm2) * y[OM] * y[OM];
+    let wheels = to_real::<T>(p.wheel_inertia_kgm2) * (y[WF] * y[WF] + y[WR] * y[WR]);
     let cl = select(
         T::zero(),
-        c::<T>(p.cross_member_mass_kg) * y[VCL] * y[VCL],
+        to_real::<T>(p.cross_member_mass_kg) * y[VCL] * y[VCL],
         cross_member_free(p, d),
     );
     half * (body + wheels + cl)
@@ -104,13 +105,13 @@ pub fn kinetic_energy<T: Real>(p: &Params, d: &Discrete<T>, y: &State<T>) -> T {
 #[inline]
 pub fn actuator_rates<T: Real>(p: &Params, d: &Discrete<T>, y: &State<T>, dy: &mut State<T>) {
     let brake = |cmd: T, torque: T, front: bool| {
-        let rate = (cmd - torque) / c::<T>(p.brake_lag_s);
+        let rate = (cmd - torque) / to_real::<T>(p.brake_lag_s);
         select(T::zero(), rate, axle_regime(p, d, front) == AXLE_WHEEL)
     };
     dy[TBF] = brake(d.abs_front.torque_cmd_nm, y[TBF], true);
     dy[TBR] = brake(d.abs_rear.torque_cmd_nm, y[TBR], false);
-    dy[UF] = (d.upc_demand_front_n - y[UF]) / c::<T>(p.upc_lag_s);
-    dy[UR] = (d.upc_demand_rear_n - y[UR]) / c::<T>(p.upc_lag_s);
+    dy[UF] = (d.upc_demand_front_n - y[UF]) / to_real::<T>(p.upc_lag_s);
+    dy[UR] = (d.upc_demand_rear_n - y[UR]) / to_real::<T>(p.upc_lag_s);
 }
 
 /// dy/dt of the vehicle and the observed quantities at (y, d); pitch = sincos(θ).
@@ -142,17 +143,17 @@ pub fn vehicle_rhs<T: Real>(
     // Extendable bumper: the lower rails push the cross member into the damped cylinders.
     let free_cl = cross_member_free(p, d);
     let vcl = select(T::zero(), y[VCL], free_cl);
-    let damper = c::<T>(p.bumper_damping_nspm) * vcl;
+    let damper = to_real::<T>(p.bumper_damping_nspm) * vcl;
 
     // Suspension and tyre loads.
     let (fsf, fsr) = suspension_forces(p, z, vz, pitch, om, y[UF], y[UR]);
     aux.susp_front_n = fsf;
     aux.susp_rear_n = fsr;
-    aux.normal_front_n = c::<T>(p.static_load_front_n) - fsf;
-    aux.normal_rear_n = c::<T>(p.static_load_rear_n) - fsr;
+    aux.normal_front_n = to_real::<T>(p.static_load_front_n) - fsf;
+    aux.normal_rear_n = to_real::<T>(p.static_load_rear_n) - fsr;
 
     // Tyres, wheels, brakes.
-    let arm = c::<T>(p.cg_height_m) + z;
+    let arm = to_real::<T>(p.cg_height_m) + z;
     let v_contact = vx - arm * om;
     let front = axle_tyre(
         p,
@@ -181,10 +182,10 @@ pub fn vehicle_rhs<T: Real>(
     let fb = front.force_n + rear.force_n;
 
     // Equations of motion (paper Eqs. 1–4).
-    let (lf, lr) = (c::<T>(p.l_f_m), c::<T>(p.l_r_m));
-    let ax = -(fu + fl + fb) / c::<T>(p.mass_kg);
-    let az = -(fsf + fsr) / c::<T>(p.mass_kg);
-    let ath = (fsf * lf - fsr * lr - fu * d1 + fl * d2 + fb * arm) / c::<T>(p.iyy_kgm2);
+    let (lf, lr) = (to_real::<T>(p.l_f_m), to_real::<T>(p.l_r_m));
+    let ax = -(fu + fl + fb) / to_real::<T>(p.mass_kg);
+    let az = -(fsf + fsr) / to_real::<T>(p.mass_kg);
+    let ath = (fsf * lf - fsr * lr - fu * d1 + fl * d2 + fb * arm) / to_real::<T>(p.iyy_kgm2);
     aux.decel_mps2 = -ax;
     aux.pitch_acc_radps2 = ath;
     dy[X] = vx;
@@ -196,7 +197,7 @@ pub fn vehicle_rhs<T: Real>(
     dy[XCL] = vcl;
     dy[VCL] = select(
         T::zero(),
-        (fl - damper) / c::<T>(p.cross_member_mass_kg),
+        (fl - damper) / to_real::<T>(p.cross_member_mass_kg),
         free_cl,
     );
     dy[WF] = front.omega_dot;

@@ -2,7 +2,7 @@
 //! `pitch_acc_degps2`) or the `unit` column the statistics carry; the catalogue's unit strings
 //! (`metrics::Unit`) become what a reader expects on an axis (°/s², not deg/s^2).
 
-use crate::metrics::Unit;
+use crate::catalogue::Unit;
 
 /// Name suffixes and their units, longest first so `_degps2` wins over `_deg`.
 const SUFFIXES: [(&str, &str); 19] = [

@@ -4,7 +4,7 @@
 
 use super::exact_sum::ExactSum;
 use super::sketch::{Sketch, SketchKey};
-use crate::metrics::{Column, Kind};
+use crate::catalogue::{Column, Kind};
 use crate::model::outputs::*;
 use crate::model::Outputs;
 use serde::{Deserialize, Serialize};

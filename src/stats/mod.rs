@@ -2,9 +2,9 @@
 //! per-group aggregates, and binomial intervals.
 
 pub mod aggregate;
+pub mod agreement;
 pub mod bootstrap;
 pub mod compact_sum;
-pub mod consistency;
 pub mod design_failures;
 pub mod exact_sum;
 pub mod interval;

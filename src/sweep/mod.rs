@@ -1,17 +1,12 @@
-//! Sampling plans: which scenarios a batch integrates.
+//! Sweeps: their configs, the inputs' distributions, sampling plans, counter-based random
+//! numbers, and running them through the evaluation seam.
 
 pub mod config;
 pub mod dist;
-pub mod grid;
 pub mod joe_kuo;
-pub mod morris;
 pub mod plan;
 pub mod rng;
 pub mod run;
-pub mod saltelli;
-pub mod sensitivity_checks;
-pub mod sensitivity_config;
-pub mod sensitivity_run;
 
 pub use crate::eval::inputs::ScenarioInputs;
 

@@ -1,9 +1,9 @@
 //! Shared helpers of the integration tests.
 #![allow(dead_code)]
 
+use crashsweep::catalogue::value;
 use crashsweep::config::{load_config, LoadedConfig};
 use crashsweep::cpu::{self, Precision};
-use crashsweep::metrics::value;
 use crashsweep::model::Outputs;
 use std::path::{Path, PathBuf};
 

@@ -1,7 +1,7 @@
 //! CPU-vs-GPU consistency: per metric the largest and the 99.9th-percentile relative difference
 //! (with an absolute floor near zero), boolean agreement, and exact step counts.
 
-use crate::metrics::{Column, Kind, Unit, Value};
+use crate::catalogue::{Column, Kind, Unit, Value};
 use crate::model::Outputs;
 
 /// The tolerance on continuous metrics, applied to the 99.9th percentile (the largest
@@ -149,7 +149,7 @@ impl Report {
             ));
         }
         let allowed = ((1.0 - FLAG_AGREEMENT) * self.n as f64).floor() as usize;
-        let status = crate::metrics::status_name;
+        let status = crate::catalogue::status_name;
         for (what, k, first, show, judged) in [
             (
                 "step counts",

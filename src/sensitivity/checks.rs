@@ -2,12 +2,12 @@
 //! in order, each naming the key it refuses): the crash model's inputs as a sweep, the cases,
 //! the Sobol, Morris and grid settings, a grid axis's values.
 
-use super::config::{check_sweep, LoadedSweep, SweepFile, SweepSection, MAX_N};
-use super::dist::Dist;
-use super::plan::Plan;
-use super::sensitivity_config::*;
+use super::config::*;
 use crate::backend::BackendChoice;
 use crate::error::InputError;
+use crate::sweep::config::{check_sweep, LoadedSweep, SweepFile, SweepSection, MAX_N};
+use crate::sweep::dist::Dist;
+use crate::sweep::plan::Plan;
 use std::path::Path;
 
 /// The crash model's inputs as a sweep: the base config, and the inputs (a grid's axes as

@@ -3,7 +3,7 @@
 //! B, BA_j is B with column j from A. A pure function of (plan, seed, N, i), like every sweep
 //! draw, so any shard split runs the same design.
 
-use super::plan::Plan;
+use crate::sweep::plan::Plan;
 
 /// The unit-cube rows of base row `i` of an `n`-row design over `d` inputs.
 #[derive(Debug, Clone, PartialEq)]

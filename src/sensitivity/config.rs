@@ -3,11 +3,11 @@
 //! its settings, `[grid.NAME]` axes for grids and `[nominal]` values for the rest. Every rule
 //! is checked here, before anything runs, naming the key.
 
-use super::config::{LoadedSweep, MAX_INPUTS};
-use super::dist::Dist;
-use super::sensitivity_checks::*;
+use super::checks::*;
 use crate::backend::BackendChoice;
 use crate::error::InputError;
+use crate::sweep::config::{LoadedSweep, MAX_INPUTS};
+use crate::sweep::dist::Dist;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -286,12 +286,12 @@ pub fn load_sensitivity(path: &Path) -> Result<LoadedSensitivity, InputError> {
         ));
     }
     let batch_size = s.batch_size.unwrap_or(0);
-    if batch_size > super::config::MAX_BATCH_SIZE {
+    if batch_size > crate::sweep::config::MAX_BATCH_SIZE {
         return Err(err(
             "sensitivity.batch_size",
             format!(
                 "must be between 0 and {} (got {batch_size})",
-                super::config::MAX_BATCH_SIZE
+                crate::sweep::config::MAX_BATCH_SIZE
             ),
         ));
     }
@@ -387,7 +387,7 @@ pub fn load_sensitivity(path: &Path) -> Result<LoadedSensitivity, InputError> {
     }
     let groups: Vec<Group> = if model != AnalysedModel::Crash || method == Grid {
         vec![Group {
-            name: super::ALL_GROUP.into(),
+            name: crate::sweep::ALL_GROUP.into(),
             case: None,
         }]
     } else if by_case {
@@ -424,7 +424,7 @@ pub fn load_sensitivity(path: &Path) -> Result<LoadedSensitivity, InputError> {
             ));
         }
         vec![Group {
-            name: super::ALL_GROUP.into(),
+            name: crate::sweep::ALL_GROUP.into(),
             case: None,
         }]
     };
@@ -435,7 +435,7 @@ pub fn load_sensitivity(path: &Path) -> Result<LoadedSensitivity, InputError> {
         Grid => grid_settings(&source, &file, cases)?,
     };
     if let Some(w) = &sweep {
-        super::run::preflight(w)?;
+        crate::sweep::run::preflight(w)?;
     }
     Ok(LoadedSensitivity {
         source,
@@ -461,7 +461,7 @@ impl LoadedSensitivity {
             Some(s) => s.identity(),
             None => format!(
                 "{:016x}",
-                super::config::fnv1a64(
+                crate::sweep::config::fnv1a64(
                     format!("{}{}", self.text, env!("CARGO_PKG_VERSION")).as_bytes()
                 )
             ),

@@ -1,7 +1,7 @@
-//! The `paper` and `run` jobs: integrate cases of a model config with their histories and
-//! write summary.csv and histories/caseN.csv.
+//! The `paper` job (every case of a model config) and the `run` job (one case with overrides):
+//! integrate cases with their histories and write summary.csv and histories/caseN.csv.
 
-use super::sweep::JobOutcome;
+use super::outcome::JobOutcome;
 use crate::backend::Runner;
 use crate::config::LoadedConfig;
 use crate::error::AppError;

@@ -4,12 +4,12 @@
 //! backend, or, for the analytic test models, evaluated directly. Outputs come back as one f64
 //! per output column.
 
+use super::config::{LoadedSensitivity, Settings};
 use super::morris::Trajectory;
-use super::run::{RunReport, SweepError};
 use super::saltelli::SaltelliRow;
-use super::sensitivity_config::{LoadedSensitivity, Settings};
 use crate::backend::Runner;
 use crate::eval::{Histories, Model, Row, RowResult};
+use crate::sweep::run::{RunReport, SweepError};
 use rayon::prelude::*;
 
 /// Which matrix of the design a run belongs to.
@@ -66,38 +66,38 @@ pub struct Evaluated {
 
 /// The analysed outputs: every metric, risk and limit indicator of the base config's columns,
 /// or the analytic model's `y`.
-pub fn output_names(an: &LoadedSensitivity) -> Vec<String> {
-    match &an.sweep {
+pub fn output_names(study: &LoadedSensitivity) -> Vec<String> {
+    match &study.sweep {
         Some(s) => s.base.columns().into_iter().map(|c| c.name).collect(),
         None => vec!["y".into()],
     }
 }
 
 /// The names of the varied inputs, as design.csv and grid.csv head them.
-pub fn varied_names(an: &LoadedSensitivity) -> Vec<String> {
-    match &an.settings {
+pub fn varied_names(study: &LoadedSensitivity) -> Vec<String> {
+    match &study.settings {
         Settings::Grid { axes, .. } => axes.iter().map(|(n, _)| n.clone()).collect(),
-        _ => an.factors.iter().map(|f| f.name.clone()).collect(),
+        _ => study.factors.iter().map(|f| f.name.clone()).collect(),
     }
 }
 
 fn run_from_coords(
-    an: &LoadedSensitivity,
+    study: &LoadedSensitivity,
     unit: u64,
     matrix: Matrix,
     group: usize,
     coords: Vec<f64>,
 ) -> DesignRun {
-    let x: Vec<f64> = an
+    let x: Vec<f64> = study
         .factors
         .iter()
         .zip(&coords)
         .map(|(f, u)| f.dist.quantile(*u))
         .collect();
-    let case = an.groups[group].case.unwrap_or_else(|| {
-        match an.factors.iter().position(|f| f.name == "case") {
+    let case = study.groups[group].case.unwrap_or_else(|| {
+        match study.factors.iter().position(|f| f.name == "case") {
             Some(k) => x[k] as u32,
-            None => fixed_case(an),
+            None => fixed_case(study),
         }
     });
     DesignRun {
@@ -111,53 +111,56 @@ fn run_from_coords(
 }
 
 /// The case of a design whose case input is fixed (an analytic model has none: 0, unused).
-fn fixed_case(an: &LoadedSensitivity) -> u32 {
-    match an.file.inputs.get("case") {
-        Some(super::dist::Dist::Fixed { value }) => *value as u32,
+fn fixed_case(study: &LoadedSensitivity) -> u32 {
+    match study.file.inputs.get("case") {
+        Some(crate::sweep::dist::Dist::Fixed { value }) => *value as u32,
         _ => 0,
     }
 }
 
 /// Base rows `rows` of a Saltelli design, every group, in SALib's order per row: A,
 /// AB_1..AB_D, (BA_1..BA_D,) B.
-pub fn sobol_runs(an: &LoadedSensitivity, rows: std::ops::Range<u64>) -> Vec<DesignRun> {
+pub fn sobol_runs(study: &LoadedSensitivity, rows: std::ops::Range<u64>) -> Vec<DesignRun> {
     let Settings::Sobol {
         n, second_order, ..
-    } = an.settings
+    } = study.settings
     else {
         unreachable!("a sobol design")
     };
-    let d = an.factors.len();
+    let d = study.factors.len();
     let saltelli: Vec<SaltelliRow> = rows
         .clone()
         .into_par_iter()
-        .map(|i| SaltelliRow::new(super::plan::Plan::Sobol, an.seed, n, i, d))
+        .map(|i| SaltelliRow::new(crate::sweep::plan::Plan::Sobol, study.seed, n, i, d))
         .collect();
     let mut runs = Vec::new();
-    for g in 0..an.groups.len() {
+    for g in 0..study.groups.len() {
         for (i, row) in rows.clone().zip(&saltelli) {
-            runs.push(run_from_coords(an, i, Matrix::A, g, row.a.clone()));
+            runs.push(run_from_coords(study, i, Matrix::A, g, row.a.clone()));
             for j in 0..d {
-                runs.push(run_from_coords(an, i, Matrix::AB(j), g, row.ab(j)));
+                runs.push(run_from_coords(study, i, Matrix::AB(j), g, row.ab(j)));
             }
             if second_order {
                 for j in 0..d {
-                    runs.push(run_from_coords(an, i, Matrix::BA(j), g, row.ba(j)));
+                    runs.push(run_from_coords(study, i, Matrix::BA(j), g, row.ba(j)));
                 }
             }
-            runs.push(run_from_coords(an, i, Matrix::B, g, row.b.clone()));
+            runs.push(run_from_coords(study, i, Matrix::B, g, row.b.clone()));
         }
     }
     runs
 }
 
 /// The runs of the given trajectories, every group: each trajectory's D + 1 points in order.
-pub fn morris_runs(an: &LoadedSensitivity, trajectories: &[(u64, Trajectory)]) -> Vec<DesignRun> {
+pub fn morris_runs(
+    study: &LoadedSensitivity,
+    trajectories: &[(u64, Trajectory)],
+) -> Vec<DesignRun> {
     let mut runs = Vec::new();
-    for g in 0..an.groups.len() {
+    for g in 0..study.groups.len() {
         for (t, tr) in trajectories {
             for (s, p) in tr.points.iter().enumerate() {
-                runs.push(run_from_coords(an, *t, Matrix::Step(s), g, p.clone()));
+                runs.push(run_from_coords(study, *t, Matrix::Step(s), g, p.clone()));
             }
         }
     }
@@ -165,8 +168,8 @@ pub fn morris_runs(an: &LoadedSensitivity, trajectories: &[(u64, Trajectory)]) -
 }
 
 /// Grid runs `index` (point-major, then case).
-pub fn grid_runs(an: &LoadedSensitivity, index: std::ops::Range<u64>) -> Vec<DesignRun> {
-    let Settings::Grid { axes, cases } = &an.settings else {
+pub fn grid_runs(study: &LoadedSensitivity, index: std::ops::Range<u64>) -> Vec<DesignRun> {
+    let Settings::Grid { axes, cases } = &study.settings else {
         unreachable!("a grid design")
     };
     let nc = cases.len() as u64;
@@ -184,15 +187,15 @@ pub fn grid_runs(an: &LoadedSensitivity, index: std::ops::Range<u64>) -> Vec<Des
 
 /// The sweep input values of a run, in the sweep file's (name) order: the varied inputs'
 /// values, fixed and nominal inputs at theirs.
-fn sweep_values(an: &LoadedSensitivity, run: &DesignRun) -> Vec<f64> {
-    let sweep = an.sweep.as_ref().expect("crash model");
+fn sweep_values(study: &LoadedSensitivity, run: &DesignRun) -> Vec<f64> {
+    let sweep = study.sweep.as_ref().expect("crash model");
     let mut varied = run.x.iter();
     sweep
         .file
         .inputs
         .values()
         .map(|d| match d {
-            super::dist::Dist::Fixed { value } => *value,
+            crate::sweep::dist::Dist::Fixed { value } => *value,
             _ => *varied.next().expect("one value per varied input"),
         })
         .collect()
@@ -201,14 +204,14 @@ fn sweep_values(an: &LoadedSensitivity, run: &DesignRun) -> Vec<f64> {
 /// Evaluate `runs` through the seam (crash runs on `runner`, the analytic models directly),
 /// handing progress in runs done. A refused run is counted in `report` and gives NaN values.
 pub fn evaluate(
-    an: &LoadedSensitivity,
+    study: &LoadedSensitivity,
     runner: Option<&mut Runner>,
     runs: &[DesignRun],
     report: &mut RunReport,
     progress: &mut dyn FnMut(f64),
 ) -> Result<Vec<Evaluated>, SweepError> {
-    let crash = an.sweep.as_ref().map(|s| s.model());
-    let analytic = an.model.analytic();
+    let crash = study.sweep.as_ref().map(|s| s.model());
+    let analytic = study.model.analytic();
     let model: &dyn Model = match (&crash, &analytic) {
         (Some(c), _) => c,
         (None, Some(a)) => a,
@@ -220,7 +223,7 @@ pub fn evaluate(
             index: r.unit,
             case: r.case,
             values: match crash {
-                Some(_) => sweep_values(an, r),
+                Some(_) => sweep_values(study, r),
                 None => r.coords.clone(),
             },
         })
@@ -233,7 +236,7 @@ pub fn evaluate(
             report.reject(|| {
                 format!(
                     "{} {} of unit {}: {e}",
-                    an.groups[r.group].name,
+                    study.groups[r.group].name,
                     r.matrix.label(),
                     r.unit
                 )

@@ -4,7 +4,7 @@
 //! optimal selection, r of M candidates are kept, the most spread by Campolongo et al.'s
 //! (2007) distance, chosen greedily (as SALib's local optimisation, Ruano et al. 2012).
 
-use super::rng::uniform01;
+use crate::sweep::rng::uniform01;
 
 const STREAM: u64 = 0x6d07_7150;
 
