@@ -1,20 +1,7 @@
 // Mirror of src/model/bs3.rs: the Bogacki–Shampine 3(2) pair (FSAL) the adaptive solver takes
 // before contact with `precrash_pair = "bs3"`, in dp5_step's form; its continuous extension is
-// the cubic Hermite one, Dormand–Prince's Dense with r5 = 0.
-
-const BS3_A21: f32 = 1.0 / 2.0;
-const BS3_A32: f32 = 3.0 / 4.0;
-const BS3_B1: f32 = 2.0 / 9.0;
-const BS3_B2: f32 = 1.0 / 3.0;
-const BS3_B3: f32 = 4.0 / 9.0;
-const BS3_E1: f32 = 2.0 / 9.0 - 7.0 / 24.0;
-const BS3_E2: f32 = 1.0 / 3.0 - 1.0 / 4.0;
-const BS3_E3: f32 = 4.0 / 9.0 - 1.0 / 3.0;
-const BS3_E4: f32 = -1.0 / 8.0;
-
-const BS3_PI_ALPHA: f32 = 1.0 / 3.0 - 0.75 * 0.04;
-
-const BS3_RHS_PER_STEP: u32 = 3u;
+// the cubic Hermite one, Dormand–Prince's Dense with r5 = 0. The tableau (BS3_*): tableaux.wgsl
+// (generated).
 
 fn bs3_step(d: Discrete, y0: State, k1: State, h: f32, occupant: bool) -> TrialStep {
     let k2 = scenario_rhs(d, state_axpy(y0, k1, h * BS3_A21)).dy;

@@ -1,11 +1,6 @@
 // Mirror of src/model/controller.rs: the adaptive solver's step-size controller, the PI formula
-// and its policy in whole ticks.
-
-const PI_BETA: f32 = 0.04;
-const SAFETY: f32 = 0.9;
-const GROW_MAX: f32 = 10.0;
-const SHRINK_MAX: f32 = 5.0;
-const ERR_FLOOR: f32 = 1e-4;
+// and its policy in whole ticks. PI_BETA, SAFETY, GROW_MAX, SHRINK_MAX, ERR_FLOOR: tableaux.wgsl
+// (generated).
 
 fn pi_grow(err: f32, err_prev: f32, alpha: f32) -> f32 {
     let e = max(err, 1e-12);

@@ -1,45 +1,7 @@
 // Mirror of src/model/dopri.rs: the Dormand–Prince 5(4) pair, its error norm and continuous
 // extension (the step-size controller: controller.wgsl). The stages call scenario_rhs (the discrete state d is
-// constant within a step); combinations chain state_axpy in the Rust sums' order.
-
-const A21: f32 = 1.0 / 5.0;
-const A31: f32 = 3.0 / 40.0;
-const A32: f32 = 9.0 / 40.0;
-const A41: f32 = 44.0 / 45.0;
-const A42: f32 = -56.0 / 15.0;
-const A43: f32 = 32.0 / 9.0;
-const A51: f32 = 19372.0 / 6561.0;
-const A52: f32 = -25360.0 / 2187.0;
-const A53: f32 = 64448.0 / 6561.0;
-const A54: f32 = -212.0 / 729.0;
-const A61: f32 = 9017.0 / 3168.0;
-const A62: f32 = -355.0 / 33.0;
-const A63: f32 = 46732.0 / 5247.0;
-const A64: f32 = 49.0 / 176.0;
-const A65: f32 = -5103.0 / 18656.0;
-const B1: f32 = 35.0 / 384.0;
-const B3: f32 = 500.0 / 1113.0;
-const B4: f32 = 125.0 / 192.0;
-const B5: f32 = -2187.0 / 6784.0;
-const B6: f32 = 11.0 / 84.0;
-const E1: f32 = 71.0 / 57600.0;
-const E3: f32 = -71.0 / 16695.0;
-const E4: f32 = 71.0 / 1920.0;
-const E5: f32 = -17253.0 / 339200.0;
-const E6: f32 = 22.0 / 525.0;
-const E7: f32 = -1.0 / 40.0;
-const D1: f32 = -12715105075.0 / 11282082432.0;
-const D3: f32 = 87487479700.0 / 32700410799.0;
-const D4: f32 = -10690763975.0 / 1880347072.0;
-const D5: f32 = 701980252875.0 / 199316789632.0;
-const D6: f32 = -1453857185.0 / 822651844.0;
-const D7: f32 = 69997945.0 / 29380423.0;
-
-const DP5_PI_ALPHA: f32 = 1.0 / 5.0 - 0.75 * 0.04;
-
-const DP5_RHS_PER_STEP: u32 = 6u;
-// RTOL_EPSILONS (16) times f32's epsilon: the smallest relative tolerance f32 honours.
-const RTOL_FLOOR: f32 = 16.0 * 1.1920929e-7;
+// constant within a step); combinations chain state_axpy in the Rust sums' order. The tableau
+// and RTOL_FLOOR: tableaux.wgsl (generated from the Rust constants).
 
 struct Dense {
     r1: State,

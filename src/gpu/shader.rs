@@ -10,6 +10,7 @@ pub const SHADER_FILES: &[(&str, &str)] = &[
         "constants.wgsl",
         include_str!("../../shaders/constants.wgsl"),
     ),
+    ("tableaux.wgsl", include_str!("../../shaders/tableaux.wgsl")),
     ("real.wgsl", include_str!("../../shaders/real.wgsl")),
     ("state.wgsl", include_str!("../../shaders/state.wgsl")),
     ("curve.wgsl", include_str!("../../shaders/curve.wgsl")),

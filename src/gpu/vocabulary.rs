@@ -2,8 +2,8 @@
 //! bindings), generated from the Rust definitions so that each exists once. The physics stays
 //! hand-written on both sides.
 //!
-//! `generated_files()` renders shaders/params.wgsl, shaders/outputs.wgsl and
-//! shaders/constants.wgsl; `tests/wgsl_vocabulary.rs` proves the checked-in files current
+//! `generated_files()` renders shaders/params.wgsl, shaders/outputs.wgsl,
+//! shaders/constants.wgsl and shaders/tableaux.wgsl (the solvers' coefficients as f32); `tests/wgsl_vocabulary.rs` proves the checked-in files current
 //! (`CRASHSWEEP_BLESS=1` rewrites them), so the shaders can be read and diffed as files.
 
 use super::bindings::{Access, BINDINGS};
@@ -22,6 +22,7 @@ use crate::model::risk::*;
 use crate::model::schedule::PHASES;
 use crate::model::state::STATE_GROUP_IDS;
 use crate::model::vehicle::AXLE_MODES;
+use crate::model::{bs3, controller, dopri};
 use crate::model::{Outputs, Params};
 use std::fmt::Write;
 
@@ -184,6 +185,121 @@ fn bindings(s: &mut String) {
     }
 }
 
+/// The solvers' numbers as f32, by group: the tableaux (their coefficients are f64 in Rust and
+/// reach each float type by `as`), the controller's constants and exponents.
+const NUMERIC_GROUPS: &[(&str, &[(&str, f64)])] = &[
+    (
+        "Dormand–Prince 5(4) (src/model/dopri.rs): a_ij, the 5th-order weights b_i, the error \
+         weights e_i, the dense output's d_i",
+        &[
+            ("A21", dopri::A21),
+            ("A31", dopri::A31),
+            ("A32", dopri::A32),
+            ("A41", dopri::A41),
+            ("A42", dopri::A42),
+            ("A43", dopri::A43),
+            ("A51", dopri::A51),
+            ("A52", dopri::A52),
+            ("A53", dopri::A53),
+            ("A54", dopri::A54),
+            ("A61", dopri::A61),
+            ("A62", dopri::A62),
+            ("A63", dopri::A63),
+            ("A64", dopri::A64),
+            ("A65", dopri::A65),
+            ("B1", dopri::B1),
+            ("B3", dopri::B3),
+            ("B4", dopri::B4),
+            ("B5", dopri::B5),
+            ("B6", dopri::B6),
+            ("E1", dopri::E1),
+            ("E3", dopri::E3),
+            ("E4", dopri::E4),
+            ("E5", dopri::E5),
+            ("E6", dopri::E6),
+            ("E7", dopri::E7),
+            ("D1", dopri::D1),
+            ("D3", dopri::D3),
+            ("D4", dopri::D4),
+            ("D5", dopri::D5),
+            ("D6", dopri::D6),
+            ("D7", dopri::D7),
+            ("DP5_PI_ALPHA", dopri::DP5_PI_ALPHA),
+        ],
+    ),
+    (
+        "Bogacki–Shampine 3(2) (src/model/bs3.rs)",
+        &[
+            ("BS3_A21", bs3::A21),
+            ("BS3_A32", bs3::A32),
+            ("BS3_B1", bs3::B1),
+            ("BS3_B2", bs3::B2),
+            ("BS3_B3", bs3::B3),
+            ("BS3_E1", bs3::E1),
+            ("BS3_E2", bs3::E2),
+            ("BS3_E3", bs3::E3),
+            ("BS3_E4", bs3::E4),
+            ("BS3_PI_ALPHA", bs3::BS3_PI_ALPHA),
+        ],
+    ),
+    (
+        "the step-size controller (src/model/controller.rs)",
+        &[
+            ("PI_BETA", controller::PI_BETA),
+            ("SAFETY", controller::SAFETY),
+            ("GROW_MAX", controller::GROW_MAX),
+            ("SHRINK_MAX", controller::SHRINK_MAX),
+            ("ERR_FLOOR", controller::ERR_FLOOR),
+        ],
+    ),
+];
+
+/// An f64 as the f32 Rust's `as f32` makes of it, written out exactly (every f32 is a finite
+/// decimal): WGSL reads the same f32 whichever way it parses the literal. The shortest form
+/// follows in a comment.
+fn f32_literal(v: f64) -> String {
+    let x = v as f32;
+    let exact = format!("{:.60}", x as f64);
+    let exact = exact.trim_end_matches('0');
+    let exact = if exact.ends_with('.') {
+        format!("{exact}0")
+    } else {
+        exact.to_string()
+    };
+    format!("{exact}; // {x:?}")
+}
+
+fn write_numbers(s: &mut String) {
+    for (doc, list) in NUMERIC_GROUPS {
+        let _ = writeln!(s, "\n// {doc}");
+        for (name, value) in *list {
+            let _ = writeln!(s, "const {name}: f32 = {}", f32_literal(*value));
+        }
+    }
+    let _ = writeln!(
+        s,
+        "\n// Right-hand sides per step of each pair (FSAL: k1 is the last step's last stage)."
+    );
+    let _ = writeln!(
+        s,
+        "const DP5_RHS_PER_STEP: u32 = {}u;",
+        dopri::DP5_RHS_PER_STEP
+    );
+    let _ = writeln!(
+        s,
+        "const BS3_RHS_PER_STEP: u32 = {}u;",
+        bs3::BS3_RHS_PER_STEP
+    );
+    let _ = writeln!(
+        s,
+        "\n// RTOL_EPSILONS ({}) times f32's epsilon: the smallest relative tolerance f32 honours \
+         (src/model/dopri.rs).",
+        dopri::RTOL_EPSILONS
+    );
+    let floor = (dopri::RTOL_EPSILONS as f32 * f32::EPSILON) as f64;
+    let _ = writeln!(s, "const RTOL_FLOOR: f32 = {}", f32_literal(floor));
+}
+
 /// (file name under shaders/, contents) of every generated file.
 pub fn generated_files() -> Vec<(&'static str, String)> {
     let mut params = String::from(HEADER);
@@ -210,9 +326,12 @@ pub fn generated_files() -> Vec<(&'static str, String)> {
         Control::FIELDS,
     );
     bindings(&mut constants);
+    let mut tableaux = String::from(HEADER);
+    write_numbers(&mut tableaux);
     vec![
         ("params.wgsl", params),
         ("outputs.wgsl", outputs),
         ("constants.wgsl", constants),
+        ("tableaux.wgsl", tableaux),
     ]
 }

@@ -11,16 +11,16 @@ use super::params::Params;
 use super::real::Real;
 use super::state::State;
 
-const A21: f64 = 1.0 / 2.0;
-const A32: f64 = 3.0 / 4.0;
-const B1: f64 = 2.0 / 9.0;
-const B2: f64 = 1.0 / 3.0;
-const B3: f64 = 4.0 / 9.0;
+pub const A21: f64 = 1.0 / 2.0;
+pub const A32: f64 = 3.0 / 4.0;
+pub const B1: f64 = 2.0 / 9.0;
+pub const B2: f64 = 1.0 / 3.0;
+pub const B3: f64 = 4.0 / 9.0;
 // The 3rd-order solution minus the embedded 2nd-order one (7/24, 1/4, 1/3, 1/8).
-const E1: f64 = 2.0 / 9.0 - 7.0 / 24.0;
-const E2: f64 = 1.0 / 3.0 - 1.0 / 4.0;
-const E3: f64 = 4.0 / 9.0 - 1.0 / 3.0;
-const E4: f64 = -1.0 / 8.0;
+pub const E1: f64 = 2.0 / 9.0 - 7.0 / 24.0;
+pub const E2: f64 = 1.0 / 3.0 - 1.0 / 4.0;
+pub const E3: f64 = 4.0 / 9.0 - 1.0 / 3.0;
+pub const E4: f64 = -1.0 / 8.0;
 
 /// The PI controller's exponent on the current error (see `DP5_PI_ALPHA`): the error estimate
 /// is O(h³).
