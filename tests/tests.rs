@@ -25,5 +25,6 @@ mod sobol_indices;
 mod sweep;
 mod sweep_validation;
 mod vehicle_units;
+mod wgsl_functions;
 mod wgsl_layout;
 mod wgsl_vocabulary;

@@ -2,6 +2,7 @@ pub mod batch;
 pub mod bindings;
 mod buffers;
 pub mod context;
+pub mod harness;
 mod kernels;
 pub mod order;
 pub mod shader;
