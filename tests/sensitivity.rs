@@ -12,7 +12,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// A CSV file as rows of (header → cell).
-fn read_csv(path: &Path) -> Vec<BTreeMap<String, String>> {
+pub(crate) fn read_csv(path: &Path) -> Vec<BTreeMap<String, String>> {
     let mut r = csv::Reader::from_path(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     let header: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
     r.records()
@@ -26,20 +26,20 @@ fn read_csv(path: &Path) -> Vec<BTreeMap<String, String>> {
         .collect()
 }
 
-fn f(row: &BTreeMap<String, String>, key: &str) -> f64 {
+pub(crate) fn f(row: &BTreeMap<String, String>, key: &str) -> f64 {
     row[key]
         .parse()
         .unwrap_or_else(|_| panic!("{key} = `{}` is not a number", row[key]))
 }
 
-fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+pub(crate) fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     let p = dir.join(name);
     std::fs::write(&p, text).unwrap();
     p
 }
 
 /// Run `sensitivity CONFIG --out OUT` (plus `extra`), expecting success.
-fn sensitivity(config: &Path, out: &Path, extra: &[&str]) {
+pub(crate) fn sensitivity(config: &Path, out: &Path, extra: &[&str]) {
     let mut args = vec![
         "sensitivity",
         config.to_str().unwrap(),
@@ -53,7 +53,9 @@ fn sensitivity(config: &Path, out: &Path, extra: &[&str]) {
     assert_eq!(code, Some(0), "sensitivity failed: {err}");
 }
 
-fn by_parameter(rows: &[BTreeMap<String, String>]) -> BTreeMap<String, BTreeMap<String, String>> {
+pub(crate) fn by_parameter(
+    rows: &[BTreeMap<String, String>],
+) -> BTreeMap<String, BTreeMap<String, String>> {
     rows.iter()
         .map(|r| (r["parameter"].clone(), r.clone()))
         .collect()
@@ -219,7 +221,7 @@ fn morris_statistics_equal_salib_formulas() {
 }
 
 /// All files of a directory but the manifest (which records the run's own timing).
-fn files_of(dir: &Path) -> BTreeMap<String, String> {
+pub(crate) fn files_of(dir: &Path) -> BTreeMap<String, String> {
     names_in(dir)
         .into_iter()
         .filter(|n| n.ends_with(".csv"))
@@ -230,7 +232,7 @@ fn files_of(dir: &Path) -> BTreeMap<String, String> {
         .collect()
 }
 
-fn shard_and_merge(dir: &Path, cfg: &Path, shards: u64, extra: &[&str]) -> PathBuf {
+pub(crate) fn shard_and_merge(dir: &Path, cfg: &Path, shards: u64, extra: &[&str]) -> PathBuf {
     let mut parts = Vec::new();
     for i in 0..shards {
         let out = dir.join(format!("shard{i}"));
@@ -444,133 +446,10 @@ fn gpu_designs_do_not_depend_on_the_batch_size() {
     assert_eq!(outs[0], outs[1]);
 }
 
-/// Expect exit 2, every needle in the message, and nothing written.
-fn expect_refused(name: &str, text: &str, needles: &[&str]) {
-    let dir = scratch_dir(&format!("sens-bad-{name}"));
-    short_base(&dir);
-    let cfg = write(&dir, "bad.toml", text);
-    let out = dir.join("out");
-    let (code, err) = run_cli(&[
-        "sensitivity",
-        cfg.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert_eq!(code, Some(2), "{name}: {err}");
-    for n in needles {
-        assert!(err.contains(n), "{name}: `{n}` not in: {err}");
-    }
-    assert!(!out.exists(), "{name}: wrote {}", out.display());
-    assert_eq!(names_in(&dir), vec!["bad.toml", "base.toml"], "{name}");
-}
-
-const CRASH_HEAD: &str = "[sensitivity]\nbase = \"base.toml\"\nseed = 1\n";
-const SPEED: &str = "[inputs.impact_speed_kmh]\ndist = \"uniform\"\nlo = 40.0\nhi = 60.0\n";
-const CASE: &str = "[inputs.case]\ndist = \"fixed\"\nvalue = 2\n";
-
-#[test]
-fn bad_configs_are_refused_naming_the_key_and_nothing_is_written() {
-    let sobol = format!("{CRASH_HEAD}method = \"sobol\"\nn = 64\n");
-    expect_refused(
-        "method",
-        &format!("{CRASH_HEAD}method = \"fast\"\n{CASE}{SPEED}"),
-        &["sensitivity.method", "fast", "sobol, morris, grid"],
-    );
-    expect_refused("d0", &format!("{sobol}{CASE}"), &["inputs", "D = 0"]);
-    expect_refused(
-        "n",
-        &format!("{CRASH_HEAD}method = \"sobol\"\nn = 1000\n{CASE}{SPEED}"),
-        &["sensitivity.n", "power of two", "1000"],
-    );
-    expect_refused(
-        "second-order",
-        &format!("{CRASH_HEAD}method = \"sobol\"\nn = 64\nsecond_order = true\n{CASE}{SPEED}"),
-        &["sensitivity.second_order", "D = 1"],
-    );
-    expect_refused(
-        "grid-empty",
-        &format!(
-            "{CRASH_HEAD}method = \"grid\"\n[grid.mass_kg]\nlo = 1000.0\nhi = 1400.0\npoints = 0\n"
-        ),
-        &["grid.mass_kg.points", "at least one point"],
-    );
-    expect_refused(
-        "grid-values",
-        &format!("{CRASH_HEAD}method = \"grid\"\n[grid.mass_kg]\nvalues = []\n"),
-        &["grid.mass_kg.values"],
-    );
-    expect_refused(
-        "unknown-input",
-        &format!(
-            "{sobol}{CASE}[inputs.\"rails.no_such_key\"]\ndist = \"uniform\"\nlo = 0.9\nhi = 1.1\n"
-        ),
-        &["inputs.rails.no_such_key", "unknown parameter"],
-    );
-    expect_refused(
-        "other-method-key",
-        &format!("{sobol}trajectories = 10\n{CASE}{SPEED}"),
-        &["sensitivity.trajectories", "morris"],
-    );
-    expect_refused(
-        "no-case",
-        &format!("{sobol}{SPEED}"),
-        &["sensitivity.by_case", "[inputs.case]"],
-    );
-    expect_refused(
-        "range",
-        &format!("{sobol}{CASE}[inputs.mass_kg]\ndist = \"uniform\"\nlo = 100.0\nhi = 1400.0\n"),
-        &["inputs.mass_kg", "valid range"],
-    );
-    expect_refused(
-        "duplicate-case",
-        &format!("{sobol}by_case = true\ncases = [2, 2]\n{SPEED}"),
-        &["sensitivity.cases", "case 2 is listed twice"],
-    );
-    expect_refused(
-        "one-resample",
-        &format!("{sobol}resamples = 1\n{CASE}{SPEED}"),
-        &["sensitivity.resamples", "at least two"],
-    );
-    expect_refused(
-        "analytic-with-base",
-        "[sensitivity]\nbase = \"base.toml\"\nseed = 1\nmethod = \"sobol\"\nmodel = \"ishigami\"\nn = 64\n",
-        &["sensitivity.base", "ishigami"],
-    );
-    expect_refused(
-        "grid-by-case",
-        &format!(
-            "{CRASH_HEAD}method = \"grid\"\nby_case = true\n[grid.mass_kg]\nvalues = [1200.0]\n"
-        ),
-        &["sensitivity.by_case", "grid"],
-    );
-    expect_refused(
-        "unknown-key",
-        &format!("{sobol}resample = 10\n{CASE}{SPEED}"),
-        &["resample"],
-    );
-}
-
-#[test]
-fn more_shards_than_blocks_are_refused_before_anything_runs() {
-    let dir = scratch_dir("sens-shard-count");
-    let cfg = write(
-        &dir,
-        "c.toml",
-        "[sensitivity]\nseed = 1\nmethod = \"sobol\"\nmodel = \"ishigami\"\nn = 128\n",
-    );
-    let out = dir.join("out");
-    let (code, err) = run_cli(&[
-        "sensitivity",
-        cfg.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--shard",
-        "2/3",
-    ]);
-    assert_eq!(code, Some(2), "{err}");
-    assert!(err.contains("at most 2 shards"), "{err}");
-    assert!(!out.exists());
-}
+pub(crate) const CRASH_HEAD: &str = "[sensitivity]\nbase = \"base.toml\"\nseed = 1\n";
+pub(crate) const SPEED: &str =
+    "[inputs.impact_speed_kmh]\ndist = \"uniform\"\nlo = 40.0\nhi = 60.0\n";
+pub(crate) const CASE: &str = "[inputs.case]\ndist = \"fixed\"\nvalue = 2\n";
 
 /// 64 varied inputs (dotted keys of the base config, ±0.5 % around their values): the design
 /// has 128 Sobol dimensions, every run resolves and integrates, every input gets its indices.

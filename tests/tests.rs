@@ -6,6 +6,7 @@ mod common;
 
 mod accuracy;
 mod cli;
+mod cli_input;
 mod config_base;
 mod config_keys;
 mod cpu_features;
@@ -21,6 +22,7 @@ mod paper_cases;
 mod plot;
 mod progress;
 mod sensitivity;
+mod sensitivity_refusals;
 mod sobol_indices;
 mod sweep;
 mod sweep_validation;
