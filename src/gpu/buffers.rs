@@ -164,26 +164,34 @@ impl GpuEngine {
     }
 
     pub(super) fn read(&self, buffer: &wgpu::Buffer, bytes: u64) -> Result<Vec<u8>, GpuError> {
-        let slice = buffer.slice(..bytes);
-        let (tx, rx) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            let _ = tx.send(r);
-        });
-        self.ctx
-            .device
-            .poll(wgpu::PollType::Wait {
-                submission_index: None,
-                timeout: Some(SUBMIT_TIMEOUT),
-            })
-            .map_err(|e| GpuError::Timeout(e.to_string()))?;
-        rx.recv()
-            .map_err(|e| GpuError::Lost(e.to_string()))?
-            .map_err(|e| GpuError::Lost(format!("map failed: {e}")))?;
-        let data = slice
-            .get_mapped_range()
-            .map_err(|e| GpuError::Lost(format!("map failed: {e:?}")))?
-            .to_vec();
-        buffer.unmap();
-        Ok(data)
+        read_back(&self.ctx, buffer, bytes)
     }
+}
+
+/// The first `bytes` of a MAP_READ buffer, once the submissions writing it are done.
+pub(super) fn read_back(
+    ctx: &GpuContext,
+    buffer: &wgpu::Buffer,
+    bytes: u64,
+) -> Result<Vec<u8>, GpuError> {
+    let slice = buffer.slice(..bytes);
+    let (tx, rx) = std::sync::mpsc::channel();
+    slice.map_async(wgpu::MapMode::Read, move |r| {
+        let _ = tx.send(r);
+    });
+    ctx.device
+        .poll(wgpu::PollType::Wait {
+            submission_index: None,
+            timeout: Some(SUBMIT_TIMEOUT),
+        })
+        .map_err(|e| GpuError::Timeout(e.to_string()))?;
+    rx.recv()
+        .map_err(|e| GpuError::Lost(e.to_string()))?
+        .map_err(|e| GpuError::Lost(format!("map failed: {e}")))?;
+    let data = slice
+        .get_mapped_range()
+        .map_err(|e| GpuError::Lost(format!("map failed: {e:?}")))?
+        .to_vec();
+    buffer.unmap();
+    Ok(data)
 }

@@ -5,7 +5,7 @@
 //! tableau alone): `p` holds the given Params, `harness_in` the inputs, and the statements
 //! write `harness_out`, which comes back.
 
-use super::buffers::scoped;
+use super::buffers::{read_back, scoped};
 use super::context::{GpuContext, GpuError};
 use super::shader::{validate_wgsl, SHADER_FILES};
 use crate::model::Params;
@@ -102,7 +102,7 @@ pub fn call(
         return Err(GpuError::Shader(e.to_string()));
     }
     let (p, i, o, read) = buffers;
-    let (submitted, err) = scoped(ctx, wgpu::ErrorFilter::Validation, || {
+    let (_, err) = scoped(ctx, wgpu::ErrorFilter::Validation, || {
         let entries = [(100, &p), (101, &i), (102, &o)].map(|(binding, b)| wgpu::BindGroupEntry {
             binding,
             resource: b.as_entire_binding(),
@@ -125,24 +125,6 @@ pub fn call(
     if let Some(e) = err {
         return Err(GpuError::Validation(e.to_string()));
     }
-    let slice = read.slice(..);
-    let (tx, rx) = std::sync::mpsc::channel();
-    slice.map_async(wgpu::MapMode::Read, move |r| {
-        let _ = tx.send(r);
-    });
-    dev.poll(wgpu::PollType::Wait {
-        submission_index: Some(submitted),
-        timeout: Some(std::time::Duration::from_secs(120)),
-    })
-    .map_err(|e| GpuError::Timeout(e.to_string()))?;
-    rx.recv()
-        .map_err(|e| GpuError::Lost(e.to_string()))?
-        .map_err(|e| GpuError::Lost(format!("map failed: {e}")))?;
-    let data = slice
-        .get_mapped_range()
-        .map_err(|e| GpuError::Lost(format!("map failed: {e:?}")))?;
-    let out: Vec<f32> = bytemuck::pod_collect_to_vec(&data);
-    drop(data);
-    read.unmap();
+    let out: Vec<f32> = bytemuck::pod_collect_to_vec(&read_back(ctx, &read, read.size())?);
     Ok(out[..outputs].to_vec())
 }
