@@ -11,9 +11,10 @@ use super::controller::*;
 use super::criteria::asi_sample;
 use super::dopri::{dp5_step, TrialStep, DP5_PI_ALPHA, DP5_RHS_PER_STEP};
 use super::events::*;
+use super::method::{Method, Pair};
 use super::observe::*;
 use super::outputs::*;
-use super::params::{Params, METHOD_DP5, PRECRASH_PAIR_BS3};
+use super::params::Params;
 use super::real::*;
 use super::risk::evaluate_risks;
 use super::rk4::rk4_rest;
@@ -51,7 +52,7 @@ fn rk4_attempt<T: Real, R: Recorder<T>>(sim: &mut Sim<T>, p: &Params, rec: &mut 
 /// steps at 1 ms, where Dormand–Prince's estimate is 1e-7 to 1e-3 of the tolerance: the
 /// 3rd-order pair holds it on (mostly) the same steps for half the right-hand sides.
 fn uses_bs3<T: Real>(sim: &Sim<T>, p: &Params) -> bool {
-    sim.phase == PHASE_PRECRASH && p.precrash_pair == PRECRASH_PAIR_BS3
+    sim.phase == PHASE_PRECRASH && Method::of(p).pairs().0 == Pair::Bs3
 }
 
 /// The trial step of length h from the current point with the pair `uses_bs3` chose. Before
@@ -270,7 +271,7 @@ pub fn sim_advance<T: Real, R: Recorder<T>>(
             continue;
         }
         taken += 1;
-        if p.method == METHOD_DP5 {
+        if Method::of(p).adaptive() {
             adaptive_attempt(sim, p, rec);
             if sim.out.steps + sim.out.steps_rejected >= p.max_attempts {
                 sim.out.status |= STATUS_STEP_CAP;

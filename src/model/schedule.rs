@@ -5,8 +5,9 @@ use super::abs::abs_sample;
 use super::controller::ERR_FLOOR;
 use super::criteria::Criteria;
 use super::fuzzy::upc_sample;
+use super::method::Method;
 use super::outputs::*;
-use super::params::{Params, ABS_MODEL_SLIP, METHOD_RK4};
+use super::params::{Params, ABS_MODEL_SLIP};
 use super::real::*;
 use super::sim::Sim;
 use super::state::*;
@@ -119,7 +120,7 @@ pub fn adaptive_restart<T: Real>(sim: &mut Sim<T>, p: &Params) {
 /// another (see `precrash_end`).
 pub fn final_run_next<T: Real>(sim: &Sim<T>, p: &Params) -> bool {
     let fixed = sim.iteration + 1 >= solve_iterations(p);
-    if p.method == METHOD_RK4 {
+    if !Method::of(p).adaptive() {
         return fixed;
     }
     let predicted = sim.err_prev_mps * sim.err_prev_mps / abs(sim.err_before_mps);
@@ -131,7 +132,7 @@ pub fn final_run_next<T: Real>(sim: &Sim<T>, p: &Params) -> bool {
 pub fn precrash_end<T: Real>(sim: &mut Sim<T>, p: &Params) {
     let err = sim.y[VX] - to_real::<T>(p.impact_speed_mps);
     sim.iteration += 1;
-    let again = if p.method == METHOD_RK4 {
+    let again = if !Method::of(p).adaptive() {
         sim.iteration < solve_iterations(p)
     } else {
         // A trial always leads on; a final run that missed the tolerance is run again (with
