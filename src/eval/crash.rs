@@ -4,7 +4,7 @@
 //! integrated on a backend in one batch; the rows that asked for histories in groups within
 //! `HISTORY_BUDGET_BYTES`.
 
-use super::inputs::{apply_first_class, input_range, FIRST_CLASS};
+use super::inputs::{apply_first_class, check_input_name, input_range, FIRST_CLASS};
 use super::model::*;
 use crate::backend::Runner;
 use crate::catalogue::history::History;
@@ -39,18 +39,7 @@ impl<'a> CrashModel<'a> {
         names: Vec<&'a str>,
     ) -> Result<Self, InputError> {
         for n in &names {
-            let scalar = base_table.is_some_and(|t| super::inputs::is_scalar_key(t, n));
-            if !FIRST_CLASS.contains(n) && !scalar {
-                return Err(InputError::new(
-                    source,
-                    format!("inputs.{n}"),
-                    format!(
-                        "unknown parameter: not a first-class input ({}) nor a numeric key of {}",
-                        FIRST_CLASS.join(", "),
-                        base.source
-                    ),
-                ));
-            }
+            check_input_name(source, &base.source, base_table, n)?;
         }
         Ok(CrashModel {
             source,

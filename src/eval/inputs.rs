@@ -95,6 +95,28 @@ pub fn apply_first_class(c: &mut Config, name: &str, v: f64) {
     }
 }
 
+/// Refuse an input `name` of the crash model that is neither first-class nor a numeric key of
+/// the base config (`base_source`, read as `base_table`; without it only first-class inputs
+/// are known), naming `source` and `inputs.NAME`.
+pub fn check_input_name(
+    source: &str,
+    base_source: &str,
+    base_table: Option<&toml::Table>,
+    name: &str,
+) -> Result<(), InputError> {
+    if FIRST_CLASS.contains(&name) || base_table.is_some_and(|t| is_scalar_key(t, name)) {
+        return Ok(());
+    }
+    Err(InputError::new(
+        source,
+        format!("inputs.{name}"),
+        format!(
+            "unknown parameter: not a first-class input ({}) nor a numeric key of {base_source}",
+            FIRST_CLASS.join(", ")
+        ),
+    ))
+}
+
 /// `key` names a number (float or integer) in the TOML table `t`.
 pub fn is_scalar_key(t: &toml::Table, key: &str) -> bool {
     let mut node = t;

@@ -9,6 +9,7 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::Path;
 
+use crate::eval::inputs::check_input_name;
 pub use crate::eval::inputs::{first_class_key, input_range, is_scalar_key, FIRST_CLASS};
 
 /// Largest sizes a sweep config may ask for, checked before anything runs.
@@ -150,17 +151,7 @@ pub fn check_sweep(
                 ));
             }
         } else {
-            if !FIRST_CLASS.contains(&name.as_str()) && !is_scalar_key(&base_table, name) {
-                return Err(InputError::new(
-                    &source,
-                    key,
-                    format!(
-                        "unknown parameter: not a first-class input ({}) nor a numeric key of {}",
-                        FIRST_CLASS.join(", "),
-                        base.source
-                    ),
-                ));
-            }
+            check_input_name(&source, &base.source, Some(&base_table), name)?;
             check_support(&source, &key, name, dist)?;
         }
     }
