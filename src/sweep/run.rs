@@ -1,6 +1,7 @@
 //! Running a sweep: draw scenario i's inputs from (seed, i) alone, resolve them into
 //! parameters, integrate in chunks through the evaluation seam (`eval`), and fold the outputs
-//! into the streaming aggregate on the pipeline's consumer thread. Memory holds one chunk at a time, whatever N is.
+//! into the streaming aggregate on the pipeline's consumer thread. Memory holds one chunk at a
+//! time, whatever N is.
 
 use super::config::LoadedSweep;
 use super::dist::Dist;
@@ -113,8 +114,7 @@ pub fn integrate_chunk(
 /// What stops a running sweep.
 #[derive(Debug, thiserror::Error)]
 pub enum SweepError {
-    #[error(transparent)]
-    Backend(#[from] crate::gpu::GpuError),
+    /// The backend failed (the seam's error carries the GPU's).
     #[error(transparent)]
     Eval(#[from] EvalError),
     /// The consumer of the outputs (scenarios.csv) failed to write.
@@ -125,7 +125,6 @@ pub enum SweepError {
 impl From<SweepError> for crate::error::AppError {
     fn from(e: SweepError) -> Self {
         match e {
-            SweepError::Backend(g) => g.into(),
             SweepError::Eval(e) => e.into(),
             SweepError::Consume(source) => crate::error::AppError::Io {
                 what: "scenarios.csv".into(),
