@@ -20,12 +20,15 @@
 //! 9. `stats`: streaming mergeable statistics, intervals, the CPU-GPU comparison, the
 //!    sensitivity estimators.
 //! 10. `io`: file formats (CSV, the sweep files), output directories, progress, signals.
-//! 11. `plot`: figures of the output files (what a figure shows, its PNG/SVG drawing) and the
-//!     HTML report.
+//! 11. `analysis` and `plot`, side by side: analyses as types (a design, what its runs fold
+//!     into, how shards merge, the files it gives; Sobol, Morris, grid) run through the seam;
+//!     figures of the output files (what a figure shows, its PNG/SVG drawing) and the HTML
+//!     report.
 //! 12. `jobs`: paper, run, sweep, sensitivity, merge, verify, plot, devices.
 //!
 //! The `crashsweep` binary (src/main.rs) parses arguments and calls a job.
 
+pub mod analysis;
 pub mod backend;
 pub mod catalogue;
 pub mod config;

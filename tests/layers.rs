@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-/// Lowest first; `cpu` and `gpu` share a rank but do not use each other.
+/// Lowest first; modules of one rank may use each other unless `APART` says not.
 const LAYERS: &[(&str, u32)] = &[
     ("model", 0),
     // the model's layout macros, exported at the crate root
@@ -21,9 +21,13 @@ const LAYERS: &[(&str, u32)] = &[
     ("sensitivity", 7),
     ("stats", 8),
     ("io", 9),
+    ("analysis", 10),
     ("plot", 10),
     ("jobs", 11),
 ];
+
+/// Modules of one rank that do not use each other either.
+const APART: &[(&str, &str)] = &[("cpu", "gpu"), ("analysis", "plot")];
 
 fn rank(module: &str) -> u32 {
     LAYERS
@@ -74,8 +78,9 @@ fn no_module_imports_a_layer_above_its_own() {
                     continue;
                 }
                 checked += 1;
-                let cross =
-                    (module == "cpu" && target == "gpu") || (module == "gpu" && target == "cpu");
+                let cross = APART
+                    .iter()
+                    .any(|&(a, b)| (module == a && target == b) || (module == b && target == a));
                 if rank(&target) > own || cross {
                     upward.push(format!("src/{rel}:{}: {module} uses {target}", n + 1));
                 }

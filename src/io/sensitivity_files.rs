@@ -5,7 +5,8 @@
 use super::csv::{fmt_f64, CsvDoc};
 use crate::sensitivity::runs::{DesignRun, Evaluated};
 use crate::stats::morris_effects::MorrisStat;
-use crate::stats::sobol_analysis::{SobolGroup, SobolResult};
+use crate::stats::sobol_analysis::SobolResult;
+use crate::stats::sobol_indices::SobolIndices;
 use std::io::Write;
 
 /// sobol.csv: `group, output, parameter, S1, S1_conf, ST, ST_conf, n_effective`.
@@ -81,11 +82,14 @@ pub fn sobol2_csv(
     doc.finish()
 }
 
+/// One group's point estimates over the first n = 2^k base rows: (n, per output
+/// (N_effective, indices)), as `SobolGroup::convergence` gives them.
+pub type Convergence = Vec<(u64, Vec<(u64, SobolIndices)>)>;
+
 /// convergence.csv: `group, output, parameter, n, n_effective, S1, ST`: the point estimates
-/// over the first n = 2^k base rows.
+/// over the first n = 2^k base rows, per group.
 pub fn convergence_csv(
-    groups: &[SobolGroup],
-    n: u64,
+    groups: &[(String, Convergence)],
     outputs: &[String],
     params: &[String],
 ) -> String {
@@ -98,14 +102,13 @@ pub fn convergence_csv(
         "S1",
         "ST",
     ]);
-    for g in groups {
-        let conv = g.convergence(n);
+    for (group, conv) in groups {
         for (o, name) in outputs.iter().enumerate() {
             for (j, p) in params.iter().enumerate() {
-                for (rows, per_output) in &conv {
+                for (rows, per_output) in conv {
                     let (n_eff, ix) = &per_output[o];
                     doc.row([
-                        g.name.clone(),
+                        group.clone(),
                         name.clone(),
                         p.clone(),
                         rows.to_string(),
@@ -251,55 +254,4 @@ impl<W: Write> DesignCsv<W> {
             .into_inner()
             .map_err(|e| std::io::Error::other(e.to_string()))
     }
-}
-
-/// File format tag of a sensitivity shard's partial.json.
-pub const SENSITIVITY_PARTIAL_FORMAT: &str = "crashsweep-sensitivity-partial-1";
-
-/// What the final files and the manifest need to know of a design, whichever run or merge
-/// writes them.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct DesignMeta {
-    pub method: crate::sensitivity::config::Method,
-    pub model: crate::sensitivity::config::AnalysedModel,
-    /// Varied inputs (grid: axes).
-    pub parameters: Vec<String>,
-    pub outputs: Vec<String>,
-    pub groups: Vec<String>,
-    /// Design units: base rows N, trajectories r, or grid points × cases.
-    pub units: u64,
-    pub runs_per_unit: u64,
-    pub seed: u64,
-    pub resamples: u32,
-    pub confidence_level: f64,
-    /// Grids: the cases each point runs.
-    pub cases: usize,
-}
-
-/// The mergeable state of a design's analysis.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum DesignState {
-    Sobol(Vec<SobolGroup>),
-    Morris(Vec<crate::stats::morris_effects::MorrisGroup>),
-    /// grid.csv's rows, formatted, in index order.
-    Grid(Vec<Vec<String>>),
-}
-
-/// A sensitivity shard's partial.json body.
-#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
-pub struct SensitivityPartial {
-    pub identity: String,
-    pub version: String,
-    pub shard_index: u64,
-    pub shard_count: u64,
-    /// The shard's design units, [first, end).
-    pub first: u64,
-    pub end: u64,
-    pub design_csv: bool,
-    pub run: super::sweep_files::RunInfo,
-    pub config: crate::sensitivity::config::SensitivityFile,
-    pub base: Option<crate::config::Config>,
-    pub meta: DesignMeta,
-    pub state: DesignState,
 }

@@ -11,6 +11,7 @@ pub mod paper;
 pub mod plot;
 pub mod sensitivity;
 pub mod sensitivity_merge;
+pub mod shards;
 pub mod sweep;
 pub mod verify;
 

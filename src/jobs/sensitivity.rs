@@ -1,172 +1,40 @@
-//! The `sensitivity` job: run (a shard of) a Sobol, Morris or grid design through the batch
-//! engine, fold every run into the streaming estimators as it comes, and write the tidy files
-//! (or, for a shard, the mergeable partial.json that `merge` combines bit for bit).
+//! The `sensitivity` job: run (a shard of) a Sobol, Morris or grid design (`analysis`) on
+//! the backend and write the tidy files (or, for a shard, the mergeable partial.json that
+//! `merge` combines bit for bit).
 
 use super::outcome::{report_rejected, JobOutcome, ProgressOptions};
+use crate::analysis::run::DesignEvaluator;
+use crate::analysis::state::*;
+use crate::analysis::{shard_pieces, shard_units, unit_names};
 use crate::backend::Runner;
 use crate::error::AppError;
-use crate::eval::pipeline::{drive, Stopped};
 use crate::io::output_dir::OutputDir;
 use crate::io::progress::Progress;
-use crate::io::sensitivity_files::*;
+use crate::io::sensitivity_files::DesignCsv;
 use crate::io::sweep_files::{envelope_json, to_json, RunInfo};
-use crate::sensitivity::config::{LoadedSensitivity, Method, Settings};
-use crate::sensitivity::runs::*;
-use crate::stats::design_failures::{DesignFailures, RunValues};
-use crate::stats::morris_effects::MorrisGroup;
-use crate::stats::sobol_analysis::SobolGroup;
-use crate::stats::sobol_indices::TermLayout;
+use crate::sensitivity::config::LoadedSensitivity;
 use crate::sweep::run::{RunReport, Shard};
 use serde_json::json;
 use std::path::PathBuf;
 
-/// Runs integrated per engine call (the GPU engine cuts them into device-sized batches).
-pub const CHUNK_RUNS: u64 = 16_384;
-
-/// The design units of a shard: Sobol base rows cut at bootstrap blocks (a block is never
-/// split, see stats::bootstrap), trajectories or grid runs evenly. Refused, before anything
-/// runs, when there are more shards than pieces.
+/// The design units of a shard (see `analysis::shard_units`). Refused, before anything runs,
+/// when there are more shards than pieces.
 pub fn unit_range(
     study: &LoadedSensitivity,
     shard: Shard,
 ) -> Result<std::ops::Range<u64>, AppError> {
     let units = study.units();
-    let (pieces, what) = match study.method {
-        Method::Sobol => (
-            units.div_ceil(crate::stats::bootstrap::BLOCK_ROWS),
-            "blocks of base rows",
-        ),
-        Method::Morris => (units, "trajectories"),
-        Method::Grid => (units, "grid runs"),
-    };
+    let pieces = shard_pieces(study.method, units);
     if shard.count > pieces {
         return Err(AppError::Refused(format!(
-            "--shard {}/{}: this design has {pieces} {what}, so at most {pieces} shards",
-            shard.index, shard.count
+            "--shard {}/{}: this design has {pieces} {}, so at most {pieces} shards",
+            shard.index,
+            shard.count,
+            unit_names(study.method).pieces
         )));
     }
-    Ok(design_range(study.method, units, shard))
+    Ok(shard_units(study.method, units, shard))
 }
-
-/// A shard's design units (see `unit_range`).
-pub fn design_range(method: Method, units: u64, shard: Shard) -> std::ops::Range<u64> {
-    match method {
-        Method::Sobol => crate::stats::bootstrap::block_range(units, shard.index, shard.count),
-        _ => shard.range(units),
-    }
-}
-
-fn meta(study: &LoadedSensitivity) -> DesignMeta {
-    let (resamples, confidence_level) = match study.settings {
-        Settings::Sobol {
-            resamples,
-            confidence_level,
-            ..
-        }
-        | Settings::Morris {
-            resamples,
-            confidence_level,
-            ..
-        } => (resamples, confidence_level),
-        Settings::Grid { .. } => (0, 0.0),
-    };
-    DesignMeta {
-        method: study.method,
-        model: study.model,
-        parameters: varied_names(study),
-        outputs: output_names(study),
-        groups: study.groups.iter().map(|g| g.name.clone()).collect(),
-        units: study.units(),
-        runs_per_unit: study.runs_per_unit(),
-        seed: study.seed,
-        resamples,
-        confidence_level,
-        cases: match &study.settings {
-            Settings::Grid { cases, .. } => cases.len(),
-            _ => 1,
-        },
-    }
-}
-
-fn run_values<'a>(evals: &'a [Evaluated]) -> Vec<RunValues<'a>> {
-    evals
-        .iter()
-        .map(|e| RunValues {
-            status: e.status,
-            values: &e.values,
-        })
-        .collect()
-}
-
-/// Integrates a design's chunks of runs; what folds them into the estimators runs on its own
-/// thread (`run_chunks`).
-struct DesignEvaluator<'a> {
-    study: &'a LoadedSensitivity,
-    runner: Option<&'a mut Runner>,
-    bar: Progress,
-    done: u64,
-    report: RunReport,
-}
-
-impl DesignEvaluator<'_> {
-    fn evaluate(&mut self, runs: &[DesignRun]) -> Result<Vec<Evaluated>, AppError> {
-        let before = self.done as f64;
-        let bar = &mut self.bar;
-        let evals = evaluate(
-            self.study,
-            self.runner.as_deref_mut(),
-            runs,
-            &mut self.report,
-            &mut |k| bar.update(before + k),
-        )?;
-        self.done += runs.len() as u64;
-        self.bar.update(self.done as f64);
-        Ok(evals)
-    }
-}
-
-type DesignWriter = DesignCsv<std::io::BufWriter<std::fs::File>>;
-
-/// What folds a chunk's runs and their results into a method's state.
-type Fold<'a> = dyn FnMut(&[DesignRun], &[Evaluated]) + Send + 'a;
-
-/// Evaluate every chunk on the evaluator while the pipeline's consumer thread (`eval::pipeline`)
-/// writes the previous one's design.csv rows and folds it into the estimators (in chunk
-/// order: the same state as folding each after its evaluation, with the host's work off the
-/// engine's path). The failed runs.
-fn run_chunks(
-    evaluator: &mut DesignEvaluator,
-    design: &mut Option<DesignWriter>,
-    chunks: &mut dyn Iterator<Item = Vec<DesignRun>>,
-    fold: &mut Fold,
-) -> Result<u64, AppError> {
-    let mut failed = 0;
-    let mut produce = || -> Result<Option<Chunk>, AppError> {
-        let Some(runs) = chunks.next() else {
-            return Ok(None);
-        };
-        let evals = evaluator.evaluate(&runs)?;
-        Ok(Some((runs, evals)))
-    };
-    drive(&mut produce, &mut |(runs, evals): Chunk| {
-        if let Some(csv) = design.as_mut() {
-            for (r, e) in runs.iter().zip(&evals) {
-                csv.row(r, e)?;
-            }
-        }
-        failed += evals.iter().filter(|e| e.status != 0).count() as u64;
-        fold(&runs, &evals);
-        Ok(())
-    })
-    .map_err(|e| match e {
-        Stopped::Produce(e) => e,
-        Stopped::Consume(e) => AppError::from(e),
-    })?;
-    Ok(failed)
-}
-
-/// A chunk of runs and what they gave.
-type Chunk = (Vec<DesignRun>, Vec<Evaluated>);
 
 /// Run a sensitivity design (or one shard of it) into `dir`, prepared (and locked) by the
 /// caller; `runner` is the backend for the crash model (none for the analytic models).
@@ -178,19 +46,13 @@ pub fn sensitivity_job(
     progress: ProgressOptions,
 ) -> Result<JobOutcome, AppError> {
     let range = unit_range(study, shard)?;
-    let meta = meta(study);
-    let groups = study.groups.len() as u64;
-    let runs_total = (range.end - range.start) * study.runs_per_unit() * groups;
-    let design = if study.design_csv {
+    let meta = DesignMeta::of(study);
+    let runs_total = meta.runs_of(range.end - range.start);
+    let mut design = if study.design_csv {
         let f = std::fs::File::create(dir.staging_path("design.csv"))?;
-        let unit = match study.method {
-            Method::Sobol => "base_row",
-            Method::Morris => "trajectory",
-            Method::Grid => "run",
-        };
         Some(DesignCsv::new(
             std::io::BufWriter::new(f),
-            unit,
+            unit_names(study.method).column,
             study.sweep.is_some(),
             meta.groups.clone(),
             &meta.parameters,
@@ -200,7 +62,7 @@ pub fn sensitivity_job(
         None
     };
     let description = runner.as_ref().map(|r| r.describe());
-    let run_info = |r: &Option<&mut Runner>| match r {
+    let (backend, adapter, precision) = match &runner {
         Some(r) => (
             r.kind().to_string(),
             r.adapter(),
@@ -208,8 +70,6 @@ pub fn sensitivity_job(
         ),
         None => ("analytic".into(), None, "f64".into()),
     };
-    let (backend, adapter, precision) = run_info(&runner);
-    let mut design = design;
     let mut evaluator = DesignEvaluator {
         study,
         runner,
@@ -217,118 +77,7 @@ pub fn sensitivity_job(
         done: 0,
         report: RunReport::default(),
     };
-    let (state, failed_runs) = match &study.settings {
-        Settings::Sobol {
-            second_order,
-            resamples,
-            ..
-        } => {
-            let layout = TermLayout::new(study.factors.len(), *second_order);
-            let mut sobol: Vec<SobolGroup> = study
-                .groups
-                .iter()
-                .map(|g| {
-                    SobolGroup::new(
-                        &g.name,
-                        layout,
-                        meta.outputs.len(),
-                        study.seed,
-                        *resamples as usize,
-                    )
-                })
-                .collect();
-            let per_row = study.runs_per_unit() as usize;
-            let rows_per_chunk = (CHUNK_RUNS / (per_row as u64 * groups)).max(1);
-            let mut chunks = range
-                .clone()
-                .step_by(rows_per_chunk as usize)
-                .map(|start| sobol_runs(study, start..(start + rows_per_chunk).min(range.end)));
-            let failed = run_chunks(
-                &mut evaluator,
-                &mut design,
-                &mut chunks,
-                &mut |runs, evals| {
-                    let values = run_values(evals);
-                    let rows = runs.len() / (per_row * sobol.len());
-                    let start = runs[0].unit;
-                    for (g, group) in sobol.iter_mut().enumerate() {
-                        for k in 0..rows {
-                            let at = (g * rows + k) * per_row;
-                            group.add_row(start + k as u64, &values[at..at + per_row]);
-                        }
-                    }
-                },
-            )?;
-            sobol.iter_mut().for_each(SobolGroup::finish);
-            (DesignState::Sobol(sobol), failed)
-        }
-        Settings::Morris {
-            trajectories,
-            levels,
-            optimal_from,
-            ..
-        } => {
-            let d = study.factors.len();
-            let all = crate::sensitivity::morris::design(
-                study.seed,
-                *trajectories,
-                d,
-                *levels,
-                *optimal_from,
-            );
-            let mut morris: Vec<MorrisGroup> = study
-                .groups
-                .iter()
-                .map(|g| MorrisGroup::new(&g.name, d, meta.outputs.len()))
-                .collect();
-            let per = d + 1;
-            let per_chunk = (CHUNK_RUNS / (per as u64 * groups)).max(1);
-            let trajectory_chunks = || {
-                range.clone().step_by(per_chunk as usize).map(|start| {
-                    (start..(start + per_chunk).min(range.end))
-                        .map(|t| (t, all[t as usize].clone()))
-                        .collect::<Vec<_>>()
-                })
-            };
-            let mut chunks = trajectory_chunks().map(|c| morris_runs(study, &c));
-            let all = &all;
-            let failed = run_chunks(
-                &mut evaluator,
-                &mut design,
-                &mut chunks,
-                &mut |runs, evals| {
-                    let values = run_values(evals);
-                    let count = runs.len() / (per * morris.len());
-                    for (g, group) in morris.iter_mut().enumerate() {
-                        for k in 0..count {
-                            let at = (g * count + k) * per;
-                            let t = runs[at].unit;
-                            group.add_trajectory(t, &values[at..at + per], &all[t as usize].steps);
-                        }
-                    }
-                },
-            )?;
-            (DesignState::Morris(morris), failed)
-        }
-        Settings::Grid { .. } => {
-            let mut rows = Vec::new();
-            let mut chunks = range
-                .clone()
-                .step_by(CHUNK_RUNS as usize)
-                .map(|start| grid_runs(study, start..(start + CHUNK_RUNS).min(range.end)));
-            let failed = run_chunks(
-                &mut evaluator,
-                &mut design,
-                &mut chunks,
-                &mut |runs, evals| {
-                    for (r, e) in runs.iter().zip(evals) {
-                        rows.push(grid_row(r, e, meta.cases));
-                    }
-                },
-            )?;
-            (DesignState::Grid(rows), failed)
-        }
-    };
+    let (state, failed_runs) = DesignState::run(study, &mut evaluator, &mut design, range.clone())?;
     evaluator.bar.finish();
     if let Some(c) = design.take() {
         c.finish()?
@@ -407,29 +156,11 @@ pub fn sensitivity_job(
 /// The outcome by design units: the run did not work when every unit (in every group) was
 /// dropped, since no index can then be computed.
 pub(super) fn unit_outcome(path: PathBuf, meta: &DesignMeta, state: &DesignState) -> JobOutcome {
-    let (unit, units, failed) = match state {
-        DesignState::Sobol(gs) => (
-            "base row",
-            gs.iter().map(|g| g.rows).sum(),
-            gs.iter().map(|g| g.dropped.units).sum(),
-        ),
-        DesignState::Morris(gs) => (
-            "trajectory",
-            gs.iter().map(|g| g.trajectories).sum(),
-            gs.iter().map(|g| g.dropped.units).sum(),
-        ),
-        DesignState::Grid(rows) => (
-            "grid run",
-            rows.len() as u64,
-            rows.iter()
-                .filter(|r| r.last().is_some_and(|s| s != "ok"))
-                .count() as u64,
-        ),
-    };
+    let (units, failed) = state.units_and_failed();
     debug_assert!(meta.groups.len() as u64 * meta.units >= units);
     JobOutcome {
         path,
-        unit,
+        unit: unit_names(meta.method).one,
         scenarios: units,
         failed,
     }
@@ -441,82 +172,10 @@ pub(super) fn write_final(
     meta: &DesignMeta,
     state: &DesignState,
 ) -> Result<(), AppError> {
-    match state {
-        DesignState::Sobol(groups) => {
-            let results: Vec<(String, Vec<_>)> = groups
-                .iter()
-                .map(|g| (g.name.clone(), g.results(meta.confidence_level)))
-                .collect();
-            dir.write(
-                "sobol.csv",
-                &sobol_csv(&results, &meta.outputs, &meta.parameters),
-            )?;
-            if groups.first().is_some_and(|g| g.layout.second_order) {
-                dir.write(
-                    "sobol2.csv",
-                    &sobol2_csv(&results, &meta.outputs, &meta.parameters),
-                )?;
-            }
-            dir.write(
-                "convergence.csv",
-                &convergence_csv(groups, meta.units, &meta.outputs, &meta.parameters),
-            )
-        }
-        DesignState::Morris(groups) => {
-            let stats: Vec<(String, Vec<_>)> = groups
-                .iter()
-                .map(|g| {
-                    (
-                        g.name.clone(),
-                        g.results(meta.resamples as usize, meta.confidence_level, meta.seed),
-                    )
-                })
-                .collect();
-            dir.write(
-                "morris.csv",
-                &morris_csv(&stats, &meta.outputs, &meta.parameters),
-            )
-        }
-        DesignState::Grid(rows) => {
-            dir.write("grid.csv", &grid_csv(&meta.parameters, &meta.outputs, rows))
-        }
+    for (name, contents) in state.files(meta) {
+        dir.write(name, &contents)?;
     }
-}
-
-/// Per group: units run, kept (N_effective) and dropped with their reasons.
-fn group_counts(state: &DesignState) -> serde_json::Value {
-    let entry = |units: u64, f: &DesignFailures| {
-        json!({
-            "units": units,
-            "n_effective": units - f.units,
-            "dropped": f.units,
-            "dropped_non_finite": f.non_finite,
-            "dropped_v0_not_converged": f.v0_not_converged,
-            "dropped_energy_residual": f.energy_residual,
-            "dropped_input_rejected": f.input_rejected,
-            "dropped_step_cap": f.step_cap,
-        })
-    };
-    let mut m = serde_json::Map::new();
-    match state {
-        DesignState::Sobol(gs) => gs.iter().for_each(|g| {
-            m.insert(g.name.clone(), entry(g.rows, &g.dropped));
-        }),
-        DesignState::Morris(gs) => gs.iter().for_each(|g| {
-            m.insert(g.name.clone(), entry(g.trajectories, &g.dropped));
-        }),
-        DesignState::Grid(rows) => {
-            let failed = rows
-                .iter()
-                .filter(|r| r.last().is_some_and(|s| s != "ok"))
-                .count();
-            m.insert(
-                crate::stats::ALL.into(),
-                json!({ "runs": rows.len(), "failed": failed }),
-            );
-        }
-    }
-    serde_json::Value::Object(m)
+    Ok(())
 }
 
 /// manifest.json of a sensitivity run, shard or merge.
@@ -533,11 +192,10 @@ pub(super) fn manifest_json(
 ) -> serde_json::Value {
     let same = |f: &dyn Fn(&RunInfo) -> String| super::manifest::same_or_mixed(runs, f);
     let wall: f64 = runs.iter().map(|r| r.wall_time_s).sum();
-    let unit_runs: u64 = match shard {
+    let unit_runs = meta.runs_of(match shard {
         Some((_, first, end)) => end - first,
         None => meta.units,
-    } * meta.runs_per_unit
-        * meta.groups.len() as u64;
+    });
     let mut m = json!({
         "crate": "crashsweep",
         "version": env!("CARGO_PKG_VERSION"),
@@ -547,18 +205,14 @@ pub(super) fn manifest_json(
         "D": meta.parameters.len(),
         "parameters": meta.parameters,
         "N": meta.units,
-        "units_meaning": match meta.method {
-            Method::Sobol => "base rows",
-            Method::Morris => "trajectories",
-            Method::Grid => "grid points × cases",
-        },
+        "units_meaning": unit_names(meta.method).meaning,
         "runs_per_unit_per_group": meta.runs_per_unit,
         "runs": unit_runs,
         "outputs": meta.outputs.len(),
         "seed": meta.seed,
         "resamples": meta.resamples,
         "confidence_level": meta.confidence_level,
-        "groups": group_counts(state),
+        "groups": state.group_counts(),
         "backend": same(&|r| r.backend.clone()),
         "adapter": same(&|r| r.adapter.clone().unwrap_or_default()),
         "precision": same(&|r| r.precision.clone()),

@@ -1,18 +1,61 @@
-//! `merge` of sensitivity shards: check every shard (checksum, identity, version, its range of
-//! design units, each index once, one backend unless allowed), then fold their exact sums (or
-//! effects, or grid rows) together and write the files of a single run, bit for bit.
+//! `merge` of sensitivity shards: check them (`shards`; each one's range of design units and
+//! its estimates against the design), then merge their estimates (exact sums, effects, or grid
+//! rows) and write the files of a single run, bit for bit.
 
-use super::merge::{check_index, check_same_run, check_shard_set_and_mix, concat_csv};
-use super::outcome::{report_rejected, JobOutcome};
-use super::sensitivity::{design_range, manifest_json, unit_outcome, write_final};
-
+use super::outcome::JobOutcome;
+use super::sensitivity::{manifest_json, unit_outcome, write_final};
+use super::shards::{concat_csv, read_shards, report_rejected_runs, shard_runs, ShardPartial};
+use crate::analysis::shard_units;
+use crate::analysis::state::{SensitivityPartial, SENSITIVITY_PARTIAL_FORMAT};
 use crate::error::AppError;
 use crate::io::output_dir::OutputDir;
-use crate::io::sensitivity_files::*;
-use crate::io::sweep_files::{partial_format, read_envelope, to_json, RunInfo};
-use crate::sensitivity::config::Method;
+use crate::io::sweep_files::{partial_format, to_json, RunInfo};
 use crate::sweep::run::Shard;
 use std::path::PathBuf;
+
+impl ShardPartial for SensitivityPartial {
+    const FORMAT: &'static str = SENSITIVITY_PARTIAL_FORMAT;
+    const WHAT: &'static str = "sensitivity";
+
+    fn index(&self) -> u64 {
+        self.shard_index
+    }
+
+    fn count(&self) -> u64 {
+        self.shard_count
+    }
+
+    fn version(&self) -> &str {
+        &self.version
+    }
+
+    fn run(&self) -> &RunInfo {
+        &self.run
+    }
+
+    /// Its range of design units, and its estimates against the design.
+    fn check(&self) -> Result<(), String> {
+        let p = self;
+        let shard = Shard {
+            index: p.shard_index,
+            count: p.shard_count,
+        };
+        let range = shard_units(p.meta.method, p.meta.units, shard);
+        if (p.first, p.end) != (range.start, range.end) {
+            return Err(format!(
+                "it holds design units {}..{}, but shard {}/{} of {} is {}..{}",
+                p.first, p.end, p.shard_index, p.shard_count, p.meta.units, range.start, range.end
+            ));
+        }
+        p.state.check(&p.meta, p.first..p.end)
+    }
+
+    fn same_config(&self, first: &Self) -> bool {
+        self.identity == first.identity
+            && self.meta == first.meta
+            && self.design_csv == first.design_csv
+    }
+}
 
 /// Whether the shards are a sensitivity design's (by the first one's partial.json).
 pub fn is_sensitivity(shard_dirs: &[PathBuf]) -> Result<bool, AppError> {
@@ -22,110 +65,12 @@ pub fn is_sensitivity(shard_dirs: &[PathBuf]) -> Result<bool, AppError> {
     }
 }
 
-/// Read and check every shard before anything is written.
+/// Read and check every sensitivity shard before anything is written.
 pub fn check_sensitivity_merge(
     shard_dirs: &[PathBuf],
     allow_mixed: bool,
 ) -> Result<Vec<(PathBuf, SensitivityPartial)>, AppError> {
-    let mut parts: Vec<(PathBuf, SensitivityPartial)> = Vec::new();
-    for d in shard_dirs {
-        let p: SensitivityPartial = read_envelope(d, SENSITIVITY_PARTIAL_FORMAT)?;
-        let bad = |what: String| {
-            AppError::Refused(format!(
-                "{}: inconsistent partial.json: {what}",
-                d.join("partial.json").display()
-            ))
-        };
-        check_index(&d.join("partial.json"), p.shard_index, p.shard_count)?;
-        let shard = Shard {
-            index: p.shard_index,
-            count: p.shard_count,
-        };
-        let range = design_range(p.meta.method, p.meta.units, shard);
-        if (p.first, p.end) != (range.start, range.end) {
-            return Err(bad(format!(
-                "it holds design units {}..{}, but shard {}/{} of {} is {}..{}",
-                p.first, p.end, p.shard_index, p.shard_count, p.meta.units, range.start, range.end
-            )));
-        }
-        check_state(&p).map_err(bad)?;
-        if let Some((d0, first)) = parts.first() {
-            let same = p.identity == first.identity
-                && p.meta == first.meta
-                && p.design_csv == first.design_csv;
-            check_same_run(
-                "sensitivity",
-                (d, &p.version, same, p.shard_count),
-                (d0, &first.version, first.shard_count),
-            )?;
-        }
-        parts.push((d.clone(), p));
-    }
-    let shards: Vec<(&PathBuf, u64, &RunInfo)> = parts
-        .iter()
-        .map(|(d, p)| (d, p.shard_index, &p.run))
-        .collect();
-    check_shard_set_and_mix(&shards, parts[0].1.shard_count, allow_mixed)?;
-    parts.sort_by_key(|(_, p)| p.shard_index);
-    Ok(parts)
-}
-
-/// A shard's state against its own design: one group per design group, each of the design's
-/// shape and counting exactly the shard's units (a damaged or crafted file is refused, never
-/// merged short or with a panic).
-fn check_state(p: &SensitivityPartial) -> Result<(), String> {
-    let m = &p.meta;
-    let (d, outputs) = (m.parameters.len(), m.outputs.len());
-    let groups = |n: usize| {
-        if n == m.groups.len() {
-            Ok(())
-        } else {
-            Err(format!("{n} groups, the design has {}", m.groups.len()))
-        }
-    };
-    let method_ok = matches!(
-        (&p.state, m.method),
-        (DesignState::Sobol(_), Method::Sobol)
-            | (DesignState::Morris(_), Method::Morris)
-            | (DesignState::Grid(_), Method::Grid)
-    );
-    if !method_ok {
-        return Err(format!(
-            "its statistics are not those of a {:?} design",
-            m.method
-        ));
-    }
-    match &p.state {
-        DesignState::Sobol(gs) => {
-            groups(gs.len())?;
-            for (g, name) in gs.iter().zip(&m.groups) {
-                g.check(
-                    name,
-                    d,
-                    outputs,
-                    p.end - p.first,
-                    m.seed,
-                    m.resamples as usize,
-                )?;
-            }
-        }
-        DesignState::Morris(gs) => {
-            groups(gs.len())?;
-            for (g, name) in gs.iter().zip(&m.groups) {
-                g.check(name, d, outputs, p.first..p.end)?;
-            }
-        }
-        DesignState::Grid(rows) => {
-            let cells = 2 + d + outputs + 1;
-            if rows.len() as u64 != p.end - p.first || rows.iter().any(|r| r.len() != cells) {
-                return Err(format!(
-                    "its grid rows are not the shard's {} runs of {cells} cells",
-                    p.end - p.first
-                ));
-            }
-        }
-    }
-    Ok(())
+    read_shards(shard_dirs, allow_mixed)
 }
 
 /// Combine checked shards (in shard order) into the files of a single run.
@@ -136,26 +81,17 @@ pub fn merge_sensitivity_job(
     let first = &parts[0].1;
     let mut state = first.state.clone();
     for (_, p) in &parts[1..] {
-        match (&mut state, &p.state) {
-            (DesignState::Sobol(a), DesignState::Sobol(b)) => {
-                a.iter_mut().zip(b).for_each(|(x, y)| x.merge(y))
-            }
-            (DesignState::Morris(a), DesignState::Morris(b)) => {
-                a.iter_mut().zip(b).for_each(|(x, y)| x.merge(y))
-            }
-            (DesignState::Grid(a), DesignState::Grid(b)) => a.extend(b.iter().cloned()),
-            _ => unreachable!("checked: same method"),
-        }
+        state.merge(&p.state);
     }
     write_final(&dir, &first.meta, &state)?;
     if first.design_csv {
-        concat_design(&dir, &parts)?;
+        let files: Vec<(PathBuf, u64)> = parts
+            .iter()
+            .map(|(d, p)| (d.clone(), p.meta.runs_of(p.end - p.first)))
+            .collect();
+        concat_csv(&dir, "design.csv", &files, &|_, _, _| None)?;
     }
-    let runs: Vec<RunInfo> = parts.iter().map(|(_, p)| p.run.clone()).collect();
-    let merged_from: Vec<(PathBuf, u64)> = parts
-        .iter()
-        .map(|(d, p)| (d.clone(), p.shard_index))
-        .collect();
+    let (runs, merged_from) = shard_runs(&parts);
     let manifest = manifest_json(
         &first.identity,
         &first.config,
@@ -167,30 +103,13 @@ pub fn merge_sensitivity_job(
         &merged_from,
     );
     dir.write("manifest.json", &to_json(&manifest)?)?;
-    let total = first.meta.units * first.meta.runs_per_unit * first.meta.groups.len() as u64;
+    let total = first.meta.runs_of(first.meta.units);
     let path = dir.commit()?;
     eprintln!(
         "merge: {} sensitivity shards, {total} runs -> {}",
         parts.len(),
         path.display()
     );
-    let rejected: u64 = runs.iter().map(|r| r.rejected).sum();
-    let examples: Vec<String> = runs
-        .iter()
-        .flat_map(|r| r.rejected_examples.clone())
-        .collect();
-    report_rejected(rejected, &examples);
+    report_rejected_runs(&runs);
     Ok(unit_outcome(path, &first.meta, &state))
-}
-
-/// Every shard's design.csv, in shard order, into one: same header, exactly its runs.
-fn concat_design(dir: &OutputDir, parts: &[(PathBuf, SensitivityPartial)]) -> Result<(), AppError> {
-    let files: Vec<(PathBuf, u64)> = parts
-        .iter()
-        .map(|(d, p)| {
-            let runs = (p.end - p.first) * p.meta.runs_per_unit * p.meta.groups.len() as u64;
-            (d.clone(), runs)
-        })
-        .collect();
-    concat_csv(dir, "design.csv", &files, &|_, _, _| None)
 }

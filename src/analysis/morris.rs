@@ -1,0 +1,139 @@
+//! Morris elementary effects as an analysis: the trajectories (drawn, or the most spread of
+//! the candidates), folded trajectory by trajectory into each group's effects
+//! (`stats::morris_effects`), finalised into morris.csv.
+
+use super::run::{run_values, CHUNK_RUNS};
+use super::state::{check_groups, dropped_counts, DesignMeta};
+use super::{Analysis, Estimates};
+use crate::io::sensitivity_files::morris_csv;
+use crate::sensitivity::config::{LoadedSensitivity, Settings};
+use crate::sensitivity::morris::Trajectory;
+use crate::sensitivity::runs::{morris_runs, DesignRun, Evaluated};
+use crate::stats::morris_effects::MorrisGroup;
+use std::ops::Range;
+
+pub struct MorrisAnalysis<'a> {
+    study: &'a LoadedSensitivity,
+    /// The whole design's trajectories (a shard runs some of them).
+    trajectories: Vec<Trajectory>,
+    outputs: usize,
+}
+
+impl<'a> MorrisAnalysis<'a> {
+    pub fn new(study: &'a LoadedSensitivity, meta: &DesignMeta) -> Self {
+        let Settings::Morris {
+            trajectories,
+            levels,
+            optimal_from,
+            ..
+        } = study.settings
+        else {
+            unreachable!("a morris design")
+        };
+        Self {
+            study,
+            trajectories: crate::sensitivity::morris::design(
+                study.seed,
+                trajectories,
+                study.factors.len(),
+                levels,
+                optimal_from,
+            ),
+            outputs: meta.outputs.len(),
+        }
+    }
+
+    /// Points per trajectory.
+    fn per(&self) -> usize {
+        self.study.factors.len() + 1
+    }
+}
+
+impl Analysis for MorrisAnalysis<'_> {
+    type Estimates = Vec<MorrisGroup>;
+
+    fn units_per_chunk(&self) -> u64 {
+        (CHUNK_RUNS / (self.per() as u64 * self.study.groups.len() as u64)).max(1)
+    }
+
+    fn runs(&self, units: Range<u64>) -> Vec<DesignRun> {
+        let chunk: Vec<(u64, Trajectory)> = units
+            .map(|t| (t, self.trajectories[t as usize].clone()))
+            .collect();
+        morris_runs(self.study, &chunk)
+    }
+
+    fn start(&self) -> Vec<MorrisGroup> {
+        self.study
+            .groups
+            .iter()
+            .map(|g| MorrisGroup::new(&g.name, self.study.factors.len(), self.outputs))
+            .collect()
+    }
+
+    fn fold(&self, groups: &mut Vec<MorrisGroup>, runs: &[DesignRun], evals: &[Evaluated]) {
+        let values = run_values(evals);
+        let per = self.per();
+        let count = runs.len() / (per * groups.len());
+        for (g, group) in groups.iter_mut().enumerate() {
+            for k in 0..count {
+                let at = (g * count + k) * per;
+                let t = runs[at].unit;
+                group.add_trajectory(
+                    t,
+                    &values[at..at + per],
+                    &self.trajectories[t as usize].steps,
+                );
+            }
+        }
+    }
+}
+
+impl Estimates for Vec<MorrisGroup> {
+    fn merge(&mut self, other: &Self) {
+        self.iter_mut().zip(other).for_each(|(a, b)| a.merge(b));
+    }
+
+    fn check(&self, meta: &DesignMeta, units: Range<u64>) -> Result<(), String> {
+        check_groups(meta, self.len())?;
+        for (g, name) in self.iter().zip(&meta.groups) {
+            g.check(
+                name,
+                meta.parameters.len(),
+                meta.outputs.len(),
+                units.clone(),
+            )?;
+        }
+        Ok(())
+    }
+
+    fn files(&self, meta: &DesignMeta) -> Vec<(&'static str, String)> {
+        let stats: Vec<(String, Vec<_>)> = self
+            .iter()
+            .map(|g| {
+                (
+                    g.name.clone(),
+                    g.results(meta.resamples as usize, meta.confidence_level, meta.seed),
+                )
+            })
+            .collect();
+        vec![(
+            "morris.csv",
+            morris_csv(&stats, &meta.outputs, &meta.parameters),
+        )]
+    }
+
+    fn units_and_failed(&self) -> (u64, u64) {
+        (
+            self.iter().map(|g| g.trajectories).sum(),
+            self.iter().map(|g| g.dropped.units).sum(),
+        )
+    }
+
+    fn group_counts(&self) -> serde_json::Value {
+        self.iter()
+            .map(|g| (g.name.clone(), dropped_counts(g.trajectories, &g.dropped)))
+            .collect::<serde_json::Map<_, _>>()
+            .into()
+    }
+}

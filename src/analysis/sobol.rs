@@ -1,0 +1,143 @@
+//! Sobol indices as an analysis: Saltelli's design (base rows, SALib's run order), folded row
+//! by row into each group's exact sums and bootstrap (`stats::sobol_analysis`), finalised into
+//! sobol.csv, sobol2.csv (second order) and convergence.csv.
+
+use super::run::{run_values, CHUNK_RUNS};
+use super::state::{check_groups, dropped_counts, DesignMeta};
+use super::{Analysis, Estimates};
+use crate::io::sensitivity_files::{convergence_csv, sobol2_csv, sobol_csv};
+use crate::sensitivity::config::{LoadedSensitivity, Settings};
+use crate::sensitivity::runs::{sobol_runs, DesignRun, Evaluated};
+use crate::stats::sobol_analysis::SobolGroup;
+use crate::stats::sobol_indices::TermLayout;
+use std::ops::Range;
+
+pub struct SobolAnalysis<'a> {
+    study: &'a LoadedSensitivity,
+    layout: TermLayout,
+    outputs: usize,
+    resamples: usize,
+    /// Runs per base row per group.
+    per_row: usize,
+}
+
+impl<'a> SobolAnalysis<'a> {
+    pub fn new(study: &'a LoadedSensitivity, meta: &DesignMeta) -> Self {
+        let Settings::Sobol {
+            second_order,
+            resamples,
+            ..
+        } = study.settings
+        else {
+            unreachable!("a sobol design")
+        };
+        Self {
+            study,
+            layout: TermLayout::new(study.factors.len(), second_order),
+            outputs: meta.outputs.len(),
+            resamples: resamples as usize,
+            per_row: study.runs_per_unit() as usize,
+        }
+    }
+}
+
+impl Analysis for SobolAnalysis<'_> {
+    type Estimates = Vec<SobolGroup>;
+
+    fn units_per_chunk(&self) -> u64 {
+        (CHUNK_RUNS / (self.per_row as u64 * self.study.groups.len() as u64)).max(1)
+    }
+
+    fn runs(&self, units: Range<u64>) -> Vec<DesignRun> {
+        sobol_runs(self.study, units)
+    }
+
+    fn start(&self) -> Vec<SobolGroup> {
+        self.study
+            .groups
+            .iter()
+            .map(|g| {
+                SobolGroup::new(
+                    &g.name,
+                    self.layout,
+                    self.outputs,
+                    self.study.seed,
+                    self.resamples,
+                )
+            })
+            .collect()
+    }
+
+    fn fold(&self, groups: &mut Vec<SobolGroup>, runs: &[DesignRun], evals: &[Evaluated]) {
+        let values = run_values(evals);
+        let per_row = self.per_row;
+        let rows = runs.len() / (per_row * groups.len());
+        let start = runs[0].unit;
+        for (g, group) in groups.iter_mut().enumerate() {
+            for k in 0..rows {
+                let at = (g * rows + k) * per_row;
+                group.add_row(start + k as u64, &values[at..at + per_row]);
+            }
+        }
+    }
+}
+
+impl Estimates for Vec<SobolGroup> {
+    fn finalise(&mut self) {
+        self.iter_mut().for_each(SobolGroup::finish);
+    }
+
+    fn merge(&mut self, other: &Self) {
+        self.iter_mut().zip(other).for_each(|(a, b)| a.merge(b));
+    }
+
+    fn check(&self, meta: &DesignMeta, units: Range<u64>) -> Result<(), String> {
+        check_groups(meta, self.len())?;
+        for (g, name) in self.iter().zip(&meta.groups) {
+            g.check(
+                name,
+                meta.parameters.len(),
+                meta.outputs.len(),
+                units.end - units.start,
+                meta.seed,
+                meta.resamples as usize,
+            )?;
+        }
+        Ok(())
+    }
+
+    fn files(&self, meta: &DesignMeta) -> Vec<(&'static str, String)> {
+        let (outputs, params) = (&meta.outputs, &meta.parameters);
+        let results: Vec<(String, Vec<_>)> = self
+            .iter()
+            .map(|g| (g.name.clone(), g.results(meta.confidence_level)))
+            .collect();
+        let mut files = vec![("sobol.csv", sobol_csv(&results, outputs, params))];
+        if self.first().is_some_and(|g| g.layout.second_order) {
+            files.push(("sobol2.csv", sobol2_csv(&results, outputs, params)));
+        }
+        let convergence: Vec<(String, Vec<_>)> = self
+            .iter()
+            .map(|g| (g.name.clone(), g.convergence(meta.units)))
+            .collect();
+        files.push((
+            "convergence.csv",
+            convergence_csv(&convergence, outputs, params),
+        ));
+        files
+    }
+
+    fn units_and_failed(&self) -> (u64, u64) {
+        (
+            self.iter().map(|g| g.rows).sum(),
+            self.iter().map(|g| g.dropped.units).sum(),
+        )
+    }
+
+    fn group_counts(&self) -> serde_json::Value {
+        self.iter()
+            .map(|g| (g.name.clone(), dropped_counts(g.rows, &g.dropped)))
+            .collect::<serde_json::Map<_, _>>()
+            .into()
+    }
+}

@@ -1,0 +1,214 @@
+//! A design's mergeable state as files hold it: what every run, shard and merge knows of the
+//! design (`DesignMeta`), the method's estimates (`DesignState`, one variant per method: the one
+//! place the method is dispatched), and a shard's partial.json (`SensitivityPartial`).
+
+use super::run::{run_design, DesignEvaluator, DesignWriter};
+use super::{grid::GridAnalysis, morris::MorrisAnalysis, sobol::SobolAnalysis, Estimates};
+use crate::error::AppError;
+use crate::sensitivity::config::{AnalysedModel, LoadedSensitivity, Method, Settings};
+use crate::sensitivity::runs::{output_names, varied_names};
+use crate::stats::design_failures::DesignFailures;
+use crate::stats::morris_effects::MorrisGroup;
+use crate::stats::sobol_analysis::SobolGroup;
+use serde::{Deserialize, Serialize};
+use std::ops::Range;
+
+/// File format tag of a sensitivity shard's partial.json.
+pub const SENSITIVITY_PARTIAL_FORMAT: &str = "crashsweep-sensitivity-partial-1";
+
+/// What the final files and the manifest need to know of a design, whichever run or merge
+/// writes them.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DesignMeta {
+    pub method: Method,
+    pub model: AnalysedModel,
+    /// Varied inputs (grid: axes).
+    pub parameters: Vec<String>,
+    pub outputs: Vec<String>,
+    pub groups: Vec<String>,
+    /// Design units: base rows N, trajectories r, or grid points × cases.
+    pub units: u64,
+    pub runs_per_unit: u64,
+    pub seed: u64,
+    pub resamples: u32,
+    pub confidence_level: f64,
+    /// Grids: the cases each point runs.
+    pub cases: usize,
+}
+
+impl DesignMeta {
+    pub fn of(study: &LoadedSensitivity) -> Self {
+        let (resamples, confidence_level) = match study.settings {
+            Settings::Sobol {
+                resamples,
+                confidence_level,
+                ..
+            }
+            | Settings::Morris {
+                resamples,
+                confidence_level,
+                ..
+            } => (resamples, confidence_level),
+            Settings::Grid { .. } => (0, 0.0),
+        };
+        DesignMeta {
+            method: study.method,
+            model: study.model,
+            parameters: varied_names(study),
+            outputs: output_names(study),
+            groups: study.groups.iter().map(|g| g.name.clone()).collect(),
+            units: study.units(),
+            runs_per_unit: study.runs_per_unit(),
+            seed: study.seed,
+            resamples,
+            confidence_level,
+            cases: match &study.settings {
+                Settings::Grid { cases, .. } => cases.len(),
+                _ => 1,
+            },
+        }
+    }
+
+    /// Runs of `units` design units, every group.
+    pub fn runs_of(&self, units: u64) -> u64 {
+        units * self.runs_per_unit * self.groups.len() as u64
+    }
+}
+
+/// The mergeable estimates of a design's analysis.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DesignState {
+    Sobol(Vec<SobolGroup>),
+    Morris(Vec<MorrisGroup>),
+    /// grid.csv's rows, formatted, in index order.
+    Grid(Vec<Vec<String>>),
+}
+
+/// `$body` on the estimates of whichever method `$state` holds, bound to `$e`.
+macro_rules! on_estimates {
+    ($state:expr, $e:ident => $body:expr) => {
+        match $state {
+            DesignState::Sobol($e) => $body,
+            DesignState::Morris($e) => $body,
+            DesignState::Grid($e) => $body,
+        }
+    };
+}
+
+impl DesignState {
+    /// Run the design units `units` of `study` (one shard, or all) on `evaluator`, writing
+    /// design.csv's rows as they come: the finalised estimates and the failed runs.
+    pub fn run(
+        study: &LoadedSensitivity,
+        evaluator: &mut DesignEvaluator,
+        design: &mut Option<DesignWriter>,
+        units: Range<u64>,
+    ) -> Result<(Self, u64), AppError> {
+        let meta = DesignMeta::of(study);
+        Ok(match &study.settings {
+            Settings::Sobol { .. } => {
+                let a = SobolAnalysis::new(study, &meta);
+                let (e, failed) = run_design(&a, evaluator, design, units)?;
+                (DesignState::Sobol(e), failed)
+            }
+            Settings::Morris { .. } => {
+                let a = MorrisAnalysis::new(study, &meta);
+                let (e, failed) = run_design(&a, evaluator, design, units)?;
+                (DesignState::Morris(e), failed)
+            }
+            Settings::Grid { .. } => {
+                let a = GridAnalysis::new(study, &meta);
+                let (e, failed) = run_design(&a, evaluator, design, units)?;
+                (DesignState::Grid(e), failed)
+            }
+        })
+    }
+
+    /// The method whose estimates these are.
+    pub fn method(&self) -> Method {
+        match self {
+            DesignState::Sobol(_) => Method::Sobol,
+            DesignState::Morris(_) => Method::Morris,
+            DesignState::Grid(_) => Method::Grid,
+        }
+    }
+
+    /// Add another shard's estimates (checked alike: same method).
+    pub fn merge(&mut self, other: &DesignState) {
+        match (self, other) {
+            (DesignState::Sobol(a), DesignState::Sobol(b)) => a.merge(b),
+            (DesignState::Morris(a), DesignState::Morris(b)) => a.merge(b),
+            (DesignState::Grid(a), DesignState::Grid(b)) => a.merge(b),
+            _ => unreachable!("checked: shards of one method"),
+        }
+    }
+
+    /// A shard's estimates against its design (see `Estimates::check`).
+    pub fn check(&self, meta: &DesignMeta, units: Range<u64>) -> Result<(), String> {
+        if self.method() != meta.method {
+            return Err(format!(
+                "its statistics are not those of a {:?} design",
+                meta.method
+            ));
+        }
+        on_estimates!(self, e => e.check(meta, units))
+    }
+
+    pub fn files(&self, meta: &DesignMeta) -> Vec<(&'static str, String)> {
+        on_estimates!(self, e => e.files(meta))
+    }
+
+    pub fn units_and_failed(&self) -> (u64, u64) {
+        on_estimates!(self, e => e.units_and_failed())
+    }
+
+    pub fn group_counts(&self) -> serde_json::Value {
+        on_estimates!(self, e => e.group_counts())
+    }
+}
+
+/// A shard's groups against the design's.
+pub(super) fn check_groups(meta: &DesignMeta, groups: usize) -> Result<(), String> {
+    if groups == meta.groups.len() {
+        Ok(())
+    } else {
+        Err(format!(
+            "{groups} groups, the design has {}",
+            meta.groups.len()
+        ))
+    }
+}
+
+/// A sensitivity shard's partial.json body.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct SensitivityPartial {
+    pub identity: String,
+    pub version: String,
+    pub shard_index: u64,
+    pub shard_count: u64,
+    /// The shard's design units, [first, end).
+    pub first: u64,
+    pub end: u64,
+    pub design_csv: bool,
+    pub run: crate::io::sweep_files::RunInfo,
+    pub config: crate::sensitivity::config::SensitivityFile,
+    pub base: Option<crate::config::Config>,
+    pub meta: DesignMeta,
+    pub state: DesignState,
+}
+
+/// The manifest's counts of a group whose failed units are dropped: units run, kept
+/// (N_effective) and dropped with their reasons.
+pub(super) fn dropped_counts(units: u64, f: &DesignFailures) -> serde_json::Value {
+    serde_json::json!({
+        "units": units,
+        "n_effective": units - f.units,
+        "dropped": f.units,
+        "dropped_non_finite": f.non_finite,
+        "dropped_v0_not_converged": f.v0_not_converged,
+        "dropped_energy_residual": f.energy_residual,
+        "dropped_input_rejected": f.input_rejected,
+        "dropped_step_cap": f.step_cap,
+    })
+}
