@@ -52,7 +52,7 @@ impl DesignMeta {
             Settings::Grid { .. } => (0, 0.0),
         };
         DesignMeta {
-            method: study.method,
+            method: study.method(),
             model: study.model,
             parameters: varied_names(study),
             outputs: output_names(study),

@@ -24,16 +24,16 @@ pub fn unit_range(
     shard: Shard,
 ) -> Result<std::ops::Range<u64>, AppError> {
     let units = study.units();
-    let pieces = shard_pieces(study.method, units);
+    let pieces = shard_pieces(study.method(), units);
     if shard.count > pieces {
         return Err(AppError::Refused(format!(
             "--shard {}/{}: this design has {pieces} {}, so at most {pieces} shards",
             shard.index,
             shard.count,
-            unit_names(study.method).pieces
+            unit_names(study.method()).pieces
         )));
     }
-    Ok(shard_units(study.method, units, shard))
+    Ok(shard_units(study.method(), units, shard))
 }
 
 /// Run a sensitivity design (or one shard of it) into `dir`, prepared (and locked) by the
@@ -52,7 +52,7 @@ pub fn sensitivity_job(
         let f = std::fs::File::create(dir.staging_path("design.csv"))?;
         Some(DesignCsv::new(
             std::io::BufWriter::new(f),
-            unit_names(study.method).column,
+            unit_names(study.method()).column,
             study.sweep.is_some(),
             meta.groups.clone(),
             &meta.parameters,
@@ -133,7 +133,7 @@ pub fn sensitivity_job(
     let path = dir.commit()?;
     eprintln!(
         "sensitivity ({}): {} runs ({} failed) in {}, {:.1} runs/s on {}{} -> {}",
-        format!("{:?}", study.method).to_lowercase(),
+        format!("{:?}", study.method()).to_lowercase(),
         evaluator.done,
         failed_runs,
         crate::io::progress::fmt_duration(wall),

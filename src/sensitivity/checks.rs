@@ -1,11 +1,12 @@
 //! The per-method and per-model checks of a sensitivity config (`load_sensitivity` calls them
-//! in order, each naming the key it refuses): the crash model's inputs as a sweep, the cases,
-//! the Sobol, Morris and grid settings, a grid axis's values.
+//! in order, each naming the key it refuses): the settings of other methods, the common
+//! settings, the analytic models' refusals, the crash model's inputs as a sweep, the cases, the
+//! factors and groups, the Sobol, Morris and grid settings, a grid axis's values.
 
 use super::config::*;
 use crate::backend::BackendChoice;
 use crate::error::InputError;
-use crate::sweep::config::{check_sweep, LoadedSweep, SweepFile, SweepSection, MAX_N};
+use crate::sweep::config::{check_sweep, LoadedSweep, SweepFile, SweepSection, MAX_INPUTS, MAX_N};
 use crate::sweep::dist::Dist;
 use crate::sweep::plan::Plan;
 use std::path::Path;
@@ -318,4 +319,248 @@ pub(super) fn axis_values(source: &str, name: &str, a: &GridAxis) -> Result<Vec<
             "give either values = [...] or lo, hi and points (evenly spaced, ends included)",
         )),
     }
+}
+
+/// Settings that belong to another method are refused rather than ignored.
+pub(super) fn refuse_other_methods_settings(
+    source: &str,
+    file: &SensitivityFile,
+    method: Method,
+) -> Result<(), InputError> {
+    let s = &file.sensitivity;
+    let err = |key: &str, msg: String| InputError::new(source, key, msg);
+    let only = |key: &str, present: bool, methods: &[Method]| -> Result<(), InputError> {
+        if present && !methods.contains(&method) {
+            let names: Vec<String> = methods
+                .iter()
+                .map(|m| format!("\"{}\"", format!("{m:?}").to_lowercase()))
+                .collect();
+            return Err(err(
+                &format!("sensitivity.{key}"),
+                format!(
+                    "only for method = {} (this config's method is \"{}\")",
+                    names.join(" or "),
+                    s.method
+                ),
+            ));
+        }
+        Ok(())
+    };
+    use Method::*;
+    only("n", s.n.is_some(), &[Sobol])?;
+    only("second_order", s.second_order.is_some(), &[Sobol])?;
+    only("resamples", s.resamples.is_some(), &[Sobol, Morris])?;
+    only(
+        "confidence_level",
+        s.confidence_level.is_some(),
+        &[Sobol, Morris],
+    )?;
+    only("trajectories", s.trajectories.is_some(), &[Morris])?;
+    only("levels", s.levels.is_some(), &[Morris])?;
+    only("optimal_from", s.optimal_from.is_some(), &[Morris])?;
+    if method != Grid && !file.grid.is_empty() {
+        return Err(err(
+            "grid",
+            "grid axes are only for method = \"grid\"".into(),
+        ));
+    }
+    if method != Grid && !file.nominal.is_empty() {
+        return Err(err(
+            "nominal",
+            "[nominal] is for method = \"grid\"; for sobol and morris fix an input with \
+             dist = \"fixed\""
+                .into(),
+        ));
+    }
+    Ok(())
+}
+
+/// The settings every method reads, defaults applied: (resamples, confidence level, batch
+/// size).
+pub(super) fn common_settings(
+    source: &str,
+    s: &SensitivitySection,
+) -> Result<(u32, f64, u64), InputError> {
+    let err = |key: &str, msg: String| InputError::new(source, key, msg);
+    let resamples = s.resamples.unwrap_or(DEFAULT_RESAMPLES);
+    if !(2..=MAX_RESAMPLES).contains(&resamples) {
+        return Err(err(
+            "sensitivity.resamples",
+            format!(
+                "must be between 2 and {MAX_RESAMPLES} (got {resamples}): an interval needs \
+                 the spread of at least two resamples"
+            ),
+        ));
+    }
+    let confidence_level = s.confidence_level.unwrap_or(DEFAULT_CONFIDENCE_LEVEL);
+    if !(confidence_level > 0.0 && confidence_level < 1.0) {
+        return Err(err(
+            "sensitivity.confidence_level",
+            format!("must be strictly between 0 and 1 (got {confidence_level})"),
+        ));
+    }
+    let batch_size = s.batch_size.unwrap_or(0);
+    if batch_size > crate::sweep::config::MAX_BATCH_SIZE {
+        return Err(err(
+            "sensitivity.batch_size",
+            format!(
+                "must be between 0 and {} (got {batch_size})",
+                crate::sweep::config::MAX_BATCH_SIZE
+            ),
+        ));
+    }
+    Ok((resamples, confidence_level, batch_size))
+}
+
+/// The analytic models bring their own inputs and run no integration: the crash model's keys
+/// are refused.
+pub(super) fn refuse_analytic_keys(
+    source: &str,
+    file: &SensitivityFile,
+    model: AnalysedModel,
+    method: Method,
+) -> Result<(), InputError> {
+    let s = &file.sensitivity;
+    let err = |key: &str, msg: String| InputError::new(source, key, msg);
+    if method == Method::Grid {
+        return Err(err(
+            "sensitivity.method",
+            "grids run the crash model; the analytic models are for checking the sobol \
+             and morris estimators"
+                .into(),
+        ));
+    }
+    for (key, present) in [
+        ("inputs", !file.inputs.is_empty()),
+        ("sensitivity.base", s.base.is_some()),
+        ("sensitivity.by_case", s.by_case.is_some()),
+        ("sensitivity.cases", s.cases.is_some()),
+        ("sensitivity.backend", s.backend.is_some()),
+        ("sensitivity.batch_size", s.batch_size.is_some()),
+    ] {
+        if present {
+            return Err(err(
+                key,
+                format!(
+                    "model = \"{}\" is evaluated directly on its own inputs x1..x{} (uniform): remove this key",
+                    s.model.as_deref().unwrap_or(""),
+                    model.analytic_inputs()
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The varied inputs, in name order: the crash model's `[inputs]` that are not fixed, or the
+/// analytic model's x1, x2, ... At least one (but for grids, whose axes vary), at most
+/// `MAX_INPUTS`.
+pub(super) fn factors_of(
+    source: &str,
+    file: &SensitivityFile,
+    model: AnalysedModel,
+    method: Method,
+) -> Result<Vec<Factor>, InputError> {
+    let err = |key: &str, msg: String| InputError::new(source, key, msg);
+    let factors: Vec<Factor> = if model == AnalysedModel::Crash {
+        file.inputs
+            .iter()
+            .filter(|(_, d)| !matches!(d, Dist::Fixed { .. }))
+            .map(|(name, dist)| Factor {
+                name: name.clone(),
+                dist: dist.clone(),
+            })
+            .collect()
+    } else {
+        let (lo, hi) = match model {
+            AnalysedModel::Ishigami => (-std::f64::consts::PI, std::f64::consts::PI),
+            _ => (0.0, 1.0),
+        };
+        (1..=model.analytic_inputs())
+            .map(|k| Factor {
+                name: format!("x{k}"),
+                dist: Dist::Uniform { lo, hi },
+            })
+            .collect()
+    };
+    let d = factors.len();
+    if method != Method::Grid && d == 0 {
+        return Err(err(
+            "inputs",
+            "no varied input (D = 0): give at least one [inputs.NAME] with a distribution other \
+             than fixed"
+                .into(),
+        ));
+    }
+    if d > MAX_INPUTS {
+        return Err(err(
+            "inputs",
+            format!("at most {MAX_INPUTS} varied inputs (got {d})"),
+        ));
+    }
+    Ok(factors)
+}
+
+/// The analyses to run: one (`all`) with the case an input (a factor, or fixed), or one per
+/// case of `cases` with `by_case`; grids and the analytic models run one.
+pub(super) fn groups_of(
+    source: &str,
+    file: &SensitivityFile,
+    model: AnalysedModel,
+    method: Method,
+    cases: &[u32],
+) -> Result<Vec<Group>, InputError> {
+    let s = &file.sensitivity;
+    let err = |key: &str, msg: String| InputError::new(source, key, msg);
+    let all = || {
+        vec![Group {
+            name: crate::sweep::ALL_GROUP.into(),
+            case: None,
+        }]
+    };
+    let case_input = file.inputs.contains_key("case");
+    if method == Method::Grid && s.by_case.is_some() {
+        return Err(err(
+            "sensitivity.by_case",
+            "a grid runs every case of sensitivity.cases at every point: by_case is for sobol \
+             and morris"
+                .into(),
+        ));
+    }
+    if model != AnalysedModel::Crash || method == Method::Grid {
+        return Ok(all());
+    }
+    if s.by_case.unwrap_or(false) {
+        if case_input {
+            return Err(err(
+                "sensitivity.by_case",
+                "the case is an input ([inputs.case]) and fixed per analysis (by_case = true) \
+                 at once: choose one"
+                    .into(),
+            ));
+        }
+        return Ok(cases
+            .iter()
+            .map(|c| Group {
+                name: format!("case{c}"),
+                case: Some(*c),
+            })
+            .collect());
+    }
+    if !case_input {
+        return Err(err(
+            "sensitivity.by_case",
+            "the case is neither an input nor fixed per analysis: add [inputs.case] \
+             (dist = \"discrete\" to analyse it as a factor, or \"fixed\") or set \
+             by_case = true (one analysis per case)"
+                .into(),
+        ));
+    }
+    if s.cases.is_some() {
+        return Err(err(
+            "sensitivity.cases",
+            "only with by_case = true or a grid (here the cases come from [inputs.case])".into(),
+        ));
+    }
+    Ok(all())
 }

@@ -6,7 +6,7 @@
 use super::checks::*;
 use crate::backend::BackendChoice;
 use crate::error::InputError;
-use crate::sweep::config::{LoadedSweep, MAX_INPUTS};
+use crate::sweep::config::LoadedSweep;
 use crate::sweep::dist::Dist;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -165,7 +165,6 @@ pub enum Settings {
 pub struct LoadedSensitivity {
     pub source: String,
     pub file: SensitivityFile,
-    pub method: Method,
     pub model: AnalysedModel,
     pub settings: Settings,
     /// Sobol and Morris factors, in name order (the analytic models': x1, x2, ...).
@@ -180,7 +179,7 @@ pub struct LoadedSensitivity {
     text: String,
 }
 
-fn parse_enum<T: serde::de::DeserializeOwned>(
+pub(super) fn parse_enum<T: serde::de::DeserializeOwned>(
     source: &str,
     key: &str,
     v: &str,
@@ -200,6 +199,9 @@ fn parse_enum<T: serde::de::DeserializeOwned>(
     )
 }
 
+/// Load and check a sensitivity config, every rule before anything runs: the method and model,
+/// the settings no other method takes, the analytic models' own inputs, the crash model's
+/// inputs as a sweep, the factors, the groups, the method's settings.
 pub fn load_sensitivity(path: &Path) -> Result<LoadedSensitivity, InputError> {
     let source = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|e| {
@@ -208,7 +210,6 @@ pub fn load_sensitivity(path: &Path) -> Result<LoadedSensitivity, InputError> {
     let file: SensitivityFile =
         toml::from_str(&text).map_err(|e| crate::config::toml_error(&source, &text, &e))?;
     let s = &file.sensitivity;
-    let err = |key: &str, msg: String| InputError::new(&source, key, msg);
     let method: Method = parse_enum(
         &source,
         "sensitivity.method",
@@ -224,108 +225,10 @@ pub fn load_sensitivity(path: &Path) -> Result<LoadedSensitivity, InputError> {
             "crash, ishigami, g_function",
         )?,
     };
-    // Settings that belong to another method are refused rather than ignored.
-    let only = |key: &str, present: bool, methods: &[Method]| -> Result<(), InputError> {
-        if present && !methods.contains(&method) {
-            let names: Vec<String> = methods
-                .iter()
-                .map(|m| format!("\"{}\"", format!("{m:?}").to_lowercase()))
-                .collect();
-            return Err(err(
-                &format!("sensitivity.{key}"),
-                format!(
-                    "only for method = {} (this config's method is \"{}\")",
-                    names.join(" or "),
-                    s.method
-                ),
-            ));
-        }
-        Ok(())
-    };
-    use Method::*;
-    only("n", s.n.is_some(), &[Sobol])?;
-    only("second_order", s.second_order.is_some(), &[Sobol])?;
-    only("resamples", s.resamples.is_some(), &[Sobol, Morris])?;
-    only(
-        "confidence_level",
-        s.confidence_level.is_some(),
-        &[Sobol, Morris],
-    )?;
-    only("trajectories", s.trajectories.is_some(), &[Morris])?;
-    only("levels", s.levels.is_some(), &[Morris])?;
-    only("optimal_from", s.optimal_from.is_some(), &[Morris])?;
-    if method != Grid && !file.grid.is_empty() {
-        return Err(err(
-            "grid",
-            "grid axes are only for method = \"grid\"".into(),
-        ));
-    }
-    if method != Grid && !file.nominal.is_empty() {
-        return Err(err(
-            "nominal",
-            "[nominal] is for method = \"grid\"; for sobol and morris fix an input with \
-             dist = \"fixed\""
-                .into(),
-        ));
-    }
-    let resamples = s.resamples.unwrap_or(DEFAULT_RESAMPLES);
-    if !(2..=MAX_RESAMPLES).contains(&resamples) {
-        return Err(err(
-            "sensitivity.resamples",
-            format!(
-                "must be between 2 and {MAX_RESAMPLES} (got {resamples}): an interval needs \
-                 the spread of at least two resamples"
-            ),
-        ));
-    }
-    let confidence_level = s.confidence_level.unwrap_or(DEFAULT_CONFIDENCE_LEVEL);
-    if !(confidence_level > 0.0 && confidence_level < 1.0) {
-        return Err(err(
-            "sensitivity.confidence_level",
-            format!("must be strictly between 0 and 1 (got {confidence_level})"),
-        ));
-    }
-    let batch_size = s.batch_size.unwrap_or(0);
-    if batch_size > crate::sweep::config::MAX_BATCH_SIZE {
-        return Err(err(
-            "sensitivity.batch_size",
-            format!(
-                "must be between 0 and {} (got {batch_size})",
-                crate::sweep::config::MAX_BATCH_SIZE
-            ),
-        ));
-    }
-    let by_case = s.by_case.unwrap_or(false);
-
-    // The analytic models bring their own inputs.
+    refuse_other_methods_settings(&source, &file, method)?;
+    let (resamples, confidence_level, batch_size) = common_settings(&source, s)?;
     if model != AnalysedModel::Crash {
-        if method == Grid {
-            return Err(err(
-                "sensitivity.method",
-                "grids run the crash model; the analytic models are for checking the sobol \
-                 and morris estimators"
-                    .into(),
-            ));
-        }
-        for (key, present) in [
-            ("inputs", !file.inputs.is_empty()),
-            ("sensitivity.base", s.base.is_some()),
-            ("sensitivity.by_case", s.by_case.is_some()),
-            ("sensitivity.cases", s.cases.is_some()),
-            ("sensitivity.backend", s.backend.is_some()),
-            ("sensitivity.batch_size", s.batch_size.is_some()),
-        ] {
-            if present {
-                return Err(err(
-                    key,
-                    format!(
-                        "model = \"{}\" is evaluated directly on its own inputs x1..x{} (uniform): remove this key",
-                        s.model.as_deref().unwrap_or(""),
-                        model.analytic_inputs()
-                    ),
-                ));
-            }
-        }
+        refuse_analytic_keys(&source, &file, model, method)?;
     }
     let sweep = if model == AnalysedModel::Crash {
         Some(crash_sweep(
@@ -339,107 +242,19 @@ pub fn load_sensitivity(path: &Path) -> Result<LoadedSensitivity, InputError> {
         .map(|w| w.base.config.cases.iter().map(|c| c.id).collect())
         .unwrap_or_default();
     let cases = cases_of(&source, s, &case_ids)?;
-
-    let factors: Vec<Factor> = if model == AnalysedModel::Crash {
-        file.inputs
-            .iter()
-            .filter(|(_, d)| !matches!(d, Dist::Fixed { .. }))
-            .map(|(name, dist)| Factor {
-                name: name.clone(),
-                dist: dist.clone(),
-            })
-            .collect()
-    } else {
-        let (lo, hi) = match model {
-            AnalysedModel::Ishigami => (-std::f64::consts::PI, std::f64::consts::PI),
-            _ => (0.0, 1.0),
-        };
-        (1..=model.analytic_inputs())
-            .map(|k| Factor {
-                name: format!("x{k}"),
-                dist: Dist::Uniform { lo, hi },
-            })
-            .collect()
-    };
+    let factors = factors_of(&source, &file, model, method)?;
+    let groups = groups_of(&source, &file, model, method, &cases)?;
     let d = factors.len();
-    if method != Grid && d == 0 {
-        return Err(err(
-            "inputs",
-            "no varied input (D = 0): give at least one [inputs.NAME] with a distribution other \
-             than fixed"
-                .into(),
-        ));
-    }
-    if d > MAX_INPUTS {
-        return Err(err(
-            "inputs",
-            format!("at most {MAX_INPUTS} varied inputs (got {d})"),
-        ));
-    }
-    let case_input = file.inputs.contains_key("case");
-    if method == Grid && s.by_case.is_some() {
-        return Err(err(
-            "sensitivity.by_case",
-            "a grid runs every case of sensitivity.cases at every point: by_case is for sobol \
-             and morris"
-                .into(),
-        ));
-    }
-    let groups: Vec<Group> = if model != AnalysedModel::Crash || method == Grid {
-        vec![Group {
-            name: crate::sweep::ALL_GROUP.into(),
-            case: None,
-        }]
-    } else if by_case {
-        if case_input {
-            return Err(err(
-                "sensitivity.by_case",
-                "the case is an input ([inputs.case]) and fixed per analysis (by_case = true) \
-                 at once: choose one"
-                    .into(),
-            ));
-        }
-        cases
-            .iter()
-            .map(|c| Group {
-                name: format!("case{c}"),
-                case: Some(*c),
-            })
-            .collect()
-    } else {
-        if !case_input {
-            return Err(err(
-                "sensitivity.by_case",
-                "the case is neither an input nor fixed per analysis: add [inputs.case] \
-                 (dist = \"discrete\" to analyse it as a factor, or \"fixed\") or set \
-                 by_case = true (one analysis per case)"
-                    .into(),
-            ));
-        }
-        if s.cases.is_some() {
-            return Err(err(
-                "sensitivity.cases",
-                "only with by_case = true or a grid (here the cases come from [inputs.case])"
-                    .into(),
-            ));
-        }
-        vec![Group {
-            name: crate::sweep::ALL_GROUP.into(),
-            case: None,
-        }]
-    };
-
     let settings = match method {
-        Sobol => sobol_settings(&source, s, d, groups.len(), resamples, confidence_level)?,
-        Morris => morris_settings(&source, s, resamples, confidence_level)?,
-        Grid => grid_settings(&source, &file, cases)?,
+        Method::Sobol => sobol_settings(&source, s, d, groups.len(), resamples, confidence_level)?,
+        Method::Morris => morris_settings(&source, s, resamples, confidence_level)?,
+        Method::Grid => grid_settings(&source, &file, cases)?,
     };
     if let Some(w) = &sweep {
         crate::sweep::run::preflight(w)?;
     }
     Ok(LoadedSensitivity {
         source,
-        method,
         model,
         settings,
         factors,
@@ -454,7 +269,23 @@ pub fn load_sensitivity(path: &Path) -> Result<LoadedSensitivity, InputError> {
     })
 }
 
+impl Settings {
+    /// The method these are the settings of.
+    pub fn method(&self) -> Method {
+        match self {
+            Settings::Sobol { .. } => Method::Sobol,
+            Settings::Morris { .. } => Method::Morris,
+            Settings::Grid { .. } => Method::Grid,
+        }
+    }
+}
+
 impl LoadedSensitivity {
+    /// How the sensitivities are computed (its settings' method).
+    pub fn method(&self) -> Method {
+        self.settings.method()
+    }
+
     /// Shards of other configs or versions must not merge.
     pub fn identity(&self) -> String {
         match &self.sweep {
