@@ -3,7 +3,7 @@
 //! sobol.csv, sobol2.csv (second order) and convergence.csv.
 
 use super::run::{run_values, CHUNK_RUNS};
-use super::state::{check_groups, dropped_counts, DesignMeta};
+use super::state::{check_groups, dropping_counts, dropping_totals, DesignMeta, Dropping};
 use super::{Analysis, Estimates};
 use crate::io::sensitivity_files::{convergence_csv, sobol2_csv, sobol_csv};
 use crate::sensitivity::config::{LoadedSensitivity, Settings};
@@ -128,16 +128,14 @@ impl Estimates for Vec<SobolGroup> {
     }
 
     fn units_and_failed(&self) -> (u64, u64) {
-        (
-            self.iter().map(|g| g.rows).sum(),
-            self.iter().map(|g| g.dropped.units).sum(),
-        )
+        dropping_totals(self.iter().map(dropping))
     }
 
     fn group_counts(&self) -> serde_json::Value {
-        self.iter()
-            .map(|g| (g.name.clone(), dropped_counts(g.rows, &g.dropped)))
-            .collect::<serde_json::Map<_, _>>()
-            .into()
+        dropping_counts(self.iter().map(dropping))
     }
+}
+
+fn dropping(g: &SobolGroup) -> Dropping<'_> {
+    (&g.name, g.rows, &g.dropped)
 }

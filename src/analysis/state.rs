@@ -198,9 +198,25 @@ pub struct SensitivityPartial {
     pub state: DesignState,
 }
 
-/// The manifest's counts of a group whose failed units are dropped: units run, kept
-/// (N_effective) and dropped with their reasons.
-pub(super) fn dropped_counts(units: u64, f: &DesignFailures) -> serde_json::Value {
+/// A group of estimates that drops a design unit with a failed run (Sobol, Morris): its
+/// name, the units it saw, the failures of those it dropped.
+pub(super) type Dropping<'a> = (&'a str, u64, &'a DesignFailures);
+
+/// Units seen and dropped over the groups.
+pub(super) fn dropping_totals<'a>(groups: impl Iterator<Item = Dropping<'a>>) -> (u64, u64) {
+    groups.fold((0, 0), |(u, d), (_, units, f)| (u + units, d + f.units))
+}
+
+/// The manifest's counts per group: units run, kept (N_effective) and dropped with their
+/// reasons.
+pub(super) fn dropping_counts<'a>(groups: impl Iterator<Item = Dropping<'a>>) -> serde_json::Value {
+    groups
+        .map(|(name, units, f)| (name.to_string(), dropped_counts(units, f)))
+        .collect::<serde_json::Map<_, _>>()
+        .into()
+}
+
+fn dropped_counts(units: u64, f: &DesignFailures) -> serde_json::Value {
     serde_json::json!({
         "units": units,
         "n_effective": units - f.units,

@@ -50,6 +50,31 @@ impl<'a> CrashModel<'a> {
         })
     }
 
+    /// The config's cases as given: no inputs, a row is its case (the `paper` and `run` jobs,
+    /// the accuracy gate's case set).
+    pub fn nominal(base: &'a LoadedConfig) -> Self {
+        CrashModel {
+            source: &base.source,
+            base,
+            base_table: None,
+            names: Vec::new(),
+            columns: std::sync::OnceLock::new(),
+        }
+    }
+
+    /// The nominal rows of `cases` (row k is `cases[k]`).
+    pub fn case_rows(cases: &[u32]) -> Vec<Row> {
+        cases
+            .iter()
+            .enumerate()
+            .map(|(k, &case)| Row {
+                index: k as u64,
+                case,
+                values: Vec::new(),
+            })
+            .collect()
+    }
+
     /// The output columns: every metric, risk and limit indicator of the base config.
     pub fn columns(&self) -> &[Column] {
         self.columns.get_or_init(|| self.base.columns())

@@ -49,6 +49,15 @@ pub enum RowResult {
 }
 
 impl RowResult {
+    /// The crash model's outputs of the row, or why it was refused.
+    pub fn outputs(self) -> Result<Outputs, InputError> {
+        match self {
+            RowResult::Outputs(o) => Ok(o),
+            RowResult::Rejected(e) => Err(e),
+            RowResult::Values(_) => unreachable!("the crash model integrates"),
+        }
+    }
+
     /// 0 for a good row; the status bits of a failed one.
     pub fn status(&self) -> u32 {
         match self {
@@ -96,11 +105,27 @@ impl Histories {
 /// histories (3,001 rows of 40 channels) per call.
 pub const HISTORY_BUDGET_BYTES: usize = 256 << 20;
 
-/// Results of an evaluation: one per row, in row order, and the histories asked for, as (row,
-/// history) in row order (a refused row has none).
+/// The histories an evaluation recorded, as (row, history) in row order.
+pub type Recorded = Vec<(usize, History)>;
+
+/// Results of an evaluation: one per row, in row order, and the histories asked for (a refused
+/// row has none).
 pub struct Evaluation {
     pub results: Vec<RowResult>,
-    pub histories: Vec<(usize, History)>,
+    pub histories: Recorded,
+}
+
+impl Evaluation {
+    /// The crash model's outputs, one per row; the first refused row refuses them all (for the
+    /// jobs whose rows must all run: the paper cases, verify's and the accuracy gate's sets).
+    pub fn outputs(self) -> Result<(Vec<Outputs>, Recorded), InputError> {
+        let outputs = self
+            .results
+            .into_iter()
+            .map(RowResult::outputs)
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok((outputs, self.histories))
+    }
 }
 
 /// What stops an evaluation (a refused row does not: it is a `RowResult::Rejected`).

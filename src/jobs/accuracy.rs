@@ -5,12 +5,14 @@
 //! scenarios, on the config's cases as given and on N random scenarios over the default sweep
 //! ranges. RK4 on the configured steps is measured against the same reference beside it.
 
+use super::verify::{verify_model, verify_rows};
 use crate::backend::Runner;
 use crate::config::schema::Method;
 use crate::config::LoadedConfig;
 use crate::cpu::Precision;
 use crate::error::AppError;
-use crate::model::{Outputs, Params};
+use crate::eval::{CrashModel, Histories, Model};
+use crate::model::Outputs;
 use crate::stats::agreement::{compare_at, Report, Tolerance, ACCURACY_REL_TOL};
 use crate::sweep::verify_inputs;
 
@@ -41,25 +43,20 @@ fn variant(cfg: &LoadedConfig, method: Method, step_scale: f64) -> LoadedConfig 
     c
 }
 
-/// The config's cases as given, then `n` random scenarios, resolved under `cfg`.
-fn scenario_params(cfg: &LoadedConfig, n: usize, seed: u64) -> Result<Vec<Params>, AppError> {
-    let cases: Vec<u32> = cfg.config.cases.iter().map(|c| c.id).collect();
-    let mut params = cases
-        .iter()
-        .map(|&id| cfg.resolve(id))
-        .collect::<Result<Vec<_>, _>>()?;
-    for s in verify_inputs(seed, n, &cases) {
-        params.push(s.resolve(cfg)?);
-    }
-    Ok(params)
-}
-
+/// The config's cases as given, then `n` random scenarios, through the seam on the CPU in f64.
 fn solve(label: &'static str, cfg: &LoadedConfig, n: usize, seed: u64) -> Result<Solved, AppError> {
-    let params = scenario_params(cfg, n, seed)?;
+    let cases: Vec<u32> = cfg.config.cases.iter().map(|c| c.id).collect();
+    let nominal = CrashModel::nominal(cfg);
+    let drawn = verify_model(cfg)?;
+    let case_rows = CrashModel::case_rows(&cases);
+    let drawn_rows = verify_rows(&verify_inputs(seed, n, &cases));
+    let mut cpu = Runner::Cpu(Precision::F64);
     let t = std::time::Instant::now();
-    let outputs = Runner::Cpu(Precision::F64)
-        .run(&params, 0, &mut |_| {})?
-        .outputs;
+    let mut outputs = Vec::with_capacity(case_rows.len() + drawn_rows.len());
+    for (model, rows) in [(&nominal, &case_rows), (&drawn, &drawn_rows)] {
+        let e = model.evaluate(Some(&mut cpu), rows, &Histories::NONE, &mut |_| {})?;
+        outputs.extend(e.outputs()?.0);
+    }
     Ok(Solved {
         label,
         outputs,

@@ -3,7 +3,9 @@
 
 use super::manifest::Manifest;
 use super::outcome::JobOutcome;
-use super::shards::{concat_csv, read_shards, report_rejected_runs, shard_runs, ShardPartial};
+use super::shards::{
+    concat_csv, read_shards, report_rejected_runs, shard_fields, shard_runs, ShardPartial,
+};
 use super::sweep::write_final;
 use crate::config::LoadedConfig;
 use crate::error::AppError;
@@ -16,21 +18,7 @@ impl ShardPartial for Partial {
     const FORMAT: &'static str = PARTIAL_FORMAT;
     const WHAT: &'static str = "sweep";
 
-    fn index(&self) -> u64 {
-        self.shard_index
-    }
-
-    fn count(&self) -> u64 {
-        self.shard_count
-    }
-
-    fn version(&self) -> &str {
-        &self.version
-    }
-
-    fn run(&self) -> &RunInfo {
-        &self.run
-    }
+    shard_fields!();
 
     /// Its range, its n, its counts.
     fn check(&self) -> Result<(), String> {

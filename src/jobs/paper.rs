@@ -1,29 +1,36 @@
 //! The `paper` job (every case of a model config) and the `run` job (one case with overrides):
-//! integrate cases with their histories and write summary.csv and histories/caseN.csv.
+//! integrate cases with their histories through the evaluation seam and write summary.csv
+//! and histories/caseN.csv.
 
 use super::outcome::JobOutcome;
 use crate::backend::Runner;
 use crate::config::LoadedConfig;
 use crate::error::AppError;
+use crate::eval::{CrashModel, Histories, Model};
 use crate::io::output_dir::OutputDir;
 use crate::io::paper_table::paper_table;
 use crate::io::results::{write_case_results, CaseResult};
 
+/// The cases `ids` of `cfg` as given, with their histories, through the seam.
 fn run_cases(
     cfg: &LoadedConfig,
     ids: &[u32],
     runner: &mut Runner,
 ) -> Result<Vec<CaseResult>, AppError> {
-    let params = ids
-        .iter()
-        .map(|&id| cfg.resolve(id))
-        .collect::<Result<Vec<_>, _>>()?;
-    let result = runner.run(&params, params.len(), &mut |_| {})?;
+    let model = CrashModel::nominal(cfg);
+    let rows = CrashModel::case_rows(ids);
+    let evaluation = model.evaluate(
+        Some(runner),
+        &rows,
+        &Histories::of(0..rows.len()),
+        &mut |_| {},
+    )?;
+    let (outputs, histories) = evaluation.outputs()?;
     Ok(ids
         .iter()
-        .zip(result.outputs)
-        .zip(result.histories)
-        .map(|((&id, outputs), history)| CaseResult {
+        .zip(outputs)
+        .zip(histories)
+        .map(|((&id, outputs), (_, history))| CaseResult {
             case_id: id,
             name: cfg.case(id).map(|c| c.name.clone()).unwrap_or_default(),
             outputs,

@@ -4,7 +4,9 @@
 
 use super::outcome::JobOutcome;
 use super::sensitivity::{manifest_json, unit_outcome, write_final};
-use super::shards::{concat_csv, read_shards, report_rejected_runs, shard_runs, ShardPartial};
+use super::shards::{
+    concat_csv, read_shards, report_rejected_runs, shard_fields, shard_runs, ShardPartial,
+};
 use crate::analysis::shard_units;
 use crate::analysis::state::{SensitivityPartial, SENSITIVITY_PARTIAL_FORMAT};
 use crate::error::AppError;
@@ -17,21 +19,7 @@ impl ShardPartial for SensitivityPartial {
     const FORMAT: &'static str = SENSITIVITY_PARTIAL_FORMAT;
     const WHAT: &'static str = "sensitivity";
 
-    fn index(&self) -> u64 {
-        self.shard_index
-    }
-
-    fn count(&self) -> u64 {
-        self.shard_count
-    }
-
-    fn version(&self) -> &str {
-        &self.version
-    }
-
-    fn run(&self) -> &RunInfo {
-        &self.run
-    }
+    shard_fields!();
 
     /// Its range of design units, and its estimates against the design.
     fn check(&self) -> Result<(), String> {

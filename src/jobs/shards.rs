@@ -30,6 +30,29 @@ pub trait ShardPartial: serde::de::DeserializeOwned {
     }
 }
 
+/// `ShardPartial`'s accessors of a partial.json body with the fields `shard_index`,
+/// `shard_count`, `version` and `run`, as every job's has.
+macro_rules! shard_fields {
+    () => {
+        fn index(&self) -> u64 {
+            self.shard_index
+        }
+
+        fn count(&self) -> u64 {
+            self.shard_count
+        }
+
+        fn version(&self) -> &str {
+            &self.version
+        }
+
+        fn run(&self) -> &RunInfo {
+            &self.run
+        }
+    };
+}
+pub(super) use shard_fields;
+
 /// Read and check every shard before anything is written (the caller takes the output's lock
 /// after this), sorted by index.
 pub fn read_shards<P: ShardPartial>(

@@ -6,10 +6,45 @@ use crate::config::schema::Method;
 use crate::config::LoadedConfig;
 use crate::cpu::Precision;
 use crate::error::AppError;
-use crate::eval::{CrashModel, Histories, Model, Row, RowResult};
+use crate::eval::inputs::ScenarioInputs;
+use crate::eval::{CrashModel, Histories, Model, Row};
 use crate::model::Outputs;
 use crate::stats::agreement::{compare_at, Tolerance};
 use crate::sweep::verify_inputs;
+
+/// The crash model of the seam with the four first-class inputs verify (and the accuracy
+/// gate) draws.
+pub(super) fn verify_model(cfg: &LoadedConfig) -> Result<CrashModel<'_>, AppError> {
+    Ok(CrashModel::new(
+        &cfg.source,
+        cfg,
+        None,
+        vec![
+            "impact_speed_kmh",
+            "mass_kg",
+            "cg_height_m",
+            "belt_total_stiffness_npm",
+        ],
+    )?)
+}
+
+/// Rows of verify's drawn scenarios for `verify_model`.
+pub(super) fn verify_rows(inputs: &[ScenarioInputs]) -> Vec<Row> {
+    inputs
+        .iter()
+        .enumerate()
+        .map(|(i, s)| Row {
+            index: i as u64,
+            case: s.case,
+            values: vec![
+                s.impact_speed_kmh,
+                s.mass_kg,
+                s.cg_height_m,
+                s.belt_total_stiffness_npm,
+            ],
+        })
+        .collect()
+}
 
 /// Whether every tolerance holds. `gpu` is the opened GPU runner, `reference` the CPU float
 /// type.
@@ -29,46 +64,13 @@ pub fn verify_job(
     }
     let cases: Vec<u32> = cfg.config.cases.iter().map(|c| c.id).collect();
     let inputs = verify_inputs(seed, n, &cases);
-    // The crash model of the seam with the four first-class inputs verify draws.
-    let model = CrashModel::new(
-        &cfg.source,
-        cfg,
-        None,
-        vec![
-            "impact_speed_kmh",
-            "mass_kg",
-            "cg_height_m",
-            "belt_total_stiffness_npm",
-        ],
-    )?;
-    let rows: Vec<Row> = inputs
-        .iter()
-        .enumerate()
-        .map(|(i, s)| Row {
-            index: i as u64,
-            case: s.case,
-            values: vec![
-                s.impact_speed_kmh,
-                s.mass_kg,
-                s.cg_height_m,
-                s.belt_total_stiffness_npm,
-            ],
-        })
-        .collect();
+    let model = verify_model(cfg)?;
+    let rows = verify_rows(&inputs);
     let outputs_on = |runner: &mut Runner| -> Result<(Vec<Outputs>, f64), AppError> {
         let t = std::time::Instant::now();
         let e = model.evaluate(Some(runner), &rows, &Histories::NONE, &mut |_| {})?;
         let seconds = t.elapsed().as_secs_f64();
-        let outputs = e
-            .results
-            .into_iter()
-            .map(|r| match r {
-                RowResult::Outputs(o) => Ok(o),
-                RowResult::Rejected(e) => Err(AppError::from(e)),
-                RowResult::Values(_) => unreachable!("the crash model integrates"),
-            })
-            .collect::<Result<Vec<_>, _>>()?;
-        Ok((outputs, seconds))
+        Ok((e.outputs()?.0, seconds))
     };
     let (g, gpu_s) = outputs_on(gpu)?;
     let mut cpu = Runner::Cpu(reference);

@@ -103,11 +103,7 @@ pub fn integrate_chunk(
     Ok(evaluation
         .results
         .into_iter()
-        .map(|r| match r {
-            RowResult::Outputs(o) => Ok(o),
-            RowResult::Rejected(e) => Err(e),
-            RowResult::Values(_) => unreachable!("the crash model integrates"),
-        })
+        .map(RowResult::outputs)
         .collect())
 }
 
