@@ -7,7 +7,7 @@ use crashsweep::config::load_config;
 use crashsweep::cpu::Precision;
 use crashsweep::error::AppError;
 use crashsweep::gpu::RunOptions;
-use crashsweep::io::output_dir::OutputDir;
+use crashsweep::io::output_dir::{OutputCommand, OutputDir};
 use crashsweep::io::progress::ProgressMode;
 use crashsweep::jobs::outcome::{JobOutcome, ProgressOptions};
 use crashsweep::jobs::plot::{plot_job, PlotOptions};
@@ -403,7 +403,7 @@ fn main_inner() -> Result<bool, AppError> {
         } => {
             let cfg = load_config(&config, &sets)?;
             backend.spec()?;
-            let dir = OutputDir::prepare(&out, out_args.force)?;
+            let dir = OutputDir::prepare(&out, out_args.force, OutputCommand::Paper)?;
             let worked = outcome(paper::paper_job(&cfg, &mut backend.open()?, dir)?)?;
             plot.after(&out, worked)
         }
@@ -419,7 +419,7 @@ fn main_inner() -> Result<bool, AppError> {
             let cfg = load_config(&config, &sets)?;
             cfg.case(case)?;
             backend.spec()?;
-            let dir = OutputDir::prepare(&out, out_args.force)?;
+            let dir = OutputDir::prepare(&out, out_args.force, OutputCommand::Run)?;
             let worked = outcome(paper::run_job(&cfg, case, &mut backend.open()?, dir)?)?;
             plot.after(&out, worked)
         }
@@ -432,7 +432,7 @@ fn main_inner() -> Result<bool, AppError> {
             crashsweep::sweep::run::preflight(&plan)?;
             let (shard, progress, args) =
                 job.checked(plan.file.sweep.backend, plan.file.sweep.batch_size)?;
-            let dir = OutputDir::prepare(&job.out, job.out_args.force)?;
+            let dir = OutputDir::prepare(&job.out, job.out_args.force, OutputCommand::Sweep)?;
             let mut runner = args.open()?;
             let worked = outcome(sweep::sweep_job(&plan, &mut runner, shard, dir, progress)?)?;
             job.plot.after(&job.out, worked)
@@ -441,7 +441,7 @@ fn main_inner() -> Result<bool, AppError> {
             let study = crashsweep::sensitivity::config::load_sensitivity(&config)?;
             let (shard, progress, args) = job.checked(study.backend, study.batch_size)?;
             sensitivity::unit_range(&study, shard)?;
-            let dir = OutputDir::prepare(&job.out, job.out_args.force)?;
+            let dir = OutputDir::prepare(&job.out, job.out_args.force, OutputCommand::Sensitivity)?;
             // The analytic test models are evaluated directly: no backend to open.
             let mut runner = match study.sweep {
                 Some(_) => Some(args.open()?),
@@ -464,11 +464,11 @@ fn main_inner() -> Result<bool, AppError> {
         } => {
             if sensitivity_merge::is_sensitivity(&shards)? {
                 let parts = sensitivity_merge::check_sensitivity_merge(&shards, allow_mixed)?;
-                let dir = OutputDir::prepare(&out, out_args.force)?;
+                let dir = OutputDir::prepare(&out, out_args.force, OutputCommand::Merge)?;
                 return outcome(sensitivity_merge::merge_sensitivity_job(parts, dir)?);
             }
             let parts = merge::check_merge(&shards, allow_mixed)?;
-            let dir = OutputDir::prepare(&out, out_args.force)?;
+            let dir = OutputDir::prepare(&out, out_args.force, OutputCommand::Merge)?;
             outcome(merge::merge_job(parts, dir)?)
         }
         Command::Verify {

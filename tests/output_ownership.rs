@@ -175,3 +175,175 @@ fn force_replaces_only_a_crashsweep_output_directory() {
         }
     }
 }
+
+/// Every file below `dir` with its bytes, to show a refused command changed nothing.
+fn contents(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                let rel = p.strip_prefix(dir).unwrap().to_string_lossy().to_string();
+                out.push((rel, std::fs::read(&p).unwrap()));
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+#[test]
+fn force_replaces_only_what_the_same_command_wrote() {
+    let dir = scratch_dir("force-kinds");
+    let config = short_sweep(&dir, 6, "random", "");
+    let base = dir.join("base.toml");
+    let ishigami = dir.join("ishigami.toml");
+    std::fs::write(
+        &ishigami,
+        "[sensitivity]\nseed = 1\nmethod = \"morris\"\nmodel = \"ishigami\"\ntrajectories = 4\n",
+    )
+    .unwrap();
+    let s = |p: &Path| p.to_str().unwrap().to_string();
+    let out = |name: &str| s(&dir.join(name));
+    // Two shards for merge.
+    for k in 0..2 {
+        let shard = format!("{k}/2");
+        let (code, err) = sweep_cli(
+            &config,
+            &dir.join(format!("shard{k}")),
+            &["--shard", &shard],
+        );
+        assert_eq!(code, Some(0), "{err}");
+    }
+    // Each command with its own output, in the order of main's subcommands.
+    let commands: Vec<(&str, Vec<String>)> = vec![
+        (
+            "paper",
+            vec![
+                "paper".into(),
+                "--config".into(),
+                s(&base),
+                "--backend".into(),
+                "cpu".into(),
+            ],
+        ),
+        (
+            "run",
+            vec![
+                "run".into(),
+                "--config".into(),
+                s(&base),
+                "--case".into(),
+                "2".into(),
+                "--backend".into(),
+                "cpu".into(),
+            ],
+        ),
+        (
+            "sweep",
+            vec![
+                "sweep".into(),
+                s(&config),
+                "--progress".into(),
+                "off".into(),
+            ],
+        ),
+        (
+            "sensitivity",
+            vec![
+                "sensitivity".into(),
+                s(&ishigami),
+                "--progress".into(),
+                "off".into(),
+            ],
+        ),
+        (
+            "merge",
+            vec!["merge".into(), "{OUT}".into(), out("shard0"), out("shard1")],
+        ),
+        (
+            "plot",
+            vec!["plot".into(), out("sweep"), "--format".into(), "svg".into()],
+        ),
+    ];
+    let args_for = |args: &[String], target: &str| -> Vec<String> {
+        let mut a: Vec<String> = args.iter().map(|x| x.replace("{OUT}", target)).collect();
+        if !args.iter().any(|x| x == "{OUT}") {
+            a.extend(["--out".into(), target.to_string()]);
+        }
+        a
+    };
+    let run = |a: &[String]| run_cli(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    for (name, args) in &commands {
+        let (code, err) = run(&args_for(args, &out(name)));
+        assert_eq!(code, Some(0), "{name}: {err}");
+        assert_eq!(
+            std::fs::read_to_string(dir.join(name).join(".crashsweep-output")).unwrap(),
+            format!("{name}\n"),
+            "{name} records its command"
+        );
+    }
+    // Into another command's output: refused, with or without --force, nothing changed.
+    for (name, args) in &commands {
+        for (other, _) in commands.iter().filter(|(o, _)| o != name) {
+            let before = contents(&dir.join(other));
+            for force in [false, true] {
+                let mut a = args_for(args, &out(other));
+                if force {
+                    a.push("--force".into());
+                }
+                let (code, err) = run(&a);
+                assert_eq!(code, Some(2), "{name} into {other} (force {force}): {err}");
+                // (plot's input is the sweep: that refusal comes first.)
+                let why = if (*name, *other) == ("plot", "sweep") {
+                    "--out is the directory being plotted".to_string()
+                } else {
+                    format!("holds the output of `crashsweep {other}`")
+                };
+                assert!(err.contains(&why), "{name} into {other}: {err}");
+            }
+            assert!(
+                contents(&dir.join(other)) == before,
+                "{name} changed {other}'s output"
+            );
+        }
+        // Its own: replaced with --force only.
+        let (code, err) = run(&args_for(args, &out(name)));
+        assert_eq!(code, Some(2), "{name} again: {err}");
+        assert!(err.contains("pass --force"), "{err}");
+        let mut a = args_for(args, &out(name));
+        a.push("--force".into());
+        let (code, err) = run(&a);
+        assert_eq!(code, Some(0), "{name} --force: {err}");
+    }
+    // plot into the directory it plots: refused, its results intact.
+    let sweep_files = contents(&dir.join("sweep"));
+    for extra in [&[][..], &["--force"][..]] {
+        let mut a = vec!["plot", &*out("sweep"), "--out", &*out("sweep")]
+            .into_iter()
+            .map(String::from)
+            .collect::<Vec<_>>();
+        a.extend(extra.iter().map(|x| x.to_string()));
+        let (code, err) = run(&a);
+        assert_eq!(code, Some(2), "{err}");
+        assert!(
+            err.contains("--out is the directory being plotted"),
+            "{err}"
+        );
+    }
+    assert!(contents(&dir.join("sweep")) == sweep_files);
+    // An output written before outputs named their command: results are still results.
+    std::fs::remove_file(dir.join("paper").join(".crashsweep-output")).unwrap();
+    let (code, err) = run(&[
+        "plot".into(),
+        out("sweep"),
+        "--out".into(),
+        out("paper"),
+        "--force".into(),
+    ]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("holds a run's results"), "{err}");
+}

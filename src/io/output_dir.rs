@@ -5,7 +5,10 @@
 //!   The kernel drops the lock when a process dies, so a crash leaves no stale lock.
 //! - Everything is written into a staging directory beside the target (`.NAME.partial-PID`)
 //!   and moved into place only when complete; an existing directory is replaced only with
-//!   `--force`, and only if it is a crashsweep output.
+//!   `--force`, and only if the same command wrote it (`OutputCommand`, recorded in
+//!   `.crashsweep-output`): a plot never replaces results, a sweep never replaces a
+//!   sensitivity study. A directory that holds another command's output is refused with or
+//!   without `--force`.
 //! - Interrupted runs remove their staging directory (`signals`); whatever an earlier run left
 //!   (a killed process, a power cut) is removed by the next run that holds the lock, which says
 //!   so: holding the lock proves that no live run owns those names.
@@ -23,6 +26,80 @@ const OUTPUT_MARKERS: [&str; 4] = [
     "partial.json",
     "report.html",
 ];
+
+/// The command that writes an output directory: `--force` replaces only what the same command
+/// wrote.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OutputCommand {
+    Paper,
+    Run,
+    Sweep,
+    Sensitivity,
+    Merge,
+    Plot,
+}
+
+impl OutputCommand {
+    const ALL: [OutputCommand; 6] = [
+        OutputCommand::Paper,
+        OutputCommand::Run,
+        OutputCommand::Sweep,
+        OutputCommand::Sensitivity,
+        OutputCommand::Merge,
+        OutputCommand::Plot,
+    ];
+
+    /// The command's name, as `.crashsweep-output` records it.
+    pub fn name(self) -> &'static str {
+        match self {
+            OutputCommand::Paper => "paper",
+            OutputCommand::Run => "run",
+            OutputCommand::Sweep => "sweep",
+            OutputCommand::Sensitivity => "sensitivity",
+            OutputCommand::Merge => "merge",
+            OutputCommand::Plot => "plot",
+        }
+    }
+
+    fn parse(text: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|k| k.name() == text.trim())
+    }
+}
+
+/// The file in every output directory that names the command that wrote it.
+pub const KIND_FILE: &str = ".crashsweep-output";
+
+/// What an existing directory holds, as far as `--force` is concerned.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Holds {
+    Output(OutputCommand),
+    /// Written before outputs recorded their command: results (manifest.json, summary.csv or
+    /// partial.json), or figures (report.html alone).
+    OlderResults,
+    OlderFigures,
+    /// Nothing crashsweep recognises.
+    Unknown,
+    Empty,
+}
+
+fn holds(target: &Path) -> Result<Holds, AppError> {
+    if fs::read_dir(target)?.next().is_none() {
+        return Ok(Holds::Empty);
+    }
+    if let Ok(text) = fs::read_to_string(target.join(KIND_FILE)) {
+        if let Some(k) = OutputCommand::parse(&text) {
+            return Ok(Holds::Output(k));
+        }
+    }
+    let has = |m: &str| target.join(m).is_file();
+    Ok(if OUTPUT_MARKERS[..3].iter().any(|m| has(m)) {
+        Holds::OlderResults
+    } else if has("report.html") {
+        Holds::OlderFigures
+    } else {
+        Holds::Unknown
+    })
+}
 
 pub struct OutputDir {
     target: PathBuf,
@@ -135,7 +212,7 @@ impl OutputLock {
 impl OutputDir {
     /// Take the target's lock, refuse an existing `target` unless `force` (and then only a
     /// crashsweep output), clear what interrupted runs left, create the staging directory.
-    pub fn prepare(target: &Path, force: bool) -> Result<Self, AppError> {
+    pub fn prepare(target: &Path, force: bool, kind: OutputCommand) -> Result<Self, AppError> {
         let name = target
             .file_name()
             .filter(|n| *n != "." && *n != "..")
@@ -147,7 +224,7 @@ impl OutputDir {
             })?
             .to_string_lossy()
             .to_string();
-        check_target(target, force)?;
+        check_target(target, force, kind)?;
         let parent = target
             .parent()
             .filter(|p| !p.as_os_str().is_empty())
@@ -155,11 +232,13 @@ impl OutputDir {
         fs::create_dir_all(parent).map_err(|e| AppError::io(parent, "cannot create", e))?;
         let lock = OutputLock::take(target, parent.join(format!(".{name}.lock")))?;
         // Checked again under the lock: a run that held it may have just committed.
-        check_target(target, force)?;
+        check_target(target, force, kind)?;
         remove_leftovers(parent, &name);
         let staging = parent.join(format!(".{name}.partial-{}", std::process::id()));
         fs::create_dir_all(&staging).map_err(|e| AppError::io(&staging, "cannot create", e))?;
         super::signals::register(staging.clone());
+        fs::write(staging.join(KIND_FILE), format!("{}\n", kind.name()))
+            .map_err(|e| AppError::io(&staging, "cannot write", e))?;
         Ok(Self {
             target: target.to_path_buf(),
             staging,
@@ -231,8 +310,9 @@ impl Drop for OutputDir {
     }
 }
 
-/// Whether `target` may be written: absent, or (with `force`) a crashsweep output directory.
-fn check_target(target: &Path, force: bool) -> Result<(), AppError> {
+/// Whether `target` may be written by `kind`: absent, or (with `force`) what the same command
+/// wrote. Another command's output is refused with or without `force`.
+fn check_target(target: &Path, force: bool, kind: OutputCommand) -> Result<(), AppError> {
     let Ok(meta) = fs::symlink_metadata(target) else {
         return Ok(());
     };
@@ -248,15 +328,28 @@ fn check_target(target: &Path, force: bool) -> Result<(), AppError> {
             }
         )));
     }
+    let held = holds(target)?;
+    let other = match held {
+        Holds::Output(k) if k != kind => Some(format!("the output of `crashsweep {}`", k.name())),
+        Holds::OlderResults if kind == OutputCommand::Plot => Some("a run's results".to_string()),
+        Holds::OlderFigures if kind != OutputCommand::Plot => Some("figures".to_string()),
+        _ => None,
+    };
+    if let Some(other) = other {
+        return Err(refused(format!(
+            "{}: holds {other}; `crashsweep {}` does not replace it, with or without --force: \
+             choose another --out",
+            target.display(),
+            kind.name()
+        )));
+    }
     if !force {
         return Err(refused(format!(
             "{}: output directory exists; pass --force to replace it",
             target.display()
         )));
     }
-    let mut entries = fs::read_dir(target)?;
-    let empty = entries.next().is_none();
-    if !empty && !OUTPUT_MARKERS.iter().any(|m| target.join(m).is_file()) {
+    if held == Holds::Unknown {
         return Err(refused(format!(
             "{}: --force replaces only a crashsweep output directory, and this one has none of \
              {}; remove it yourself if it is meant to go",

@@ -4,7 +4,7 @@
 //! cannot be drawn is refused with nothing written.
 
 use crate::error::AppError;
-use crate::io::output_dir::OutputDir;
+use crate::io::output_dir::{OutputCommand, OutputDir};
 use crate::io::tables::{output_kind, read_manifest, OutputKind, Table};
 use crate::plot::cases::CasesData;
 use crate::plot::chart::Figure;
@@ -238,7 +238,20 @@ pub fn plot_job(
     let target = out
         .map(Path::to_path_buf)
         .unwrap_or_else(|| default_out(input));
-    let dir = OutputDir::prepare(&target, force)?;
+    // The figures never go in place of what they show.
+    let same = |a: &Path, b: &Path| match (a.canonicalize(), b.canonicalize()) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    };
+    if same(input, &target) {
+        return Err(AppError::Refused(format!(
+            "{}: --out is the directory being plotted; the figures go beside its results, in \
+             {} by default",
+            target.display(),
+            default_out(input).display()
+        )));
+    }
+    let dir = OutputDir::prepare(&target, force, OutputCommand::Plot)?;
     let rendered: Vec<(String, Option<Vec<u8>>)> = figures
         .par_iter()
         .map(|f| {
