@@ -29,6 +29,8 @@ fn sim_new(sim: ptr<function, Sim>) {
     (*sim).v0_prev_mps = v0;
     (*sim).err_prev_mps = 0.0;
     (*sim).err_before_mps = 0.0;
+    (*sim).v0_lo_mps = p.impact_speed_mps;
+    (*sim).v0_hi_mps = p.v0_upper_mps;
     (*sim).energy_initial_j = 0.0;
     (*sim).cr = criteria_new();
     (*sim).final_run = 0u;
@@ -93,6 +95,19 @@ fn final_run_next(sim: ptr<function, Sim>) -> bool {
     return fixed || close || (*sim).final_run != 0u;
 }
 
+fn v0_next(sim: ptr<function, Sim>, err: f32) -> f32 {
+    let below = err < 0.0;
+    (*sim).v0_lo_mps = select((*sim).v0_lo_mps, max((*sim).v0_lo_mps, (*sim).v0_mps), below);
+    (*sim).v0_hi_mps = select(min((*sim).v0_hi_mps, (*sim).v0_mps), (*sim).v0_hi_mps, below);
+    let denom = err - (*sim).err_prev_mps;
+    let secant = (*sim).v0_mps - err * ((*sim).v0_mps - (*sim).v0_prev_mps) / denom;
+    let use_secant = (*sim).iteration > 1u && denom != 0.0;
+    let step = select((*sim).v0_mps - err, secant, use_secant);
+    let inside = step >= (*sim).v0_lo_mps && step <= (*sim).v0_hi_mps;
+    let mid = ((*sim).v0_lo_mps + (*sim).v0_hi_mps) * 0.5;
+    return select(mid, step, inside);
+}
+
 fn precrash_end(sim: ptr<function, Sim>) {
     let err = (*sim).y.vx - p.impact_speed_mps;
     (*sim).iteration += 1u;
@@ -100,14 +115,11 @@ fn precrash_end(sim: ptr<function, Sim>) {
     // that missed the tolerance (pre-crash pass: it runs with the occupant).
     var again = pass_solve() && (*sim).iteration < solve_iterations();
     if (p.method == METHOD_DP5) {
-        let missed = abs(err) > p.v0_tolerance_mps && (*sim).iteration < max(p.v0_iterations, 1u);
+        let missed = abs(err) > p.v0_tolerance_mps && (*sim).iteration < max(p.v0_max_iterations, 1u);
         again = pass_precrash() && ((*sim).final_run == 0u || missed);
     }
     if (again) {
-        let denom = err - (*sim).err_prev_mps;
-        let secant = (*sim).v0_mps - err * ((*sim).v0_mps - (*sim).v0_prev_mps) / denom;
-        let use_secant = (*sim).iteration > 1u && denom != 0.0;
-        let next = select((*sim).v0_mps - err, secant, use_secant);
+        let next = v0_next(sim, err);
         (*sim).v0_prev_mps = (*sim).v0_mps;
         (*sim).err_before_mps = (*sim).err_prev_mps;
         (*sim).err_prev_mps = err;

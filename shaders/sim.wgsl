@@ -12,6 +12,8 @@ struct Sim {
     v0_prev_mps: f32,
     err_prev_mps: f32,
     err_before_mps: f32,
+    v0_lo_mps: f32,
+    v0_hi_mps: f32,
     energy_initial_j: f32,
     cr: Criteria,
     final_run: u32,

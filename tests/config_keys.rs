@@ -58,6 +58,6 @@ fn config_keys_doc_is_generated_from_the_table() {
     let have = std::fs::read_to_string(&path).unwrap_or_default();
     assert!(
         have == want,
-        "docs/CONFIG_KEYS.md is stale: run CRASHSWEEP_BLESS=1 cargo test --release --test config_keys"
+        "docs/CONFIG_KEYS.md is stale: run CRASHSWEEP_BLESS=1 cargo test --release --test integration config_keys"
     );
 }

@@ -182,6 +182,22 @@ fn as_runner<R>(
 }
 
 #[test]
+fn the_speed_solve_converges_on_the_gpu_where_it_used_to_stop_short() {
+    use crate::speed_solve::{assert_converged, default_sweep, solve, FORMER_FAILURES};
+    with_engine("speed solve", |slot| {
+        let sweep = default_sweep();
+        let rows: Vec<_> = FORMER_FAILURES
+            .iter()
+            .copied()
+            .chain((0..200).map(|k| k * 331 + 7))
+            .map(|i| crashsweep::sweep::run::draw(&sweep, i))
+            .collect();
+        let (outputs, tol) = as_runner(slot, RunOptions::default(), |r| solve(r, &sweep, &rows));
+        assert_converged("gpu", &rows, &outputs, tol);
+    });
+}
+
+#[test]
 fn batch_size_and_dispatch_length_do_not_change_any_result() {
     with_engine("batch independence", |slot| {
         let engine = slot.as_mut().expect("engine");

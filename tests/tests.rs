@@ -24,6 +24,7 @@ mod progress;
 mod sensitivity;
 mod sensitivity_refusals;
 mod sobol_indices;
+mod speed_solve;
 mod sweep;
 mod sweep_validation;
 mod vehicle_units;

@@ -23,7 +23,7 @@ fn generated_shader_files_are_current() {
     }
     assert!(
         stale.is_empty(),
-        "{stale:?} are stale: run CRASHSWEEP_BLESS=1 cargo test --release --test wgsl_vocabulary"
+        "{stale:?} are stale: run CRASHSWEEP_BLESS=1 cargo test --release --test integration wgsl_vocabulary"
     );
 }
 

@@ -237,6 +237,7 @@ pub struct Schedule in schedule {
     pub controller_period_s: f64 [gt 0.0, le 0.1, "s"],
     pub output_period_s: f64 [gt 0.0, le 0.1, "s"],
     pub v0_solve_iterations: u32 [int ge 1.0, le 20.0, "-"],
+    pub v0_max_iterations: u32 [int ge 1.0, le 64.0, "-"],
     pub v0_guess_decel_mps2: f64 [ge 0.0, le 30.0, "m/s^2"],
     pub v0_tolerance_mps: f64 [gt 0.0, le 1.0, "m/s"],
     pub energy_residual_tolerance: f64 [gt 0.0, le 1.0, "-"],

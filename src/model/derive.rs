@@ -55,6 +55,19 @@ pub fn pitch_inertia_for_mass(iyy_kgm2: f64, mass_kg: f64, new_mass_kg: f64) -> 
     iyy_kgm2 * (new_mass_kg / mass_kg)
 }
 
+/// Headroom of the speed solve's bracket over the braking bound (the normal loads' sum swings
+/// about m g while the body pitches and heaves).
+pub const V0_BRACKET_HEADROOM: f64 = 1.5;
+
+/// The top of the speed solve's bracket: no tyre brakes harder than the largest friction
+/// coefficient the model can apply (the Burckhardt curve never exceeds c1; the ideal ABS's
+/// and a locked wheel's μ), so from this initial speed the car reaches the barrier faster than
+/// `impact_mps` after `precrash_s` of braking, with `V0_BRACKET_HEADROOM`.
+pub fn v0_upper_mps(impact_mps: f64, mus: &[f64], gravity_mps2: f64, precrash_s: f64) -> f64 {
+    let mu = mus.iter().cloned().fold(0.0, f64::max);
+    impact_mps + V0_BRACKET_HEADROOM * mu * gravity_mps2 * precrash_s.max(0.0)
+}
+
 /// Sliding friction of a locked wheel: the Burckhardt curve at slip 1.
 pub fn sliding_mu(c1: f64, c2: f64, c3: f64) -> f64 {
     super::tyre::burckhardt_mu_f64(c1, c2, c3, 1.0)

@@ -43,6 +43,8 @@ flat_struct! {
         pub restraint_mode: u32,
         // --- step schedule (ticks of tick_s) ----------------------------------------------
         pub v0_iterations: u32,
+        /// The adaptive solver's cap on pre-crash integrations (trials and final runs).
+        pub v0_max_iterations: u32,
         pub precrash_ticks: u32,
         pub total_ticks: u32,
         pub pre_step_ticks: u32,
@@ -81,6 +83,9 @@ flat_struct! {
         pub impact_speed_mps: f32,
         pub v0_guess_decel_mps2: f32,
         pub v0_tolerance_mps: f32,
+        /// Top of the speed solve's bracket: an initial speed above the root whatever the
+        /// braking (see `derive::v0_upper_mps`); the impact speed is its bottom.
+        pub v0_upper_mps: f32,
         pub energy_residual_tolerance: f32,
         pub gravity_mps2: f32,
         // --- body and geometry -------------------------------------------------------------

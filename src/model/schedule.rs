@@ -51,6 +51,8 @@ pub fn sim_new<T: Real>(p: &Params) -> Sim<T> {
         v0_prev_mps: v0,
         err_prev_mps: T::zero(),
         err_before_mps: T::zero(),
+        v0_lo_mps: to_real(p.impact_speed_mps),
+        v0_hi_mps: to_real(p.v0_upper_mps),
         energy_initial_j: T::zero(),
         cr: Criteria::new(),
         final_run: false,
@@ -128,7 +130,29 @@ pub fn final_run_next<T: Real>(sim: &Sim<T>, p: &Params) -> bool {
     fixed || close || sim.final_run
 }
 
-/// End of a pre-crash integration at t = 0: next secant guess, or contact.
+/// The speed solve's next initial speed after an integration from `sim.v0_mps` that reached
+/// the barrier `err` too fast: the bracket narrowed by the sign of `err` (the speed at contact
+/// rises with v0), then the secant step (a fixed-point step first: ẋ(0) depends on v0 with a
+/// slope near 1), or the bracket's midpoint where that step leaves the bracket (its ends
+/// included). A safeguarded
+/// secant: superlinear where the secant behaves, never outside the bracket, so it converges
+/// on any continuous speed curve.
+pub fn v0_next<T: Real>(sim: &mut Sim<T>, err: T) -> T {
+    let below = err < T::zero();
+    sim.v0_lo_mps = select(sim.v0_lo_mps, max(sim.v0_lo_mps, sim.v0_mps), below);
+    sim.v0_hi_mps = select(min(sim.v0_hi_mps, sim.v0_mps), sim.v0_hi_mps, below);
+    let denom = err - sim.err_prev_mps;
+    let secant = sim.v0_mps - err * (sim.v0_mps - sim.v0_prev_mps) / denom;
+    let use_secant = sim.iteration > 1 && denom != T::zero();
+    let step = select(sim.v0_mps - err, secant, use_secant);
+    // Closed: a secant step that has converged to within rounding lands on the end it came
+    // from (in f32 often), and must not be sent to the midpoint.
+    let inside = step >= sim.v0_lo_mps && step <= sim.v0_hi_mps;
+    let mid = (sim.v0_lo_mps + sim.v0_hi_mps) * to_real::<T>(0.5);
+    select(mid, step, inside)
+}
+
+/// End of a pre-crash integration at t = 0: the next initial speed (`v0_next`), or contact.
 pub fn precrash_end<T: Real>(sim: &mut Sim<T>, p: &Params) {
     let err = sim.y[VX] - to_real::<T>(p.impact_speed_mps);
     sim.iteration += 1;
@@ -138,15 +162,11 @@ pub fn precrash_end<T: Real>(sim: &mut Sim<T>, p: &Params) {
         // A trial always leads on; a final run that missed the tolerance is run again (with
         // the occupant), while the iteration cap allows.
         let missed =
-            abs(err) > to_real(p.v0_tolerance_mps) && sim.iteration < p.v0_iterations.max(1);
+            abs(err) > to_real(p.v0_tolerance_mps) && sim.iteration < p.v0_max_iterations.max(1);
         !sim.final_run || missed
     };
     if again {
-        // ẋ(0) depends on v0 with a slope near 1: a first fixed-point step, then secant.
-        let denom = err - sim.err_prev_mps;
-        let secant = sim.v0_mps - err * (sim.v0_mps - sim.v0_prev_mps) / denom;
-        let use_secant = sim.iteration > 1 && denom != T::zero();
-        let next = select(sim.v0_mps - err, secant, use_secant);
+        let next = v0_next(sim, err);
         sim.v0_prev_mps = sim.v0_mps;
         sim.err_before_mps = sim.err_prev_mps;
         sim.err_prev_mps = err;

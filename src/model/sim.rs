@@ -22,6 +22,10 @@ pub struct Sim<T> {
     pub err_prev_mps: T,
     /// The error of the trial before the last (DP5's convergence estimate).
     pub err_before_mps: T,
+    /// The speed solve's bracket: the root lies in [v0_lo_mps, v0_hi_mps] (from physics at the
+    /// start, narrowed by every integration's sign).
+    pub v0_lo_mps: T,
+    pub v0_hi_mps: T,
     pub energy_initial_j: T,
     pub cr: Criteria<T>,
     /// This integration is the last of the speed solve (the occupant is on, the summary kept).

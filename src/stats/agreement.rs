@@ -212,8 +212,15 @@ impl Report {
             ));
         }
         s.push_str(&format!(
-            "{} scenarios; step counts differ in {}; status differs in {}\n",
-            self.n, self.step_mismatches, self.status_mismatches
+            "{} scenarios; step counts differ in {} ({}); status differs in {}\n",
+            self.n,
+            self.step_mismatches,
+            if self.tolerance.steps {
+                "gated: fixed steps must match"
+            } else {
+                "a diagnostic, not gated: each float type places its own adaptive steps"
+            },
+            self.status_mismatches
         ));
         s
     }
