@@ -77,8 +77,9 @@ struct BackendArgs {
     #[arg(long, value_name = "STEPS", default_value_t = crashsweep::gpu::batch::DEFAULT_STEPS_PER_DISPATCH,
           value_parser = clap::value_parser!(u32).range(1..=MAX_STEPS_PER_DISPATCH as i64))]
     steps_per_dispatch: u32,
-    /// Scenarios per GPU batch (default: as many as the device's limits allow).
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=(1 << 22)))]
+    /// Scenarios per GPU batch; 0 (as in a config's batch_size) or absent: as many as the
+    /// device's limits allow.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(0..=(1 << 22)))]
     batch_size: Option<u64>,
 }
 
@@ -113,7 +114,7 @@ impl BackendArgs {
             precision: self.precision.unwrap_or(Precision::F64),
             gpu: RunOptions {
                 steps_per_dispatch: self.steps_per_dispatch,
-                batch_size: self.batch_size.map(|b| b as usize),
+                batch_size: self.batch_size.filter(|&b| b > 0).map(|b| b as usize),
                 ..Default::default()
             },
         })

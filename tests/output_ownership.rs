@@ -51,7 +51,9 @@ fn a_second_run_into_the_same_output_is_refused_naming_the_holder() {
         assert_eq!(code, Some(2), "second writer {extra:?}: {err}");
         assert!(
             err.contains("another crashsweep run is writing this output")
-                && err.contains(&format!("pid {pid}")),
+                && err.contains(&format!("pid {pid}"))
+                && err.contains(" UTC, writing")
+                && !err.contains("unix time"),
             "names the holder: {err}"
         );
     }

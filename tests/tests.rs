@@ -11,6 +11,7 @@ mod config_base;
 mod config_keys;
 mod cpu_features;
 mod csv_readers;
+mod edges;
 mod eval;
 mod gpu;
 mod layers;

@@ -13,6 +13,8 @@ pub struct GridAnalysis<'a> {
     study: &'a LoadedSensitivity,
     /// Cases per grid point.
     cases: usize,
+    /// The output columns, for their cells' types.
+    columns: Vec<crate::catalogue::Column>,
 }
 
 impl<'a> GridAnalysis<'a> {
@@ -20,6 +22,12 @@ impl<'a> GridAnalysis<'a> {
         Self {
             study,
             cases: meta.cases,
+            columns: study
+                .sweep
+                .as_ref()
+                .expect("grids run the crash model")
+                .base
+                .columns(),
         }
     }
 }
@@ -44,7 +52,7 @@ impl Analysis for GridAnalysis<'_> {
 
     fn fold(&self, rows: &mut GridRows, runs: &[DesignRun], evals: &[Evaluated]) {
         for (r, e) in runs.iter().zip(evals) {
-            rows.push(grid_row(r, e, self.cases));
+            rows.push(grid_row(r, e, self.cases, &self.columns));
         }
     }
 }

@@ -8,7 +8,7 @@ use crate::backend::Runner;
 use crate::error::AppError;
 use crate::eval::pipeline::{drive, Stopped};
 use crate::io::progress::Progress;
-use crate::io::sensitivity_files::DesignCsv;
+use crate::io::sensitivity_files::{DesignCsv, DesignFailuresCsv};
 use crate::sensitivity::config::LoadedSensitivity;
 use crate::sensitivity::runs::{evaluate, DesignRun, Evaluated};
 use crate::stats::design_failures::RunValues;
@@ -70,6 +70,7 @@ pub fn run_design<A: Analysis>(
     analysis: &A,
     evaluator: &mut DesignEvaluator,
     design: &mut Option<DesignWriter>,
+    failures: &mut DesignFailuresCsv,
     units: Range<u64>,
 ) -> Result<(A::Estimates, u64), AppError> {
     let per_chunk = analysis.units_per_chunk().max(1);
@@ -93,6 +94,7 @@ pub fn run_design<A: Analysis>(
             }
         }
         failed += evals.iter().filter(|e| e.status != 0).count() as u64;
+        failures.rows(&runs, &evals);
         analysis.fold(&mut estimates, &runs, &evals);
         Ok(())
     })

@@ -5,6 +5,7 @@
 use super::run::{run_design, DesignEvaluator, DesignWriter};
 use super::{grid::GridAnalysis, morris::MorrisAnalysis, sobol::SobolAnalysis, Estimates};
 use crate::error::AppError;
+use crate::io::sensitivity_files::DesignFailuresCsv;
 use crate::sensitivity::config::{AnalysedModel, LoadedSensitivity, Method, Settings};
 use crate::sensitivity::runs::{output_names, varied_names};
 use crate::stats::design_failures::DesignFailures;
@@ -98,28 +99,30 @@ macro_rules! on_estimates {
 
 impl DesignState {
     /// Run the design units `units` of `study` (one shard, or all) on `evaluator`, writing
-    /// design.csv's rows as they come: the finalised estimates and the failed runs.
+    /// design.csv's rows and collecting failures.csv's as they come: the finalised estimates
+    /// and the failed runs.
     pub fn run(
         study: &LoadedSensitivity,
         evaluator: &mut DesignEvaluator,
         design: &mut Option<DesignWriter>,
+        failures: &mut DesignFailuresCsv,
         units: Range<u64>,
     ) -> Result<(Self, u64), AppError> {
         let meta = DesignMeta::of(study);
         Ok(match &study.settings {
             Settings::Sobol { .. } => {
                 let a = SobolAnalysis::new(study, &meta);
-                let (e, failed) = run_design(&a, evaluator, design, units)?;
+                let (e, failed) = run_design(&a, evaluator, design, failures, units)?;
                 (DesignState::Sobol(e), failed)
             }
             Settings::Morris { .. } => {
                 let a = MorrisAnalysis::new(study, &meta);
-                let (e, failed) = run_design(&a, evaluator, design, units)?;
+                let (e, failed) = run_design(&a, evaluator, design, failures, units)?;
                 (DesignState::Morris(e), failed)
             }
             Settings::Grid { .. } => {
                 let a = GridAnalysis::new(study, &meta);
-                let (e, failed) = run_design(&a, evaluator, design, units)?;
+                let (e, failed) = run_design(&a, evaluator, design, failures, units)?;
                 (DesignState::Grid(e), failed)
             }
         })
@@ -191,6 +194,9 @@ pub struct SensitivityPartial {
     pub first: u64,
     pub end: u64,
     pub design_csv: bool,
+    /// The shard's failed runs (its failures.csv rows; none: no file).
+    #[serde(default)]
+    pub failed_runs: u64,
     pub run: crate::io::sweep_files::RunInfo,
     pub config: crate::sensitivity::config::SensitivityFile,
     pub base: Option<crate::config::Config>,

@@ -140,10 +140,32 @@ fn holder_text(target: &Path) -> String {
         .map(|d| d.as_secs())
         .unwrap_or(0);
     format!(
-        "pid {} on {host}, since unix time {since}, writing {}: {}",
+        "pid {} on {host}, since {}, writing {}: {}",
         std::process::id(),
+        utc_text(since),
         target.display(),
         crate::error::excerpt(&args.join(" "), 200)
+    )
+}
+
+/// Seconds since the Unix epoch as `YYYY-MM-DD hh:mm:ss UTC` (the proleptic Gregorian
+/// calendar, by Hinnant's days-to-civil).
+fn utc_text(secs: u64) -> String {
+    let (days, rem) = ((secs / 86_400) as i64, secs % 86_400);
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + (month <= 2) as i64;
+    format!(
+        "{year:04}-{month:02}-{day:02} {:02}:{:02}:{:02} UTC",
+        rem / 3600,
+        rem % 3600 / 60,
+        rem % 60
     )
 }
 
@@ -170,7 +192,13 @@ impl OutputLock {
                 .create(true)
                 .truncate(false)
                 .open(&path)
-                .map_err(|e| AppError::io(&path, "cannot create the lock", e))?;
+                .map_err(|e| {
+                    refused(format!(
+                        "{}: cannot be written: {} takes no new files ({e})",
+                        target.display(),
+                        path.parent().unwrap_or(Path::new(".")).display()
+                    ))
+                })?;
             match file.try_lock() {
                 Ok(()) => {}
                 Err(fs::TryLockError::WouldBlock) => {
@@ -229,6 +257,17 @@ impl OutputDir {
             .parent()
             .filter(|p| !p.as_os_str().is_empty())
             .unwrap_or(Path::new("."));
+        // The first ancestor that exists must be a directory crashsweep may write in: a bad
+        // --out is refused (exit 2) naming what is in the way, before anything is made.
+        if let Some(blocker) = parent.ancestors().find(|a| a.exists()) {
+            if !blocker.is_dir() {
+                return Err(refused(format!(
+                    "{}: cannot be created: {} is a file, not a directory",
+                    target.display(),
+                    blocker.display()
+                )));
+            }
+        }
         fs::create_dir_all(parent).map_err(|e| AppError::io(parent, "cannot create", e))?;
         let lock = OutputLock::take(target, parent.join(format!(".{name}.lock")))?;
         // Checked again under the lock: a run that held it may have just committed.
@@ -412,4 +451,15 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), AppError> {
     tmp.persist(path)
         .map_err(|e| AppError::io(path, "cannot rename into place", e.error))?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn utc_text_names_the_calendar_date() {
+        assert_eq!(super::utc_text(0), "1970-01-01 00:00:00 UTC");
+        // The lock time seen in the field report, and a leap day.
+        assert_eq!(super::utc_text(1_797_897_685), "2026-12-22 00:01:25 UTC");
+        assert_eq!(super::utc_text(951_782_400), "2000-02-29 00:00:00 UTC");
+    }
 }

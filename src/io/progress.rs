@@ -23,6 +23,10 @@ pub enum ProgressMode {
 const BAR_DELAY: Duration = Duration::from_secs(1);
 /// No rate (and so no ETA) is claimed before this much time and some work.
 const RATE_AFTER: Duration = Duration::from_millis(500);
+/// No ETA before this share of the work is done: the first scenarios pay for start-up (the
+/// GPU's shader compile, the first batch filling), so an early rate predicts nothing (a
+/// 32-second run once began with `ETA 3 h 58 min`).
+const ETA_AFTER_FRACTION: f64 = 0.05;
 
 pub struct Progress {
     total: u64,
@@ -53,13 +57,15 @@ pub fn fmt_duration(s: f64) -> String {
     }
 }
 
-/// `rate 250.1 scenarios/s, ETA 35 s`, or `rate -, ETA -` before there is a rate.
+/// `rate 250.1 scenarios/s, ETA 35 s`, or `rate -, ETA -` before there is a rate, and no ETA
+/// before `ETA_AFTER_FRACTION` of the work.
 fn rate_eta(done: f64, total: u64, elapsed: Duration) -> String {
     match rate(done, elapsed) {
-        Some(r) => format!(
+        Some(r) if done >= ETA_AFTER_FRACTION * total as f64 => format!(
             "{r:.1} scenarios/s, ETA {}",
             fmt_duration((total as f64 - done).max(0.0) / r)
         ),
+        Some(r) => format!("{r:.1} scenarios/s, ETA -"),
         None => "rate -, ETA -".into(),
     }
 }
@@ -133,6 +139,23 @@ impl Progress {
         }
     }
 
+    /// Say what runs after the scenarios (the estimators' last work), where the bar or the log
+    /// would otherwise stand still.
+    pub fn stage(&mut self, what: &str) {
+        match self.mode {
+            ProgressMode::Bar => {
+                if let Some(bar) = &self.bar {
+                    bar.set_message(what.to_string());
+                    if self.bar_shown {
+                        bar.println(format!("progress: {what}"));
+                    }
+                }
+            }
+            ProgressMode::Log => eprintln!("progress: {what}"),
+            ProgressMode::Auto | ProgressMode::Off => {}
+        }
+    }
+
     pub fn finish(&mut self) {
         if let Some(bar) = self.bar.take() {
             bar.finish_and_clear();
@@ -164,6 +187,11 @@ mod tests {
         assert_eq!(
             rate_eta(50.0, 100, Duration::from_secs(10)),
             "5.0 scenarios/s, ETA 10.0 s"
+        );
+        // Start-up: a rate, but no ETA from 0.02 % of the work.
+        assert_eq!(
+            rate_eta(2.0, 10_000, Duration::from_secs(10)),
+            "0.2 scenarios/s, ETA -"
         );
         assert_eq!(fmt_duration(3725.0), "1 h 02 min");
         assert_eq!(fmt_duration(185.0), "3 min 05 s");

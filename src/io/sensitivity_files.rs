@@ -3,6 +3,7 @@
 //! streamed run by run.
 
 use super::csv::{fmt_f64, CsvDoc};
+use crate::catalogue::{Column, Kind, Unit};
 use crate::sensitivity::runs::{DesignRun, Evaluated};
 use crate::stats::morris_effects::MorrisStat;
 use crate::stats::sobol_analysis::SobolResult;
@@ -185,10 +186,24 @@ pub fn grid_header(axes: &[String], outputs: &[String]) -> Vec<String> {
     h
 }
 
-/// One grid.csv row.
-pub fn grid_row(run: &DesignRun, e: &Evaluated, cases: usize) -> Vec<String> {
+/// One grid.csv row, each output written as scenarios.csv writes its column: flags as
+/// `true`/`false`, counts as whole numbers (pandas and DuckDB then read them as booleans and
+/// integers), the rest as the exact f64.
+pub fn grid_row(run: &DesignRun, e: &Evaluated, cases: usize, columns: &[Column]) -> Vec<String> {
     let mut cells = vec![(run.unit / cases as u64).to_string(), run.case.to_string()];
-    cells.extend(run_cells(run, e));
+    cells.extend(run.x.iter().map(|v| fmt_f64(*v)));
+    cells.extend(
+        e.values
+            .iter()
+            .zip(columns)
+            .map(|(&v, c)| match (c.kind, c.unit) {
+                _ if !v.is_finite() => String::new(),
+                (Kind::Flag, _) => (v != 0.0).to_string(),
+                (_, Unit::Count) => format!("{}", v as u64),
+                _ => fmt_f64(v),
+            }),
+    );
+    cells.push(crate::catalogue::status_name(e.status));
     cells
 }
 
@@ -253,5 +268,67 @@ impl<W: Write> DesignCsv<W> {
         self.out
             .into_inner()
             .map_err(|e| std::io::Error::other(e.to_string()))
+    }
+}
+
+/// failures.csv of a design: one row per failed run (`group`, `case` for the crash model, the
+/// design unit, `matrix`, the varied inputs as `input_NAME`, `status`, the speed solve's
+/// `v0_kmh` and `v0_error_mps`): which runs dropped the units manifest.json counts.
+pub struct DesignFailuresCsv {
+    doc: CsvDoc,
+    groups: Vec<String>,
+    with_case: bool,
+    /// Where v0 and its residual are among the outputs (the crash model's).
+    v0: Option<(usize, usize)>,
+    pub rows: u64,
+}
+
+impl DesignFailuresCsv {
+    pub fn new(
+        unit: &str,
+        with_case: bool,
+        groups: Vec<String>,
+        inputs: &[String],
+        outputs: &[String],
+    ) -> Self {
+        let mut header = vec!["group".to_string()];
+        if with_case {
+            header.push("case".into());
+        }
+        header.extend([unit.to_string(), "matrix".into()]);
+        header.extend(inputs.iter().map(|a| input_column(a)));
+        header.extend(["status", "v0_kmh", "v0_error_mps"].map(String::from));
+        let at = |name: &str| outputs.iter().position(|o| o == name);
+        DesignFailuresCsv {
+            doc: CsvDoc::new(&header.iter().map(String::as_str).collect::<Vec<_>>()),
+            groups,
+            with_case,
+            v0: at("v0_kmh").zip(at("v0_error_mps")),
+            rows: 0,
+        }
+    }
+
+    /// The failed runs of a chunk.
+    pub fn rows(&mut self, runs: &[DesignRun], evals: &[Evaluated]) {
+        for (run, e) in runs.iter().zip(evals).filter(|(_, e)| e.status != 0) {
+            let mut cells = vec![self.groups[run.group].clone()];
+            if self.with_case {
+                cells.push(run.case.to_string());
+            }
+            cells.extend([run.unit.to_string(), run.matrix.label()]);
+            cells.extend(run.x.iter().map(|v| fmt_f64(*v)));
+            cells.push(crate::catalogue::status_name(e.status));
+            match self.v0 {
+                Some((v0, err)) => cells.extend([fmt_f64(e.values[v0]), fmt_f64(e.values[err])]),
+                None => cells.extend([String::new(), String::new()]),
+            }
+            self.doc.row(cells);
+            self.rows += 1;
+        }
+    }
+
+    /// The file's text, or `None` when no run failed.
+    pub fn finish(self) -> Option<String> {
+        (self.rows > 0).then(|| self.doc.finish())
     }
 }

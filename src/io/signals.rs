@@ -5,18 +5,32 @@
 use std::path::PathBuf;
 use std::sync::Mutex;
 
-static CLEANUP: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+/// The registered paths, each with whether an interruption reports its removal (a staging
+/// directory: yes; the private runtime directory, which is no result of the run: no).
+static CLEANUP: Mutex<Vec<(PathBuf, bool)>> = Mutex::new(Vec::new());
 
-/// Remove `path` (file or directory) if the process is interrupted before `unregister`.
+/// Remove `path` (file or directory) if the process is interrupted before `unregister`; a
+/// directory's removal is reported.
 pub fn register(path: PathBuf) {
-    CLEANUP.lock().unwrap_or_else(|e| e.into_inner()).push(path);
+    CLEANUP
+        .lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .push((path, true));
+}
+
+/// `register`, removed without a word (the private runtime directory).
+fn register_quiet(path: PathBuf) {
+    CLEANUP
+        .lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .push((path, false));
 }
 
 pub fn unregister(path: &std::path::Path) {
     CLEANUP
         .lock()
         .unwrap_or_else(|e| e.into_inner())
-        .retain(|p| p != path);
+        .retain(|(p, _)| p != path);
 }
 
 fn remove(path: &std::path::Path) {
@@ -37,7 +51,7 @@ fn remove(path: &std::path::Path) {
 /// Remove every registered path now (normal exit: the private runtime directory).
 pub fn cleanup_now() {
     let paths = std::mem::take(&mut *CLEANUP.lock().unwrap_or_else(|e| e.into_inner()));
-    for p in paths.iter().rev() {
+    for (p, _) in paths.iter().rev() {
         remove(p);
     }
 }
@@ -52,8 +66,8 @@ pub fn install() {
     std::thread::spawn(move || {
         if let Some(sig) = signals.forever().next() {
             let paths = std::mem::take(&mut *CLEANUP.lock().unwrap_or_else(|e| e.into_inner()));
-            for p in paths.iter().rev() {
-                let staging = p.is_dir();
+            for (p, announce) in paths.iter().rev() {
+                let staging = *announce && p.is_dir();
                 remove(p);
                 if staging {
                     eprintln!("interrupted: removed the staging directory {}", p.display());
@@ -73,7 +87,8 @@ pub fn private_runtime_dir() {
     if std::env::var_os("XDG_RUNTIME_DIR").is_some_and(|d| std::path::Path::new(&d).is_dir()) {
         return;
     }
-    let dir = std::env::temp_dir().join(format!("crashsweep-runtime-{}", std::process::id()));
+    remove_dead_runtime_dirs(&std::env::temp_dir());
+    let dir = std::env::temp_dir().join(format!("{RUNTIME_PREFIX}{}", std::process::id()));
     let made = std::fs::create_dir_all(&dir).is_ok() && {
         #[cfg(unix)]
         {
@@ -86,6 +101,30 @@ pub fn private_runtime_dir() {
     if made {
         // Before any other thread exists: nothing reads the environment concurrently.
         std::env::set_var("XDG_RUNTIME_DIR", &dir);
-        register(dir);
+        register_quiet(dir);
+    }
+}
+
+const RUNTIME_PREFIX: &str = "crashsweep-runtime-";
+
+/// The private runtime directories of runs that were killed (SIGKILL leaves no chance to clean
+/// up): those whose process no longer exists. Only where /proc tells (Linux); elsewhere they
+/// stay.
+fn remove_dead_runtime_dirs(tmp: &std::path::Path) {
+    let proc = std::path::Path::new("/proc");
+    if !proc.join("self").exists() {
+        return;
+    }
+    let Ok(entries) = std::fs::read_dir(tmp) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().to_string();
+        let Some(pid) = name.strip_prefix(RUNTIME_PREFIX) else {
+            continue;
+        };
+        if pid.parse::<u32>().is_ok() && !proc.join(pid).exists() {
+            let _ = std::fs::remove_dir_all(e.path());
+        }
     }
 }

@@ -1,7 +1,7 @@
 //! The files of a sweep: summary.csv (long format), risk.csv, histograms.csv, scenarios.csv,
 //! manifest.json, and a shard's partial.json (the mergeable aggregate).
 
-use super::csv::{fmt_cell, fmt_f64, CsvDoc};
+use super::csv::{fmt_cell, fmt_f32, fmt_f64, CsvDoc};
 use crate::catalogue::{Column, Kind, Source, Unit};
 use crate::config::LoadedConfig;
 use crate::error::AppError;
@@ -263,6 +263,67 @@ fn scenario_cells(columns: &[Column], keep: &[bool], d: &Draw, o: &Outputs) -> V
     }
     cells.push(crate::catalogue::status_text(o));
     cells
+}
+
+/// The name of the failed runs' file, beside the results of every job with one.
+pub const FAILURES_CSV: &str = "failures.csv";
+
+/// failures.csv: which scenarios the failed counts of manifest.json are, one row per failed
+/// scenario: `scenario, case`, the drawn inputs as `input_NAME`, `status`, and the speed
+/// solve's `v0_mps` and residual `v0_error_mps` (empty for a rejected input, never
+/// integrated). Written beside the results whenever a scenario failed.
+pub struct FailuresCsv {
+    doc: CsvDoc,
+    keep: Vec<bool>,
+    pub rows: u64,
+}
+
+impl FailuresCsv {
+    pub fn new(input_names: &[String]) -> Self {
+        let mut header = vec!["scenario".to_string(), "case".to_string()];
+        header.extend(
+            input_names
+                .iter()
+                .filter(|n| *n != "case")
+                .map(|n| format!("input_{n}")),
+        );
+        header.extend(["status", "v0_mps", "v0_error_mps"].map(String::from));
+        FailuresCsv {
+            doc: CsvDoc::new(&header.iter().map(String::as_str).collect::<Vec<_>>()),
+            keep: input_names.iter().map(|n| n != "case").collect(),
+            rows: 0,
+        }
+    }
+
+    /// The failed scenarios of a chunk.
+    pub fn rows(&mut self, draws: &[Draw], outputs: &[Outputs]) {
+        for (d, o) in draws.iter().zip(outputs).filter(|(_, o)| o.failed()) {
+            let mut cells = vec![d.index.to_string(), d.case.to_string()];
+            cells.extend(
+                d.values
+                    .iter()
+                    .zip(&self.keep)
+                    .filter(|(_, k)| **k)
+                    .map(|(v, _)| fmt_f64(*v)),
+            );
+            cells.push(crate::catalogue::status_text(o));
+            let integrated = o.status & crate::model::outputs::STATUS_INPUT_REJECTED == 0;
+            for v in [o.v0_mps, o.v0_error_mps] {
+                cells.push(if integrated {
+                    fmt_f32(v)
+                } else {
+                    String::new()
+                });
+            }
+            self.doc.row(cells);
+            self.rows += 1;
+        }
+    }
+
+    /// The file's text, or `None` when no scenario failed (then there is no file).
+    pub fn finish(self) -> Option<String> {
+        (self.rows > 0).then(|| self.doc.finish())
+    }
 }
 
 /// Failures per group, for the manifest.

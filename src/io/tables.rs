@@ -119,6 +119,12 @@ pub fn read_manifest(dir: &Path) -> Result<serde_json::Value, AppError> {
 
 /// What wrote `dir`, or why it is not an output crashsweep can draw.
 pub fn output_kind(dir: &Path) -> Result<OutputKind, AppError> {
+    if !dir.exists() {
+        return Err(bad(
+            dir,
+            "does not exist: give the output directory of a crashsweep run",
+        ));
+    }
     if !dir.is_dir() {
         return Err(bad(dir, "is not a directory"));
     }

@@ -64,6 +64,14 @@ impl ShardPartial for Partial {
     }
 }
 
+/// A shard's failed scenarios (its failures.csv rows).
+fn shard_failed(p: &Partial) -> u64 {
+    p.aggregate
+        .groups
+        .get(crate::stats::ALL)
+        .map_or(0, |g| g.failed)
+}
+
 /// Read and check every sweep shard before anything is written.
 pub fn check_merge(
     shard_dirs: &[PathBuf],
@@ -108,6 +116,15 @@ pub fn merge_job(parts: Vec<(PathBuf, Partial)>, dir: OutputDir) -> Result<JobOu
     write_final(&dir, &agg, &base, first.sweep.sweep.histogram_bins)?;
     if first.scenarios_csv {
         concat_scenarios(&dir, &parts)?;
+    }
+    // The shards' failures.csv, where a shard had failures, in scenario order.
+    let failed: Vec<(PathBuf, u64)> = parts
+        .iter()
+        .map(|(d, p)| (d.clone(), shard_failed(p)))
+        .filter(|(_, n)| *n > 0)
+        .collect();
+    if !failed.is_empty() {
+        concat_csv(&dir, FAILURES_CSV, &failed, &|_, _, _| None)?;
     }
     let (runs, merged_from) = shard_runs(&parts);
     let manifest = Manifest {

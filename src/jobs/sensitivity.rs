@@ -10,8 +10,8 @@ use crate::backend::Runner;
 use crate::error::AppError;
 use crate::io::output_dir::OutputDir;
 use crate::io::progress::Progress;
-use crate::io::sensitivity_files::DesignCsv;
-use crate::io::sweep_files::{envelope_json, to_json, RunInfo};
+use crate::io::sensitivity_files::{DesignCsv, DesignFailuresCsv};
+use crate::io::sweep_files::{envelope_json, to_json, RunInfo, FAILURES_CSV};
 use crate::sensitivity::config::LoadedSensitivity;
 use crate::sweep::run::{RunReport, Shard};
 use serde_json::json;
@@ -77,8 +77,32 @@ pub fn sensitivity_job(
         done: 0,
         report: RunReport::default(),
     };
-    let (state, failed_runs) = DesignState::run(study, &mut evaluator, &mut design, range.clone())?;
+    let mut failures = DesignFailuresCsv::new(
+        unit_names(study.method()).column,
+        study.sweep.is_some(),
+        meta.groups.clone(),
+        &meta.parameters,
+        &meta.outputs,
+    );
+    let (state, failed_runs) = DesignState::run(
+        study,
+        &mut evaluator,
+        &mut design,
+        &mut failures,
+        range.clone(),
+    )?;
+    if shard.count == 1 {
+        // The intervals' resamples take a while on large designs: say so, not a still bar.
+        evaluator.bar.stage(&format!(
+            "{} runs evaluated; computing the estimates and their intervals",
+            evaluator.done
+        ));
+    }
     evaluator.bar.finish();
+    debug_assert_eq!(failures.rows, failed_runs);
+    if let Some(text) = failures.finish() {
+        dir.write(FAILURES_CSV, &text)?;
+    }
     if let Some(c) = design.take() {
         c.finish()?
             .into_inner()
@@ -108,6 +132,7 @@ pub fn sensitivity_job(
             first: range.start,
             end: range.end,
             design_csv: study.design_csv,
+            failed_runs,
             run: run.clone(),
             config: study.file.clone(),
             base: study.sweep.as_ref().map(|s| s.base.config.clone()),

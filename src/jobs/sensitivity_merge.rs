@@ -11,7 +11,7 @@ use crate::analysis::shard_units;
 use crate::analysis::state::{SensitivityPartial, SENSITIVITY_PARTIAL_FORMAT};
 use crate::error::AppError;
 use crate::io::output_dir::OutputDir;
-use crate::io::sweep_files::{partial_format, to_json, RunInfo};
+use crate::io::sweep_files::{partial_format, to_json, RunInfo, FAILURES_CSV};
 use crate::sweep::run::Shard;
 use std::path::PathBuf;
 
@@ -78,6 +78,14 @@ pub fn merge_sensitivity_job(
             .map(|(d, p)| (d.clone(), p.meta.runs_of(p.end - p.first)))
             .collect();
         concat_csv(&dir, "design.csv", &files, &|_, _, _| None)?;
+    }
+    let failed: Vec<(PathBuf, u64)> = parts
+        .iter()
+        .filter(|(_, p)| p.failed_runs > 0)
+        .map(|(d, p)| (d.clone(), p.failed_runs))
+        .collect();
+    if !failed.is_empty() {
+        concat_csv(&dir, FAILURES_CSV, &failed, &|_, _, _| None)?;
     }
     let (runs, merged_from) = shard_runs(&parts);
     let manifest = manifest_json(

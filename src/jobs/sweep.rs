@@ -27,7 +27,7 @@ pub fn shard_from_env(
     env: &dyn Fn(&str) -> Option<String>,
 ) -> Result<Shard, AppError> {
     if let Some(s) = arg {
-        return Shard::parse(s).map_err(|e| AppError::Refused(format!("--shard: {e}")));
+        return Shard::parse(s).map_err(AppError::Refused);
     }
     let number = |key: &str| -> Result<Option<u64>, AppError> {
         match env(key) {
@@ -115,6 +115,7 @@ pub fn sweep_job(
     } else {
         None
     };
+    let mut failures = FailuresCsv::new(&input_names);
     let mut bar = Progress::new(progress.mode, count, progress.interval);
     let report = run_sweep(
         sweep,
@@ -124,6 +125,7 @@ pub fn sweep_job(
             agg.merge(&crate::stats::aggregate::chunk_aggregate(
                 &cols, draws, outputs,
             ));
+            failures.rows(draws, outputs);
             if let Some(c) = csv.as_mut() {
                 c.rows(draws, outputs)?;
             }
@@ -154,6 +156,10 @@ pub fn sweep_job(
         rejected: report.rejected,
         rejected_examples: report.rejected_examples.clone(),
     };
+    debug_assert_eq!(failures.rows, all.failed);
+    if let Some(text) = failures.finish() {
+        dir.write(FAILURES_CSV, &text)?;
+    }
     let whole = shard.count == 1;
     if whole {
         write_final(&dir, &agg, &sweep.base, sweep.file.sweep.histogram_bins)?;

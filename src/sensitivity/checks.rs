@@ -286,6 +286,28 @@ pub(super) fn axis_values(source: &str, name: &str, a: &GridAxis) -> Result<Vec<
             if v.iter().any(|x| !x.is_finite()) {
                 return Err(err(".values", "must be finite numbers"));
             }
+            // A repeated point would run twice under two indices; an unsorted axis draws
+            // its curves out of order.
+            if let Some(x) = (1..v.len())
+                .map(|k| v[k])
+                .find(|x| v.iter().filter(|y| *y == x).count() > 1)
+            {
+                return Err(err(
+                    ".values",
+                    &format!("{x} appears twice: each grid point once"),
+                ));
+            }
+            for w in v.windows(2) {
+                if w[1] < w[0] {
+                    return Err(err(
+                        ".values",
+                        &format!(
+                            "must be increasing ({} after {}): list the points in order",
+                            w[1], w[0]
+                        ),
+                    ));
+                }
+            }
             Ok(v.clone())
         }
         (None, Some(lo), Some(hi), Some(points)) => {

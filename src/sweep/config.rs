@@ -202,7 +202,8 @@ fn check_support(source: &str, key: &str, name: &str, dist: &Dist) -> Result<(),
                 source,
                 key,
                 format!(
-                    "a {} distribution is unbounded but `{model_key}` is valid only in {}:                      use truncated_normal (lo, hi) or uniform, or set out_of_range = \"reject\" \
+                    "a {} distribution is unbounded but `{model_key}` is valid only in {}: \
+                     use truncated_normal (lo, hi) or uniform, or set out_of_range = \"reject\" \
                      to count draws outside the range as failed scenarios (status \
                      input_rejected)",
                     dist.kind(),

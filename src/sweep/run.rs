@@ -46,7 +46,9 @@ impl Shard {
                 .map_err(|_| format!("--shard `{s}`: N is not a number"))?,
         );
         if count == 0 || index >= count {
-            return Err(format!("--shard `{s}`: need 0 <= I < N"));
+            return Err(format!(
+                "--shard `{s}`: need 0 <= I < N (shards count from 0: 0/N to (N-1)/N)"
+            ));
         }
         Ok(Shard { index, count })
     }
