@@ -185,6 +185,19 @@ pub fn histograms_csv(agg: &SweepAgg, bins: u32) -> String {
     doc.finish()
 }
 
+/// A scenario row's first columns: `scenario, case`, the drawn inputs as `input_NAME` (the
+/// case has its own column).
+fn scenario_header(input_names: &[String]) -> Vec<String> {
+    let mut header = vec!["scenario".to_string(), "case".to_string()];
+    header.extend(
+        input_names
+            .iter()
+            .filter(|n| *n != "case")
+            .map(|n| format!("input_{n}")),
+    );
+    header
+}
+
 /// scenarios.csv, streamed row by row into a file of the staging directory.
 pub struct ScenarioCsv<W: Write> {
     out: csv::Writer<W>,
@@ -196,14 +209,7 @@ pub struct ScenarioCsv<W: Write> {
 impl<W: Write> ScenarioCsv<W> {
     pub fn new(out: W, input_names: &[String], columns: &[Column]) -> std::io::Result<Self> {
         let mut out = csv::WriterBuilder::new().from_writer(out);
-        // Drawn inputs as input_<name> (the case has its own column).
-        let mut header = vec!["scenario".to_string(), "case".to_string()];
-        header.extend(
-            input_names
-                .iter()
-                .filter(|n| *n != "case")
-                .map(|n| format!("input_{n}")),
-        );
+        let mut header = scenario_header(input_names);
         header.extend(columns.iter().map(|c| c.name.clone()));
         header.push("status".into());
         out.write_record(&header)?;
@@ -280,13 +286,7 @@ pub struct FailuresCsv {
 
 impl FailuresCsv {
     pub fn new(input_names: &[String]) -> Self {
-        let mut header = vec!["scenario".to_string(), "case".to_string()];
-        header.extend(
-            input_names
-                .iter()
-                .filter(|n| *n != "case")
-                .map(|n| format!("input_{n}")),
-        );
+        let mut header = scenario_header(input_names);
         header.extend(["status", "v0_mps", "v0_error_mps"].map(String::from));
         FailuresCsv {
             doc: CsvDoc::new(&header.iter().map(String::as_str).collect::<Vec<_>>()),
