@@ -64,22 +64,21 @@ impl DesignEvaluator<'_> {
 /// A chunk of runs and what they gave.
 type Chunk = (Vec<DesignRun>, Vec<Evaluated>);
 
-/// Run the design units `units` of `analysis` on `evaluator`: the finalised estimates and the
-/// number of failed runs.
+/// Run the design units `units` of `analysis` on `evaluator`: the finalised estimates (the
+/// failed runs are `failures`'s rows).
 pub fn run_design<A: Analysis>(
     analysis: &A,
     evaluator: &mut DesignEvaluator,
     design: &mut Option<DesignWriter>,
     failures: &mut DesignFailuresCsv,
     units: Range<u64>,
-) -> Result<(A::Estimates, u64), AppError> {
+) -> Result<A::Estimates, AppError> {
     let per_chunk = analysis.units_per_chunk().max(1);
     let mut chunks = units
         .clone()
         .step_by(per_chunk as usize)
         .map(|start| analysis.runs(start..(start + per_chunk).min(units.end)));
     let mut estimates = analysis.start();
-    let mut failed = 0;
     let mut produce = || -> Result<Option<Chunk>, AppError> {
         let Some(runs) = chunks.next() else {
             return Ok(None);
@@ -93,7 +92,6 @@ pub fn run_design<A: Analysis>(
                 csv.row(r, e)?;
             }
         }
-        failed += evals.iter().filter(|e| e.status != 0).count() as u64;
         failures.rows(&runs, &evals);
         analysis.fold(&mut estimates, &runs, &evals);
         Ok(())
@@ -103,5 +101,5 @@ pub fn run_design<A: Analysis>(
         Stopped::Consume(e) => AppError::from(e),
     })?;
     estimates.finalise();
-    Ok((estimates, failed))
+    Ok(estimates)
 }

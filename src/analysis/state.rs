@@ -98,32 +98,29 @@ macro_rules! on_estimates {
 }
 
 impl DesignState {
-    /// Run the design units `units` of `study` (one shard, or all) on `evaluator`, writing
-    /// design.csv's rows and collecting failures.csv's as they come: the finalised estimates
-    /// and the failed runs.
+    /// Run the design units `units` of `study` (`meta` its `DesignMeta`; one shard, or all)
+    /// on `evaluator`, writing design.csv's rows and collecting failures.csv's (the failed
+    /// runs) as they come: the finalised estimates.
     pub fn run(
         study: &LoadedSensitivity,
+        meta: &DesignMeta,
         evaluator: &mut DesignEvaluator,
         design: &mut Option<DesignWriter>,
         failures: &mut DesignFailuresCsv,
         units: Range<u64>,
-    ) -> Result<(Self, u64), AppError> {
-        let meta = DesignMeta::of(study);
+    ) -> Result<Self, AppError> {
         Ok(match &study.settings {
             Settings::Sobol { .. } => {
-                let a = SobolAnalysis::new(study, &meta);
-                let (e, failed) = run_design(&a, evaluator, design, failures, units)?;
-                (DesignState::Sobol(e), failed)
+                let a = SobolAnalysis::new(study, meta);
+                DesignState::Sobol(run_design(&a, evaluator, design, failures, units)?)
             }
             Settings::Morris { .. } => {
-                let a = MorrisAnalysis::new(study, &meta);
-                let (e, failed) = run_design(&a, evaluator, design, failures, units)?;
-                (DesignState::Morris(e), failed)
+                let a = MorrisAnalysis::new(study, meta);
+                DesignState::Morris(run_design(&a, evaluator, design, failures, units)?)
             }
             Settings::Grid { .. } => {
-                let a = GridAnalysis::new(study, &meta);
-                let (e, failed) = run_design(&a, evaluator, design, failures, units)?;
-                (DesignState::Grid(e), failed)
+                let a = GridAnalysis::new(study, meta);
+                DesignState::Grid(run_design(&a, evaluator, design, failures, units)?)
             }
         })
     }

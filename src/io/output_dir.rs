@@ -18,14 +18,10 @@ use std::fs;
 use std::io::{Read, Seek, Write};
 use std::path::{Path, PathBuf};
 
-/// Files by which a directory is recognised as a crashsweep output that `--force` may replace.
-/// (report.html: a `plot` directory.)
-const OUTPUT_MARKERS: [&str; 4] = [
-    "manifest.json",
-    "summary.csv",
-    "partial.json",
-    "report.html",
-];
+/// Files by which a directory written before outputs named their command is recognised as a
+/// run's results, and as a `plot`'s figures.
+const RESULT_MARKERS: [&str; 3] = ["manifest.json", "summary.csv", "partial.json"];
+const FIGURES_MARKER: &str = "report.html";
 
 /// The command that writes an output directory: `--force` replaces only what the same command
 /// wrote.
@@ -92,9 +88,9 @@ fn holds(target: &Path) -> Result<Holds, AppError> {
         }
     }
     let has = |m: &str| target.join(m).is_file();
-    Ok(if OUTPUT_MARKERS[..3].iter().any(|m| has(m)) {
+    Ok(if RESULT_MARKERS.iter().any(|m| has(m)) {
         Holds::OlderResults
-    } else if has("report.html") {
+    } else if has(FIGURES_MARKER) {
         Holds::OlderFigures
     } else {
         Holds::Unknown
@@ -391,9 +387,9 @@ fn check_target(target: &Path, force: bool, kind: OutputCommand) -> Result<(), A
     if held == Holds::Unknown {
         return Err(refused(format!(
             "{}: --force replaces only a crashsweep output directory, and this one has none of \
-             {}; remove it yourself if it is meant to go",
+             {}, {FIGURES_MARKER}; remove it yourself if it is meant to go",
             target.display(),
-            OUTPUT_MARKERS.join(", ")
+            RESULT_MARKERS.join(", ")
         )));
     }
     Ok(())

@@ -84,13 +84,15 @@ pub fn sensitivity_job(
         &meta.parameters,
         &meta.outputs,
     );
-    let (state, failed_runs) = DesignState::run(
+    let state = DesignState::run(
         study,
+        &meta,
         &mut evaluator,
         &mut design,
         &mut failures,
         range.clone(),
     )?;
+    let failed_runs = failures.rows;
     if shard.count == 1 {
         // The intervals' resamples take a while on large designs: say so, not a still bar.
         evaluator.bar.stage(&format!(
@@ -99,7 +101,6 @@ pub fn sensitivity_job(
         ));
     }
     evaluator.bar.finish();
-    debug_assert_eq!(failures.rows, failed_runs);
     if let Some(text) = failures.finish() {
         dir.write(FAILURES_CSV, &text)?;
     }
