@@ -11,10 +11,13 @@ fn bs3_step(d: Discrete, y0: State, k1: State, h: f32, occupant: bool) -> TrialS
     let y1 = state_axpy(s, k3, h * BS3_B3);
     let last = scenario_rhs(d, y1);
     let k4 = last.dy;
+    var increment = state_axpy(state_zero(), k1, h * BS3_B1);
+    increment = state_axpy(increment, k2, h * BS3_B2);
+    increment = state_axpy(increment, k3, h * BS3_B3);
     var e = state_axpy(state_zero(), k1, h * BS3_E1);
     e = state_axpy(e, k2, h * BS3_E2);
     e = state_axpy(e, k3, h * BS3_E3);
     e = state_axpy(e, k4, h * BS3_E4);
     let err = error_norm(y0, y1, e, occupant);
-    return TrialStep(y1, k4, last.aux, err, dense_of_step(y0, y1, k1, k4, h, state_zero()));
+    return TrialStep(y1, k4, last.aux, err, dense_of_step(y0, increment, k1, k4, h, state_zero()));
 }

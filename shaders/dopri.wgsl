@@ -19,9 +19,10 @@ struct TrialStep {
     dense: Dense,
 }
 
-// Dense::of_step: the Hermite cubic of the step's ends plus r5's correction.
-fn dense_of_step(y0: State, y1: State, k1: State, f1: State, h: f32, r5: State) -> Dense {
-    let r2 = state_axpy(y1, y0, -1.0);
+// Dense::of_step: the Hermite cubic of the step's ends plus r5's correction; `increment` is
+// y1 - y0 summed apart from y0 (the difference itself loses eps |y| to cancellation).
+fn dense_of_step(y0: State, increment: State, k1: State, f1: State, h: f32, r5: State) -> Dense {
+    let r2 = increment;
     let r3 = state_axpy(state_axpy(state_zero(), k1, h), r2, -1.0);
     let r4 = state_axpy(state_axpy(r2, f1, -h), r3, -1.0);
     return Dense(y0, r2, r3, r4, r5);
@@ -70,6 +71,11 @@ fn dp5_step(d: Discrete, y0: State, k1: State, h: f32, occupant: bool) -> TrialS
     let y1 = state_axpy(s, k6, h * B6);
     let last = scenario_rhs(d, y1);
     let k7 = last.dy;
+    var increment = state_axpy(state_zero(), k1, h * B1);
+    increment = state_axpy(increment, k3, h * B3);
+    increment = state_axpy(increment, k4, h * B4);
+    increment = state_axpy(increment, k5, h * B5);
+    increment = state_axpy(increment, k6, h * B6);
     var e = state_axpy(state_zero(), k1, h * E1);
     e = state_axpy(e, k3, h * E3);
     e = state_axpy(e, k4, h * E4);
@@ -83,7 +89,7 @@ fn dp5_step(d: Discrete, y0: State, k1: State, h: f32, occupant: bool) -> TrialS
     r5 = state_axpy(r5, k5, h * D5);
     r5 = state_axpy(r5, k6, h * D6);
     r5 = state_axpy(r5, k7, h * D7);
-    return TrialStep(y1, k7, last.aux, err, dense_of_step(y0, y1, k1, k7, h, r5));
+    return TrialStep(y1, k7, last.aux, err, dense_of_step(y0, increment, k1, k7, h, r5));
 }
 
 // Max over the components of |e_i| / (atol_g + rtol_g max(|y0_i|, |y1_i|)), g the component's

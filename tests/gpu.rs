@@ -479,3 +479,24 @@ fn gpu_histories_for_any_row_through_the_seam() {
             .all(|r| matches!(r, RowResult::Outputs(o) if o.status == 0)));
     });
 }
+
+/// The CI-sized share of issue 23's verify matrix (N in {120, 200, 512, 1,000, 4,000} by six
+/// seeds, all passing on lavapipe): `verify` itself, through the seam, at the two sizes and
+/// seeds that failed before (seed 20261213's scenario 89, f32's pitch acceleration; N = 200,
+/// where the 99.9 % rule allows no mismatch).
+#[test]
+fn verify_passes_on_a_ci_sized_share_of_its_matrix() {
+    with_engine("verify matrix", |slot| {
+        let cfg = paper_config(&[]);
+        for (n, seed) in [(120, 20261213), (200, 7)] {
+            let ok = as_runner(slot, RunOptions::default(), |r| {
+                crashsweep::jobs::verify::verify_job(n, seed, &cfg, r, Precision::F64)
+            })
+            .expect("verify runs");
+            assert!(
+                ok,
+                "verify --n {n} --seed {seed} failed (its table is above)"
+            );
+        }
+    });
+}

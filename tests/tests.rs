@@ -29,6 +29,7 @@ mod speed_solve;
 mod sweep;
 mod sweep_validation;
 mod vehicle_units;
+mod verify_rule;
 mod wgsl_functions;
 mod wgsl_layout;
 mod wgsl_vocabulary;

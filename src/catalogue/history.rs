@@ -64,6 +64,20 @@ impl History {
         Some(self.rows.iter().map(|r| r[i]).collect())
     }
 
+    /// Channel `name` at `t_s`, linear between the rows either side; None outside the rows or
+    /// for a name that is no channel.
+    pub fn value_at(&self, name: &str, t_s: f64) -> Option<f64> {
+        let i = HISTORY_COLUMNS.iter().position(|c| c.0 == name)?;
+        let after = self.rows.partition_point(|r| r[0] < t_s);
+        let b = self.rows.get(after)?;
+        if b[0] == t_s {
+            return Some(b[i]);
+        }
+        let a = self.rows.get(after.checked_sub(1)?)?;
+        let w = (t_s - a[0]) / (b[0] - a[0]);
+        Some(a[i] + w * (b[i] - a[i]))
+    }
+
     /// Build from SI rows (as any recorder stores them), given the pre-crash travel.
     pub fn from_si_rows(
         rows: impl IntoIterator<Item = [f64; HISTORY_CHANNELS]>,

@@ -119,6 +119,43 @@ macro_rules! metric {
     };
 }
 
+/// A metric that is the time of another's extremum: where a signal has two near-equal peaks the
+/// time jumps between them with the last bit, so two paths are compared at it by the value
+/// their signal has there (`stats::agreement`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PeakTime {
+    /// The time metric.
+    pub time: &'static str,
+    /// The extremum's metric, in the unit of `channel`.
+    pub value: &'static str,
+    /// The history channel (`history::HISTORY_COLUMNS`) of the signal.
+    pub channel: &'static str,
+}
+
+/// The times of extrema among `METRICS`.
+pub const PEAK_TIMES: &[PeakTime] = &[
+    PeakTime {
+        time: "t_max_deformation_s",
+        value: "max_deformation_m",
+        channel: "x_m",
+    },
+    PeakTime {
+        time: "t_peak_decel_s",
+        value: "peak_decel_g",
+        channel: "decel_g",
+    },
+    PeakTime {
+        time: "t_max_pitch_s",
+        value: "max_pitch_deg",
+        channel: "pitch_deg",
+    },
+];
+
+/// The extremum whose time `name` is, if it is one.
+pub fn peak_time(name: &str) -> Option<&'static PeakTime> {
+    PEAK_TIMES.iter().find(|p| p.time == name)
+}
+
 /// Every per-scenario metric, in `summary.csv` column order.
 pub const METRICS: &[Metric] = &[
     metric!("v0_kmh", Kmh, Continuous, |o| Value::Num(

@@ -9,7 +9,7 @@ use crate::error::AppError;
 use crate::eval::inputs::ScenarioInputs;
 use crate::eval::{CrashModel, Histories, Model, Row};
 use crate::model::Outputs;
-use crate::stats::agreement::{compare_at, Tolerance};
+use crate::stats::agreement::{compare_with, peak_time_outliers, ReferenceHistories, Tolerance};
 use crate::sweep::verify_inputs;
 
 /// The crash model of the seam with the four first-class inputs verify (and the accuracy
@@ -81,7 +81,15 @@ pub fn verify_job(
         steps: cfg.config.schedule.method == Method::Rk4,
         ..Tolerance::VERIFY
     };
-    let report = compare_at(&cfg.columns(), &c, &g, tolerance);
+    let columns = cfg.columns();
+    let fine = finest_histories(cfg);
+    let histories = reference_histories(
+        &verify_model(&fine)?,
+        &rows,
+        &peak_time_outliers(&columns, &c, &g, tolerance),
+        &mut cpu,
+    )?;
+    let report = compare_with(&columns, &c, &g, tolerance, &histories);
     print!("{}", report.table());
     println!(
         "reference {}: {:.1} s ({:.1} scenarios/s); {}: {:.1} s ({:.1} scenarios/s)",
@@ -108,4 +116,43 @@ pub fn verify_job(
         }
     }
     Ok(report.ok())
+}
+
+/// `cfg` recording its histories at the finest period its schedule allows (one of the RK4
+/// steps, which both must divide): the signal between samples is read linearly, and at the
+/// shipped 0.5 ms a peak's top was read 0.5 % low. The recorder reads the dense output: the
+/// steps are the same at any period.
+fn finest_histories(cfg: &LoadedConfig) -> LoadedConfig {
+    let mut fine = cfg.clone();
+    let s = &mut fine.config.schedule;
+    s.output_period_s = s.dt_precrash_s.max(s.dt_post_s);
+    match crate::config::validate(&fine.source, &fine.config) {
+        Ok(()) => fine,
+        Err(_) => cfg.clone(),
+    }
+}
+
+/// The reference path's histories of the scenarios `which` (indices into `rows`), integrated
+/// again with a recorder: the few whose times of extrema are judged by the signal's value.
+fn reference_histories(
+    model: &CrashModel<'_>,
+    rows: &[Row],
+    which: &[usize],
+    reference: &mut Runner,
+) -> Result<ReferenceHistories, AppError> {
+    if which.is_empty() {
+        return Ok(ReferenceHistories::new());
+    }
+    let picked: Vec<Row> = which.iter().map(|&i| rows[i].clone()).collect();
+    let e = model.evaluate(
+        Some(reference),
+        &picked,
+        &Histories::of(0..picked.len()),
+        &mut |_| {},
+    )?;
+    let (_, recorded) = e.outputs()?;
+    Ok(recorded
+        .into_iter()
+        .map(|(k, history)| (which[k], history))
+        .collect())
 }

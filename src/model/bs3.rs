@@ -40,9 +40,11 @@ pub fn bs3_step<T: Real, A, F: FnMut(&State<T>) -> (State<T>, A)>(
 ) -> TrialStep<T, A> {
     let (k2, _) = rhs(&stage(y0, h, &[(A21, k1)]));
     let (k3, _) = rhs(&stage(y0, h, &[(A32, &k2)]));
-    let y1 = stage(y0, h, &[(B1, k1), (B2, &k2), (B3, &k3)]);
+    let solution = [(B1, k1), (B2, &k2), (B3, &k3)];
+    let y1 = stage(y0, h, &solution);
     let (k4, aux4) = rhs(&y1);
     let zero = State::<T>::zeros();
+    let increment = stage(&zero, h, &solution);
     let e = stage(&zero, h, &[(E1, k1), (E2, &k2), (E3, &k3), (E4, &k4)]);
     let err = error_norm(p, y0, &y1, &e, occupant);
     TrialStep {
@@ -50,7 +52,7 @@ pub fn bs3_step<T: Real, A, F: FnMut(&State<T>) -> (State<T>, A)>(
         k7: k4,
         aux7: aux4,
         err,
-        dense: Dense::of_step(y0, &y1, k1, &k4, h, zero),
+        dense: Dense::of_step(y0, &increment, k1, &k4, h, zero),
     }
 }
 

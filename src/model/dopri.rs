@@ -82,18 +82,22 @@ pub struct Dense<T> {
 }
 
 impl<T: Real> Dense<T> {
-    /// The extension of a step from (y0, f0 = k1) to (y1, f1) over h: the cubic Hermite
-    /// interpolant of its ends plus r5's quartic correction (0 for a pair without one).
+    /// The extension of a step from (y0, f0 = k1) over h by `increment` (y1 − y0, summed apart
+    /// from y0: h Σ b_i k_i) to (y1, f1): the cubic Hermite interpolant of its ends plus r5's
+    /// quartic correction (0 for a pair without one). Not y1 − y0 itself: that difference loses
+    /// ε·|y| to cancellation, and the derivative inside a 1 µs step re-taken to land on an event
+    /// is then noise of ε|y|/h; in f32 that put the pitch acceleration 1.3 % off (2,211 °/s²
+    /// against 2,182, issue 23). Summed apart, every coefficient carries ε of itself.
     #[inline]
     pub fn of_step(
         y0: &State<T>,
-        y1: &State<T>,
+        increment: &State<T>,
         k1: &State<T>,
         f1: &State<T>,
         h: T,
         r5: State<T>,
     ) -> Self {
-        let r2 = y1 - y0;
+        let r2 = *increment;
         let r3 = k1 * h - r2;
         let r4 = r2 - f1 * h - r3;
         Dense {
@@ -189,13 +193,11 @@ pub fn dp5_step<T: Real, A, F: FnMut(&State<T>) -> (State<T>, A)>(
         h,
         &[(A61, k1), (A62, &k2), (A63, &k3), (A64, &k4), (A65, &k5)],
     ));
-    let y1 = stage(
-        y0,
-        h,
-        &[(B1, k1), (B3, &k3), (B4, &k4), (B5, &k5), (B6, &k6)],
-    );
+    let solution = [(B1, k1), (B3, &k3), (B4, &k4), (B5, &k5), (B6, &k6)];
+    let y1 = stage(y0, h, &solution);
     let (k7, aux7) = rhs(&y1);
     let zero = State::<T>::zeros();
+    let increment = stage(&zero, h, &solution);
     let e = stage(
         &zero,
         h,
@@ -226,7 +228,7 @@ pub fn dp5_step<T: Real, A, F: FnMut(&State<T>) -> (State<T>, A)>(
         k7,
         aux7,
         err,
-        dense: Dense::of_step(y0, &y1, k1, &k7, h, r5),
+        dense: Dense::of_step(y0, &increment, k1, &k7, h, r5),
     }
 }
 

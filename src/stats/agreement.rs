@@ -1,7 +1,10 @@
 //! CPU-vs-GPU consistency: per metric the largest and the 99.9th-percentile relative difference
 //! (with an absolute floor near zero), boolean agreement, and exact step counts.
 
-use crate::catalogue::{Column, Kind, Unit, Value};
+use std::collections::BTreeMap;
+
+use crate::catalogue::history::History;
+use crate::catalogue::{self, Column, Kind, PeakTime, Unit, Value};
 use crate::model::Outputs;
 
 /// The tolerance on continuous metrics, applied to the 99.9th percentile (the largest
@@ -76,6 +79,9 @@ pub struct MetricDiff {
     /// The worst scenario's values on the reference and the compared path.
     pub worst_reference: Option<f64>,
     pub worst_other: Option<f64>,
+    /// Scenarios of a time-of-extremum metric whose times differ past the tolerance and were
+    /// judged instead by the reference signal's value at the compared path's time.
+    pub judged_by_value: usize,
     pub ok: bool,
 }
 
@@ -194,8 +200,12 @@ impl Report {
             "metric", "floor", "max rel", "p99.9 rel", ""
         );
         for m in &self.metrics {
+            let by_value = match m.judged_by_value {
+                0 => String::new(),
+                k => format!(" ({k} by the value at the compared time)"),
+            };
             s.push_str(&format!(
-                "{:<30} {:>10.3e} {:>12.3e} {:>12.3e}  {}\n",
+                "{:<30} {:>10.3e} {:>12.3e} {:>12.3e}  {}{by_value}\n",
                 m.name,
                 m.floor,
                 m.max_rel,
@@ -236,17 +246,87 @@ fn rel(a: Value, b: Value, floor: f64) -> f64 {
     }
 }
 
+/// The reference path's time histories of some scenarios (by index), for the times of
+/// extrema: a signal with two near-equal peaks has its time jump between them with the last
+/// bit, and what such a time means is "the signal is at its extremum here". Where the two
+/// paths' times differ past the tolerance, the compared time is judged by the reference's
+/// signal there: within the tolerance of the reference's extremum (at the extremum metric's
+/// floor), it names the extremum as well as the reference's own time does.
+pub type ReferenceHistories = BTreeMap<usize, History>;
+
 /// Compare `other` against `reference`, scenario by scenario, at `verify`'s tolerance.
 pub fn compare(columns: &[Column], reference: &[Outputs], other: &[Outputs]) -> Report {
     compare_at(columns, reference, other, Tolerance::VERIFY)
 }
 
-/// Compare `other` against `reference`, scenario by scenario, at `tolerance`.
+/// Compare `other` against `reference`, scenario by scenario, at `tolerance`; times of extrema
+/// by their values alone.
 pub fn compare_at(
     columns: &[Column],
     reference: &[Outputs],
     other: &[Outputs],
     tolerance: Tolerance,
+) -> Report {
+    compare_with(
+        columns,
+        reference,
+        other,
+        tolerance,
+        &ReferenceHistories::new(),
+    )
+}
+
+/// The scenarios whose time of some extremum differs past the tolerance: those whose reference
+/// histories `compare_with` needs.
+pub fn peak_time_outliers(
+    columns: &[Column],
+    reference: &[Outputs],
+    other: &[Outputs],
+    tolerance: Tolerance,
+) -> Vec<usize> {
+    (0..reference.len())
+        .filter(|&i| {
+            columns.iter().any(|c| {
+                catalogue::peak_time(&c.name).is_some()
+                    && rel(
+                        c.get(&reference[i]),
+                        c.get(&other[i]),
+                        floor_for(&c.name, c.unit),
+                    ) > tolerance.rel
+            })
+        })
+        .collect()
+}
+
+/// The relative difference the reference signal's value at the compared path's time makes
+/// against the reference's extremum; None without the history or the values.
+fn at_compared_time(
+    peak: &PeakTime,
+    columns: &[Column],
+    reference: &Outputs,
+    other: &Outputs,
+    history: Option<&History>,
+) -> Option<f64> {
+    let column = |name: &str| columns.iter().find(|c| c.name == name);
+    let (time, value) = (column(peak.time)?, column(peak.value)?);
+    let t_other = time.get(other).num()?;
+    let extremum = value.get(reference).num()?;
+    let there = history?.value_at(peak.channel, t_other)?;
+    Some(rel(
+        Value::Num(extremum),
+        Value::Num(there),
+        floor_for(&value.name, value.unit),
+    ))
+}
+
+/// `compare_at`, with the reference's histories of `peak_time_outliers` to judge the times of
+/// extrema by (see `ReferenceHistories`); a scenario without one is judged by its times.
+pub fn compare_with(
+    columns: &[Column],
+    reference: &[Outputs],
+    other: &[Outputs],
+    tolerance: Tolerance,
+    histories: &ReferenceHistories,
 ) -> Report {
     assert_eq!(reference.len(), other.len());
     let n = reference.len();
@@ -259,8 +339,23 @@ pub fn compare_at(
         match col.kind {
             Kind::Continuous => {
                 let floor = floor_for(&col.name, col.unit);
+                let mut judged_by_value = 0;
                 let mut d: Vec<(f64, usize)> = (0..n)
-                    .map(|i| (rel(col.get(&reference[i]), col.get(&other[i]), floor), i))
+                    .map(|i| {
+                        let d = rel(col.get(&reference[i]), col.get(&other[i]), floor);
+                        let peak = catalogue::peak_time(&col.name).filter(|_| d > tolerance.rel);
+                        let by_value = peak.and_then(|peak| {
+                            let h = histories.get(&i);
+                            at_compared_time(peak, columns, &reference[i], &other[i], h)
+                        });
+                        match by_value {
+                            Some(v) => {
+                                judged_by_value += 1;
+                                (v, i)
+                            }
+                            None => (d, i),
+                        }
+                    })
                     .collect();
                 d.sort_by(|a, b| a.0.total_cmp(&b.0));
                 let (max_rel, worst_scenario) = d.last().copied().unwrap_or((0.0, 0));
@@ -274,6 +369,7 @@ pub fn compare_at(
                     worst_scenario,
                     worst_reference: col.get(&reference[worst_scenario]).num(),
                     worst_other: col.get(&other[worst_scenario]).num(),
+                    judged_by_value,
                     ok: p999_rel <= tolerance.rel,
                 });
             }
