@@ -410,9 +410,9 @@ fn risk_csv_takes_each_risk_by_its_slot_not_its_name() {
     let csv = risk_csv(&agg, &cfg);
     let row = csv
         .lines()
-        .find(|l| l.starts_with("all,hic15,,probability,") && l.ends_with(",p_head_ais3_hic"))
+        .find(|l| l.starts_with("all,p_head_ais3_hic,hic15,1,"))
         .unwrap_or_else(|| panic!("{csv}"));
-    let mean_risk: f64 = row.split(',').nth(10).unwrap().parse().unwrap();
+    let mean_risk: f64 = row.split(',').nth(4).unwrap().parse().unwrap();
     assert_eq!(mean_risk, 0.25, "{row}");
 }
 

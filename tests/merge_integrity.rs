@@ -62,7 +62,13 @@ fn merged_shards_are_the_files_of_one_run_and_damaged_shards_are_refused() {
     let merged = dir.join("merged");
     let (code, err) = merge(&merged, &[&shards[2], &shards[0], &shards[1]], &[]);
     assert_eq!(code, Some(0), "{err}");
-    for f in ["summary.csv", "risk.csv", "histograms.csv", "scenarios.csv"] {
+    for f in [
+        "summary.csv",
+        "exceedance.csv",
+        "risk.csv",
+        "histograms.csv",
+        "scenarios.csv",
+    ] {
         assert_eq!(
             std::fs::read(whole.join(f)).unwrap(),
             std::fs::read(merged.join(f)).unwrap(),

@@ -143,7 +143,12 @@ fn merge_of_shards_gives_the_single_run_files_and_refuses_bad_sets() {
     args.extend(shards.iter().map(|s| s.to_str().unwrap()));
     let (code, err) = run(&args);
     assert_eq!(code, Some(0), "{err}");
-    for f in ["summary.csv", "risk.csv", "histograms.csv"] {
+    for f in [
+        "summary.csv",
+        "exceedance.csv",
+        "risk.csv",
+        "histograms.csv",
+    ] {
         let a = std::fs::read_to_string(whole.join(f)).unwrap();
         let b = std::fs::read_to_string(merged.join(f)).unwrap();
         assert_eq!(a, b, "{f}: merged shards equal the single run");

@@ -1,8 +1,8 @@
-//! The files of a sweep: summary.csv (long format), risk.csv, histograms.csv, scenarios.csv,
-//! manifest.json, and a shard's partial.json (the mergeable aggregate).
+//! The files of a sweep: summary.csv (long format), exceedance.csv, risk.csv, histograms.csv,
+//! scenarios.csv, manifest.json, and a shard's partial.json (the mergeable aggregate).
 
 use super::csv::{fmt_cell, fmt_f32, fmt_f64, CsvDoc};
-use crate::catalogue::{Column, Kind, Source, Unit};
+use crate::catalogue::{Column, Kind, Source};
 use crate::config::LoadedConfig;
 use crate::error::AppError;
 use crate::model::Outputs;
@@ -84,11 +84,14 @@ fn limit_agg<'a>(columns: &[Column], g: &'a GroupAgg, slot: usize) -> Option<&'a
         .map(|i| &g.flags[i])
 }
 
-/// One row per limit (exceedance, Clopper–Pearson 95 %) and per risk curve (expected risk with
-/// its standard error); `risk` names the curve of the row.
-pub fn risk_csv(agg: &SweepAgg, cfg: &LoadedConfig) -> String {
+/// exceedance.csv: one row per group and limit, the share of scenarios over it with its
+/// Clopper–Pearson 95 % interval; `name` is the limit's (`[[limits]]`). Its own table, not rows
+/// of risk.csv: a table whose rows are of two kinds leaves half its cells empty, and pandas
+/// then reads the counts as floats.
+pub fn exceedance_csv(agg: &SweepAgg, cfg: &LoadedConfig) -> String {
     let header = [
         "group",
+        "name",
         "criterion",
         "limit",
         "unit",
@@ -98,9 +101,6 @@ pub fn risk_csv(agg: &SweepAgg, cfg: &LoadedConfig) -> String {
         "ci_low",
         "ci_high",
         "ci_method",
-        "mean_risk",
-        "risk_se",
-        "risk",
     ];
     let mut doc = CsvDoc::new(&header);
     let columns = cfg.columns();
@@ -111,6 +111,7 @@ pub fn risk_csv(agg: &SweepAgg, cfg: &LoadedConfig) -> String {
             let (lo, hi) = clopper_pearson(k, n, 0.95);
             doc.row([
                 group.to_string(),
+                l.name.to_string(),
                 l.criterion.name().to_string(),
                 fmt_f64(l.value),
                 l.criterion.unit().to_string(),
@@ -124,27 +125,28 @@ pub fn risk_csv(agg: &SweepAgg, cfg: &LoadedConfig) -> String {
                 fmt_f64(lo),
                 fmt_f64(hi),
                 "clopper-pearson-95".to_string(),
-                String::new(),
-                String::new(),
-                l.name.to_string(),
             ]);
         }
+    }
+    doc.finish()
+}
+
+/// risk.csv: one row per group and risk curve, the expected risk over the scenarios with its
+/// standard error; `name` is the curve's (`[[risks]]`).
+pub fn risk_csv(agg: &SweepAgg, cfg: &LoadedConfig) -> String {
+    let header = ["group", "name", "criterion", "n", "mean_risk", "risk_se"];
+    let mut doc = CsvDoc::new(&header);
+    let columns = cfg.columns();
+    for (group, g) in &agg.groups {
         for (slot, r) in cfg.config.risks.iter().enumerate() {
             let m = risk_agg(&columns, g, slot);
             doc.row([
                 group.to_string(),
+                r.name().to_string(),
                 r.criterion().name().to_string(),
-                String::new(),
-                Unit::Probability.to_string(),
-                m.map(|m| m.n.to_string()).unwrap_or_default(),
-                String::new(),
-                String::new(),
-                String::new(),
-                String::new(),
-                String::new(),
+                m.map(|m| m.n).unwrap_or(0).to_string(),
                 opt(m.and_then(|m| m.mean())),
                 opt(m.and_then(|m| m.se())),
-                r.name().to_string(),
             ]);
         }
     }

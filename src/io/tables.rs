@@ -93,7 +93,7 @@ impl Table {
 pub enum OutputKind {
     /// `paper` or `run`: summary.csv by case and histories/caseN.csv.
     Cases,
-    /// `sweep` or `merge` of sweep shards: summary.csv, histograms.csv, risk.csv.
+    /// `sweep` or `merge` of sweep shards: summary.csv, histograms.csv, exceedance.csv, risk.csv.
     Sweep,
     /// `sensitivity` (or its merge); the method: sobol, morris or grid.
     Sensitivity(String),

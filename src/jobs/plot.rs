@@ -141,9 +141,10 @@ fn sweep_report(dir: &Path, which: Outputs) -> Result<(Vec<Figure>, ReportText),
         tables: vec![
             headline,
             whole(
-                &data.risk,
-                "risk.csv: exceedance probabilities and expected risks, by group",
+                &data.exceedance,
+                "exceedance.csv: the share of scenarios over each limit, by group",
             ),
+            whole(&data.risk, "risk.csv: expected risks, by group"),
         ],
         manifest: manifest_text(dir)?,
     };

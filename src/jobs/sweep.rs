@@ -87,6 +87,7 @@ pub(super) fn write_final(
 ) -> Result<(), AppError> {
     let cols = base.columns();
     dir.write("summary.csv", &summary_csv(agg, &cols))?;
+    dir.write("exceedance.csv", &exceedance_csv(agg, base))?;
     dir.write("risk.csv", &risk_csv(agg, base))?;
     dir.write("histograms.csv", &histograms_csv(agg, bins))
 }

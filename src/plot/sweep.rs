@@ -16,6 +16,7 @@ use std::path::Path;
 pub struct SweepData {
     pub summary: Table,
     pub histograms: Table,
+    pub exceedance: Table,
     pub risk: Table,
     pub scenarios: Option<Table>,
 }
@@ -26,6 +27,7 @@ impl SweepData {
         Ok(Self {
             summary: Table::read(&dir.join("summary.csv"))?,
             histograms: Table::read(&dir.join("histograms.csv"))?,
+            exceedance: Table::read(&dir.join("exceedance.csv"))?,
             risk: Table::read(&dir.join("risk.csv"))?,
             scenarios: if scenarios.exists() {
                 Some(Table::read(&scenarios)?)
@@ -240,13 +242,13 @@ fn distribution(data: &SweepData, metric: &str, unit: &str) -> Result<Figure, Ap
     })
 }
 
-/// Bars over the rows of risk.csv that `pick` keeps: categories its `risk` names, one group
-/// per case and the whole sample.
+/// Bars over the rows of exceedance.csv or risk.csv that `pick` keeps: categories their `name`
+/// gives, one group per case and the whole sample.
 fn risk_bars(
     risk: &Table,
     pick: impl Fn(usize) -> Option<(f64, Option<(f64, f64)>)>,
 ) -> Result<(Vec<String>, Vec<BarGroup>), AppError> {
-    let (g, name) = (risk.require("group")?, risk.require("risk")?);
+    let (g, name) = (risk.require("group")?, risk.require("name")?);
     let mut categories: Vec<String> = Vec::new();
     let mut cells: BTreeMap<(String, String), Bar> = BTreeMap::new();
     for r in 0..risk.rows.len() {
@@ -274,7 +276,7 @@ fn risk_bars(
 }
 
 fn exceedance(data: &SweepData) -> Result<Option<Figure>, AppError> {
-    let t = &data.risk;
+    let t = &data.exceedance;
     let (p, lo, hi) = (
         t.require("p_exceed")?,
         t.require("ci_low")?,

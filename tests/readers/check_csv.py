@@ -39,6 +39,23 @@ for m in metrics:
 for c in ["mean", "sd", "min", "p50", "max"]:
     if summary[c].dtype.kind != "f":
         fail(f"pandas types summary.csv column {c} as {summary[c].dtype}")
+# Counts are integers and probabilities floats: each table has one kind of row (a risk curve's
+# row once left k empty in a shared table, and pandas read every k as a float).
+exceed = pd.read_csv(path("exceedance.csv"))
+for c in ["n", "k"]:
+    if exceed[c].dtype.kind != "i":
+        fail(f"pandas types exceedance.csv column {c} as {exceed[c].dtype}, not int")
+for c in ["limit", "p_exceed", "ci_low", "ci_high"]:
+    if exceed[c].dtype.kind != "f":
+        fail(f"pandas types exceedance.csv column {c} as {exceed[c].dtype}, not float")
+risk = pd.read_csv(path("risk.csv"))
+if risk["n"].dtype.kind != "i":
+    fail(f"pandas types risk.csv column n as {risk['n'].dtype}, not int")
+for c in ["mean_risk", "risk_se"]:
+    if risk[c].dtype.kind != "f":
+        fail(f"pandas types risk.csv column {c} as {risk[c].dtype}, not float")
+if risk.isna().any().any() or exceed.isna().any().any():
+    fail("an empty cell in exceedance.csv or risk.csv")
 
 # Recompute the statistics from the rows: the values are f32 (read them as such), the
 # statistics f64 of exactly those values.
@@ -87,10 +104,19 @@ t = types("summary.csv")
 for c in ["mean", "sd", "min", "p01", "p50", "p99", "max"]:
     if t[c] != "DOUBLE":
         fail(f"DuckDB types summary.csv column {c} as {t[c]}")
+t = types("exceedance.csv")
+for c in ["p_exceed", "ci_low", "ci_high", "limit"]:
+    if t[c] != "DOUBLE":
+        fail(f"DuckDB types exceedance.csv column {c} as {t[c]}")
+for c in ["n", "k"]:
+    if t[c] != "BIGINT":
+        fail(f"DuckDB types exceedance.csv column {c} as {t[c]}, not BIGINT")
 t = types("risk.csv")
-for c in ["p_exceed", "ci_low", "ci_high", "mean_risk", "limit"]:
+for c in ["mean_risk", "risk_se"]:
     if t[c] != "DOUBLE":
         fail(f"DuckDB types risk.csv column {c} as {t[c]}")
+if t["n"] != "BIGINT":
+    fail(f"DuckDB types risk.csv column n as {t['n']}, not BIGINT")
 t = types("histograms.csv")
 for c in ["bin_lo", "bin_hi"]:
     if t[c] != "DOUBLE":
