@@ -87,3 +87,48 @@ fn gpu_progress_advances_per_dispatch() {
         }
     }
 }
+
+/// A Sobol study's progress counts the runs folded into the estimators with those evaluated:
+/// the bootstrap's folding once took minutes after the bar reached its end. The count rises to
+/// the total, then the last stage is named.
+#[test]
+fn sensitivity_progress_counts_the_estimators_work() {
+    let dir = scratch_dir("progress-sobol");
+    let config = dir.join("c.toml");
+    std::fs::write(
+        &config,
+        "[sensitivity]\nseed = 5\nmethod = \"sobol\"\nmodel = \"ishigami\"\nn = 16384\n\
+         resamples = 1000\n",
+    )
+    .unwrap();
+    let o = cli()
+        .arg("sensitivity")
+        .arg(&config)
+        .arg("--out")
+        .arg(dir.join("out"))
+        .args(["--progress", "log", "--progress-interval", "0.05"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    assert!(o.status.success(), "{err}");
+    let lines: Vec<&str> = err
+        .lines()
+        .filter_map(|l| l.strip_prefix("progress: "))
+        .collect();
+    let (last, counts) = lines.split_last().expect("progress lines");
+    assert!(
+        last.contains("81920 runs evaluated; computing the estimates"),
+        "{err}"
+    );
+    assert!(counts.len() >= 2, "{err}");
+    let mut before = 0;
+    for l in counts {
+        assert!(
+            l.contains("/81920 runs, evaluated and folded into the estimates"),
+            "{l}"
+        );
+        let done: u64 = l.split('/').next().unwrap().parse().unwrap();
+        assert!(done > before && done < 81920, "{err}");
+        before = done;
+    }
+}

@@ -50,10 +50,17 @@ impl Analysis for GridAnalysis<'_> {
         Vec::new()
     }
 
-    fn fold(&self, rows: &mut GridRows, runs: &[DesignRun], evals: &[Evaluated]) {
+    fn fold(
+        &self,
+        rows: &mut GridRows,
+        runs: &[DesignRun],
+        evals: &[Evaluated],
+        folded: &mut dyn FnMut(usize),
+    ) {
         for (r, e) in runs.iter().zip(evals) {
             rows.push(grid_row(r, e, self.cases, &self.columns));
         }
+        folded(runs.len());
     }
 }
 

@@ -33,8 +33,16 @@ pub trait Analysis: Sync {
     fn runs(&self, units: Range<u64>) -> Vec<DesignRun>;
     /// The estimates of no run yet.
     fn start(&self) -> Self::Estimates;
-    /// Fold one chunk's runs and their results (in `runs`'s order) into the estimates.
-    fn fold(&self, estimates: &mut Self::Estimates, runs: &[DesignRun], evals: &[Evaluated]);
+    /// Fold one chunk's runs and their results (in `runs`'s order) into the estimates, saying
+    /// how many of them are folded as it goes (`folded(k)`, the progress counts them: a Sobol
+    /// chunk's bootstrap takes as long as its evaluation, or longer).
+    fn fold(
+        &self,
+        estimates: &mut Self::Estimates,
+        runs: &[DesignRun],
+        evals: &[Evaluated],
+        folded: &mut dyn FnMut(usize),
+    );
 }
 
 /// What a method's estimates do, whether a run or a merge holds them.

@@ -71,7 +71,13 @@ impl Analysis for MorrisAnalysis<'_> {
             .collect()
     }
 
-    fn fold(&self, groups: &mut Vec<MorrisGroup>, runs: &[DesignRun], evals: &[Evaluated]) {
+    fn fold(
+        &self,
+        groups: &mut Vec<MorrisGroup>,
+        runs: &[DesignRun],
+        evals: &[Evaluated],
+        folded: &mut dyn FnMut(usize),
+    ) {
         let values = run_values(evals);
         let per = self.per();
         let count = runs.len() / (per * groups.len());
@@ -84,6 +90,7 @@ impl Analysis for MorrisAnalysis<'_> {
                     &values[at..at + per],
                     &self.trajectories[t as usize].steps,
                 );
+                folded(at + per);
             }
         }
     }

@@ -14,6 +14,7 @@ use crate::sensitivity::runs::{evaluate, DesignRun, Evaluated};
 use crate::stats::design_failures::RunValues;
 use crate::sweep::run::RunReport;
 use std::ops::Range;
+use std::sync::{Arc, Mutex, MutexGuard};
 
 /// Runs integrated per engine call (the GPU engine cuts them into device-sized batches).
 pub const CHUNK_RUNS: u64 = 16_384;
@@ -38,27 +39,37 @@ pub struct DesignEvaluator<'a> {
     pub study: &'a LoadedSensitivity,
     /// The crash model's backend (none for the analytic models).
     pub runner: Option<&'a mut Runner>,
-    pub bar: Progress,
+    /// Shared with the pipeline's consumer thread, which counts the runs it folds.
+    pub bar: Arc<Mutex<Progress>>,
     /// Runs evaluated.
     pub done: u64,
     pub report: RunReport,
 }
 
 impl DesignEvaluator<'_> {
+    /// The progress (a panic elsewhere does not stop it from reporting).
+    pub fn bar(&self) -> MutexGuard<'_, Progress> {
+        self.bar.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
     fn evaluate(&mut self, runs: &[DesignRun]) -> Result<Vec<Evaluated>, AppError> {
         let before = self.done as f64;
-        let bar = &mut self.bar;
+        let bar = self.bar.clone();
         let evals = evaluate(
             self.study,
             self.runner.as_deref_mut(),
             runs,
             &mut self.report,
-            &mut |k| bar.update(before + k),
+            &mut |k| lock(&bar).update(before + k),
         )?;
         self.done += runs.len() as u64;
-        self.bar.update(self.done as f64);
+        self.bar().update(self.done as f64);
         Ok(evals)
     }
+}
+
+fn lock(bar: &Mutex<Progress>) -> MutexGuard<'_, Progress> {
+    bar.lock().unwrap_or_else(|e| e.into_inner())
 }
 
 /// A chunk of runs and what they gave.
@@ -79,6 +90,8 @@ pub fn run_design<A: Analysis>(
         .step_by(per_chunk as usize)
         .map(|start| analysis.runs(start..(start + per_chunk).min(units.end)));
     let mut estimates = analysis.start();
+    let bar = evaluator.bar.clone();
+    let mut folded_before = 0;
     let mut produce = || -> Result<Option<Chunk>, AppError> {
         let Some(runs) = chunks.next() else {
             return Ok(None);
@@ -93,13 +106,21 @@ pub fn run_design<A: Analysis>(
             }
         }
         failures.rows(&runs, &evals);
-        analysis.fold(&mut estimates, &runs, &evals);
+        analysis.fold(&mut estimates, &runs, &evals, &mut |k| {
+            lock(&bar).folded((folded_before + k) as f64)
+        });
+        folded_before += runs.len();
         Ok(())
     })
     .map_err(|e| match e {
         Stopped::Produce(e) => e,
         Stopped::Consume(e) => AppError::from(e),
     })?;
+    // The intervals' resamples take a while on large designs: say so, not a still bar.
+    lock(&bar).stage(&format!(
+        "{} runs evaluated; computing the estimates and their intervals",
+        evaluator.done
+    ));
     estimates.finalise();
     Ok(estimates)
 }

@@ -68,7 +68,13 @@ impl Analysis for SobolAnalysis<'_> {
             .collect()
     }
 
-    fn fold(&self, groups: &mut Vec<SobolGroup>, runs: &[DesignRun], evals: &[Evaluated]) {
+    fn fold(
+        &self,
+        groups: &mut Vec<SobolGroup>,
+        runs: &[DesignRun],
+        evals: &[Evaluated],
+        folded: &mut dyn FnMut(usize),
+    ) {
         let values = run_values(evals);
         let per_row = self.per_row;
         let rows = runs.len() / (per_row * groups.len());
@@ -77,6 +83,7 @@ impl Analysis for SobolAnalysis<'_> {
             for k in 0..rows {
                 let at = (g * rows + k) * per_row;
                 group.add_row(start + k as u64, &values[at..at + per_row]);
+                folded(at + per_row);
             }
         }
     }

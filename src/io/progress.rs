@@ -30,6 +30,14 @@ const ETA_AFTER_FRACTION: f64 = 0.05;
 
 pub struct Progress {
     total: u64,
+    /// Scenarios (runs) evaluated.
+    evaluated: f64,
+    /// Runs folded into the estimators, for a run whose estimators take time of their own
+    /// (`counting_estimators`): the position is then the mean of the two counts, so the bar
+    /// does not stand at its end while the bootstrap folds the last chunk.
+    folded: Option<f64>,
+    /// What the count counts.
+    label: &'static str,
     t0: Instant,
     mode: ProgressMode,
     interval: Duration,
@@ -70,6 +78,18 @@ fn rate_eta(done: f64, total: u64, elapsed: Duration) -> String {
     }
 }
 
+/// The bar's look: `label` after the count, then the rate and ETA.
+fn bar_style(label: &str) -> ProgressStyle {
+    ProgressStyle::with_template(&format!("{{bar:40}} {{pos}}/{{len}} {label}  {{rate_eta}}"))
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .with_key(
+            "rate_eta",
+            |s: &ProgressState, w: &mut dyn std::fmt::Write| {
+                let _ = w.write_str(&rate_eta(s.pos() as f64, s.len().unwrap_or(0), s.elapsed()));
+            },
+        )
+}
+
 impl Progress {
     /// `interval`: between log lines (the bar redraws itself).
     pub fn new(mode: ProgressMode, total: u64, interval: Duration) -> Self {
@@ -78,25 +98,17 @@ impl Progress {
             ProgressMode::Auto => ProgressMode::Log,
             m => m,
         };
+        let label = "scenarios";
         let bar = (mode == ProgressMode::Bar).then(|| {
             let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::hidden());
-            let style = ProgressStyle::with_template("{bar:40} {pos}/{len} scenarios  {rate_eta}")
-                .unwrap_or_else(|_| ProgressStyle::default_bar())
-                .with_key(
-                    "rate_eta",
-                    |s: &ProgressState, w: &mut dyn std::fmt::Write| {
-                        let _ = w.write_str(&rate_eta(
-                            s.pos() as f64,
-                            s.len().unwrap_or(0),
-                            s.elapsed(),
-                        ));
-                    },
-                );
-            bar.set_style(style);
+            bar.set_style(bar_style(label));
             bar
         });
         Self {
             total,
+            evaluated: 0.0,
+            folded: None,
+            label,
             t0: Instant::now(),
             mode,
             interval,
@@ -106,8 +118,40 @@ impl Progress {
         }
     }
 
-    /// `done` scenarios (fractional: GPU scenarios advance together) out of the total.
+    /// Count the runs folded into the estimators as well as those evaluated (`folded`).
+    pub fn counting_estimators(mut self) -> Self {
+        self.folded = Some(0.0);
+        self.label = "runs, evaluated and folded into the estimates";
+        if let Some(bar) = &self.bar {
+            bar.set_style(bar_style(self.label));
+        }
+        self
+    }
+
+    /// `done` scenarios evaluated (fractional: GPU scenarios advance together) out of the
+    /// total.
     pub fn update(&mut self, done: f64) {
+        self.evaluated = done;
+        self.show();
+    }
+
+    /// `done` runs folded into the estimators (with `counting_estimators`).
+    pub fn folded(&mut self, done: f64) {
+        self.folded = Some(done);
+        self.show();
+    }
+
+    /// The count shown: the evaluated runs, or with the estimators counted the mean of the
+    /// evaluated and the folded ones.
+    fn position(&self) -> f64 {
+        match self.folded {
+            Some(folded) => (self.evaluated + folded) / 2.0,
+            None => self.evaluated,
+        }
+    }
+
+    fn show(&mut self) {
+        let done = self.position();
         let elapsed = self.t0.elapsed();
         match self.mode {
             ProgressMode::Bar => {
@@ -127,9 +171,10 @@ impl Progress {
                 if due && (done as u64) < self.total {
                     self.last_log = Some(Instant::now());
                     eprintln!(
-                        "progress: {}/{} scenarios ({:.1} %), {}",
+                        "progress: {}/{} {} ({:.1} %), {}",
                         done.floor() as u64,
                         self.total,
+                        self.label,
                         100.0 * done / self.total.max(1) as f64,
                         rate_eta(done, self.total, elapsed)
                     );
@@ -176,6 +221,23 @@ impl Drop for Progress {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_estimators_work_counts_once_asked_for() {
+        let mut sweep = Progress::new(ProgressMode::Off, 100, Duration::from_secs(1));
+        sweep.update(100.0);
+        assert_eq!(sweep.position(), 100.0);
+        let mut study =
+            Progress::new(ProgressMode::Off, 100, Duration::from_secs(1)).counting_estimators();
+        study.update(100.0);
+        // Every run evaluated, none folded yet: half the work (the bar once stood at its end
+        // here for minutes while the bootstrap folded).
+        assert_eq!(study.position(), 50.0);
+        study.folded(60.0);
+        assert_eq!(study.position(), 80.0);
+        study.folded(100.0);
+        assert_eq!(study.position(), 100.0);
+    }
 
     #[test]
     fn no_rate_or_eta_before_there_is_work_and_time() {

@@ -73,7 +73,9 @@ pub fn sensitivity_job(
     let mut evaluator = DesignEvaluator {
         study,
         runner,
-        bar: Progress::new(progress.mode, runs_total, progress.interval),
+        bar: std::sync::Arc::new(std::sync::Mutex::new(
+            Progress::new(progress.mode, runs_total, progress.interval).counting_estimators(),
+        )),
         done: 0,
         report: RunReport::default(),
     };
@@ -93,14 +95,7 @@ pub fn sensitivity_job(
         range.clone(),
     )?;
     let failed_runs = failures.rows;
-    if shard.count == 1 {
-        // The intervals' resamples take a while on large designs: say so, not a still bar.
-        evaluator.bar.stage(&format!(
-            "{} runs evaluated; computing the estimates and their intervals",
-            evaluator.done
-        ));
-    }
-    evaluator.bar.finish();
+    evaluator.bar().finish();
     if let Some(text) = failures.finish() {
         dir.write(FAILURES_CSV, &text)?;
     }
@@ -110,7 +105,7 @@ pub fn sensitivity_job(
             .map_err(|e| e.into_error())?
             .sync_all()?;
     }
-    let wall = evaluator.bar.elapsed_s();
+    let wall = evaluator.bar().elapsed_s();
     let run = RunInfo {
         backend,
         adapter,
