@@ -81,6 +81,11 @@ struct BackendArgs {
     /// device's limits allow.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(0..=(1 << 22)))]
     batch_size: Option<u64>,
+    /// GPU memory an automatically sized batch may take, in MiB, 16 to 1,048,576 [default:
+    /// 512]; `devices` shows the bytes per scenario. (The driver's own memory comes on top: on
+    /// lavapipe about 750 MB for the compiled kernels, whatever the batch.)
+    #[arg(long, value_name = "MIB", value_parser = clap::value_parser!(u64).range(16..=(1 << 20)))]
+    gpu_memory_mib: Option<u64>,
 }
 
 impl BackendArgs {
@@ -90,6 +95,7 @@ impl BackendArgs {
             && self.adapter.is_none()
             && self.precision.is_none()
             && self.batch_size.is_none()
+            && self.gpu_memory_mib.is_none()
             && self.steps_per_dispatch == crashsweep::gpu::batch::DEFAULT_STEPS_PER_DISPATCH
     }
 
@@ -115,6 +121,10 @@ impl BackendArgs {
             gpu: RunOptions {
                 steps_per_dispatch: self.steps_per_dispatch,
                 batch_size: self.batch_size.filter(|&b| b > 0).map(|b| b as usize),
+                memory_budget_bytes: self
+                    .gpu_memory_mib
+                    .unwrap_or(crashsweep::gpu::batch::DEFAULT_MEMORY_BUDGET_MIB)
+                    << 20,
                 ..Default::default()
             },
         })

@@ -55,6 +55,11 @@ fn batch_size_zero_means_automatic_on_the_command_line_as_in_a_config() {
     let config = short_sweep(&dir, 6, "random", "");
     let (code, err) = sweep_cli(&config, &dir.join("out"), &["--batch-size", "0"]);
     assert_eq!(code, Some(0), "{err}");
+    // The memory budget an automatic batch follows has a floor and names its flag.
+    let (code, err) = sweep_cli(&config, &dir.join("out2"), &["--gpu-memory-mib", "8"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("--gpu-memory-mib"), "{err}");
+    assert!(!dir.join("out2").exists());
 }
 
 /// The private runtime directory crashsweep gives Mesa is none of the run's results: an

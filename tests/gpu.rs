@@ -236,6 +236,29 @@ fn batch_size_and_dispatch_length_do_not_change_any_result() {
             )
             .unwrap();
         assert_eq!(a.outputs, c.outputs);
+        // An automatic batch follows the memory budget: one workgroup's worth of buffers cuts
+        // the 96 scenarios in two batches, with the same results.
+        let per = engine.bytes_per_scenario();
+        let wg = engine.workgroup_size();
+        assert!(
+            per > 1000,
+            "{per} bytes per scenario: the reflected layouts"
+        );
+        assert_eq!(engine.batch_within(3 * wg as u64 * per + per - 1), 3 * wg);
+        assert_eq!(engine.batch_within(1), wg, "at least one workgroup");
+        assert_eq!(engine.batch_within(u64::MAX), engine.max_batch());
+        let d = engine
+            .run(
+                &params,
+                &RunOptions {
+                    memory_budget_bytes: wg as u64 * per,
+                    ..Default::default()
+                },
+                &mut |_| {},
+            )
+            .unwrap();
+        assert!(d.dispatches > a.dispatches, "two batches within the budget");
+        assert_eq!(a.outputs, d.outputs);
     });
 }
 

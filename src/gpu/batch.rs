@@ -16,6 +16,9 @@ use std::collections::HashMap;
 /// See `RunOptions::steps_per_dispatch`.
 pub const DEFAULT_STEPS_PER_DISPATCH: u32 = 250;
 
+/// See `RunOptions::memory_budget_bytes`: 512 MiB, a quarter of the smallest discrete GPUs'.
+pub const DEFAULT_MEMORY_BUDGET_MIB: u64 = 512;
+
 /// How a batch run is cut up and what it records.
 #[derive(Debug, Clone)]
 pub struct RunOptions {
@@ -24,8 +27,13 @@ pub struct RunOptions {
     /// (outputs off by 1e-3, step counts unchanged), 500 and 611 were exact; 250 keeps a margin.
     /// Short dispatches also keep desktop drivers' watchdogs away.
     pub steps_per_dispatch: u32,
-    /// Scenarios per batch; `None` sizes batches from the device's limits.
+    /// Scenarios per batch; `None` sizes batches from the device's limits and the memory
+    /// budget.
     pub batch_size: Option<usize>,
+    /// The device memory a batch's buffers may take (`--gpu-memory-mib`): an automatic batch
+    /// holds at most this over `GpuEngine::bytes_per_scenario` scenarios. Histories come on
+    /// top (`eval::HISTORY_BUDGET_BYTES` bounds them).
+    pub memory_budget_bytes: u64,
     /// Record histories of the first `record` scenarios (all in the first batch).
     pub record: usize,
     /// Keep every n-th output sample of those histories (1 = all, at the config's output rate).
@@ -41,6 +49,7 @@ impl Default for RunOptions {
         Self {
             steps_per_dispatch: DEFAULT_STEPS_PER_DISPATCH,
             batch_size: None,
+            memory_budget_bytes: DEFAULT_MEMORY_BUDGET_MIB << 20,
             record: 0,
             record_every: 1,
             passes: true,
@@ -138,6 +147,22 @@ impl GpuEngine {
         &self.ctx.summary.name
     }
 
+    /// Device memory one scenario of a batch takes: its parameters, state and criteria rings,
+    /// its outputs and their readback copy.
+    pub fn bytes_per_scenario(&self) -> u64 {
+        std::mem::size_of::<Params>() as u64
+            + self.sim_bytes
+            + self.rings_bytes
+            + 2 * std::mem::size_of::<Outputs>() as u64
+    }
+
+    /// The batch an automatic size takes within `budget_bytes`: the device's limit or what fits
+    /// in the budget, the smaller (at least one workgroup).
+    pub fn batch_within(&self, budget_bytes: u64) -> usize {
+        let by_budget = (budget_bytes / self.bytes_per_scenario().max(1)) as usize;
+        self.max_batch().min(by_budget.max(self.workgroup as usize))
+    }
+
     /// The largest batch the device's binding and buffer limits allow.
     pub fn max_batch(&self) -> usize {
         let l = &self.ctx.limits;
@@ -176,7 +201,7 @@ impl GpuEngine {
         }
         let mut batch = opts
             .batch_size
-            .unwrap_or(usize::MAX)
+            .unwrap_or_else(|| self.batch_within(opts.memory_budget_bytes))
             .min(self.max_batch())
             .min(params.len().max(1));
         if opts.record > batch {

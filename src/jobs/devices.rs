@@ -1,6 +1,7 @@
 //! The `devices` job: the adapters wgpu sees, with the limits that matter here.
 
-use crate::gpu::list_adapters;
+use crate::gpu::batch::DEFAULT_MEMORY_BUDGET_MIB;
+use crate::gpu::{list_adapters, GpuContext, GpuEngine};
 
 pub fn devices_report() -> String {
     let adapters = list_adapters();
@@ -23,6 +24,17 @@ pub fn devices_report() -> String {
             a.max_storage_buffers_per_shader_stage,
             if a.shader_f64 { "yes" } else { "no" }
         ));
+        // The engine's buffers per scenario (from the shader's reflected layout): what the
+        // memory budget divides.
+        if let Ok(engine) = GpuContext::open(Some(&a.name)).and_then(GpuEngine::new) {
+            s.push_str(&format!(
+                "  {} bytes of buffers per scenario; automatic batch {} scenarios within the default --gpu-memory-mib {} (the device's limits allow {})\n",
+                engine.bytes_per_scenario(),
+                engine.batch_within(DEFAULT_MEMORY_BUDGET_MIB << 20),
+                DEFAULT_MEMORY_BUDGET_MIB,
+                engine.max_batch()
+            ));
+        }
     }
     s
 }
