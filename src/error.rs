@@ -100,3 +100,19 @@ pub fn excerpt(s: &str, max_chars: usize) -> String {
     let tail: String = s.chars().skip(n - max_chars / 4).collect();
     format!("{head}…{tail} ({n} characters)")
 }
+
+/// A file's text, or why it cannot be read: the OS's reason, or for bytes that are not UTF-8
+/// the line and byte of the first one (std's own message names neither).
+pub fn read_text(path: &std::path::Path) -> Result<String, String> {
+    let bytes = std::fs::read(path).map_err(|e| e.to_string())?;
+    String::from_utf8(bytes).map_err(|e| {
+        let at = e.utf8_error().valid_up_to();
+        let bytes = e.as_bytes();
+        let line = bytes[..at].iter().filter(|&&b| b == b'\n').count() + 1;
+        format!(
+            "not UTF-8 text: byte {} (line {line}) is 0x{:02x}; save the file as UTF-8",
+            at + 1,
+            bytes[at]
+        )
+    })
+}

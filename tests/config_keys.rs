@@ -61,3 +61,15 @@ fn config_keys_doc_is_generated_from_the_table() {
         "docs/CONFIG_KEYS.md is stale: run CRASHSWEEP_BLESS=1 cargo test --release --test integration config_keys"
     );
 }
+
+/// `CONFIG_TABLES` (how a missing top-level table is named) is `Config`'s top level.
+#[test]
+fn config_tables_are_the_configs_top_level() {
+    let cfg = crate::common::paper_config(&[]);
+    let table = toml::Table::try_from(&cfg.config).unwrap();
+    let mut top: Vec<&str> = table.keys().map(String::as_str).collect();
+    let mut listed = crashsweep::config::CONFIG_TABLES.to_vec();
+    top.sort();
+    listed.sort();
+    assert_eq!(top, listed);
+}

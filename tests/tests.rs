@@ -13,6 +13,7 @@ mod cpu_features;
 mod csv_readers;
 mod edges;
 mod eval;
+mod fuzz;
 mod gpu;
 mod layers;
 mod merge_integrity;

@@ -4,7 +4,7 @@
 //! replace.
 
 use super::checks::validate;
-use super::schema::Config;
+use super::schema::{Config, CONFIG_TABLES};
 use super::LoadedConfig;
 use crate::error::InputError;
 use std::path::Path;
@@ -12,7 +12,7 @@ use std::path::Path;
 /// Read a TOML config, apply `key=value` overrides, parse and validate it.
 pub fn load_config(path: &Path, sets: &[String]) -> Result<LoadedConfig, InputError> {
     let source = path.display().to_string();
-    let text = std::fs::read_to_string(path)
+    let text = crate::error::read_text(path)
         .map_err(|e| InputError::new(&source, "", format!("cannot read config: {e}")))?;
     parse_config(&source, &text, sets)
 }
@@ -33,10 +33,10 @@ pub fn parse_config(source: &str, text: &str, sets: &[String]) -> Result<LoadedC
         }
         from_merged(&format!("{source} (over its base)"), &table)?
     } else if sets.is_empty() {
-        toml::from_str(text).map_err(|e| toml_error(source, text, &e))?
+        toml::from_str(text).map_err(|e| toml_error_in(source, text, &e, CONFIG_TABLES))?
     } else {
         let mut table: toml::Table =
-            toml::from_str(text).map_err(|e| toml_error(source, text, &e))?;
+            toml::from_str(text).map_err(|e| toml_error_in(source, text, &e, CONFIG_TABLES))?;
         for set in sets {
             apply_set(&mut table, set)?;
         }
@@ -44,7 +44,7 @@ pub fn parse_config(source: &str, text: &str, sets: &[String]) -> Result<LoadedC
             toml::to_string(&table).map_err(|e| InputError::new(source, "", e.to_string()))?;
         toml::from_str(&merged).map_err(|e| {
             // Line numbers of the re-serialised text mean nothing to the user: key only.
-            let at = toml_error(source, &merged, &e);
+            let at = toml_error_in(source, &merged, &e, CONFIG_TABLES);
             let msg = e.message().trim().to_string();
             InputError::new(
                 format!("{source} (with --set overrides)"),
@@ -65,7 +65,7 @@ pub fn parse_config(source: &str, text: &str, sets: &[String]) -> Result<LoadedC
 fn from_merged(source: &str, table: &toml::Table) -> Result<Config, InputError> {
     let merged = toml::to_string(table).map_err(|e| InputError::new(source, "", e.to_string()))?;
     toml::from_str(&merged).map_err(|e| {
-        let at = toml_error(source, &merged, &e);
+        let at = toml_error_in(source, &merged, &e, CONFIG_TABLES);
         let msg = e.message().trim().to_string();
         InputError::new(source, at.key, crate::error::excerpt(&msg, 300))
     })
@@ -80,7 +80,8 @@ fn layered_table(
     text: &str,
     chain: &mut Vec<std::path::PathBuf>,
 ) -> Result<toml::Table, InputError> {
-    let mut table: toml::Table = toml::from_str(text).map_err(|e| toml_error(source, text, &e))?;
+    let mut table: toml::Table =
+        toml::from_str(text).map_err(|e| toml_error_in(source, text, &e, CONFIG_TABLES))?;
     let Some(base) = table.remove("base") else {
         return Ok(table);
     };
@@ -106,7 +107,7 @@ fn layered_table(
         return Err(bad(format!("more than {MAX_BASE_DEPTH} base configs deep")));
     }
     chain.push(id);
-    let base_text = std::fs::read_to_string(&path).map_err(|e| {
+    let base_text = crate::error::read_text(&path).map_err(|e| {
         bad(format!(
             "cannot read the base config {}: {e}",
             path.display()
@@ -200,6 +201,13 @@ fn line_of(text: &str, dotted: &str) -> Option<usize> {
 }
 
 pub fn toml_error(source: &str, text: &str, e: &toml::de::Error) -> InputError {
+    toml_error_in(source, text, e, &[])
+}
+
+/// `toml_error` for a file whose top-level tables are `roots`: a missing one is named as
+/// itself. (serde's span for a field missing at the top is the whole document, the same as a
+/// first table's when that is all the file holds: which one lacks it is the schema's to say.)
+pub fn toml_error_in(source: &str, text: &str, e: &toml::de::Error, roots: &[&str]) -> InputError {
     // serde names a missing field in the message ("missing field `mass_kg`") and the span points
     // at its table; for an unknown field or a bad value the span points at the offending line.
     let msg = e.message().trim().to_string();
@@ -213,10 +221,10 @@ pub fn toml_error(source: &str, text: &str, e: &toml::de::Error) -> InputError {
     let key = match msg.strip_prefix("missing field `") {
         Some(rest) => {
             let field = rest.split('`').next().unwrap_or("");
-            if here.is_empty() {
+            if roots.contains(&field) {
                 field.to_string()
             } else {
-                format!("{here}.{field}")
+                missing_key(text, pos, &here, field)
             }
         }
         None => here,
@@ -224,30 +232,126 @@ pub fn toml_error(source: &str, text: &str, e: &toml::de::Error) -> InputError {
     InputError::new(source, key, format!("{msg} (line {line_no})"))
 }
 
+/// The dotted key of a missing `field`, whose table's span begins at byte `pos`, at the key
+/// `here`: the table named there when it is one of the document's and lacks the field (an
+/// element of an array of tables by its index, `risks[2].kind`), or the value standing where
+/// that table should; else the document's own field (serde's span for a field missing at the
+/// top is the whole document, whose first line names nothing).
+fn missing_key(text: &str, pos: usize, here: &str, field: &str) -> String {
+    let Ok(doc) = text.parse::<toml::Table>() else {
+        return dotted(here, field);
+    };
+    if here.is_empty() {
+        return field.to_string();
+    }
+    let parts = split_key(here);
+    let mut table = Some(&doc);
+    for (k, part) in parts.iter().enumerate() {
+        let Some(t) = table else {
+            return dotted(here, field);
+        };
+        match t.get(part) {
+            None => return field.to_string(),
+            Some(toml::Value::Table(next)) => table = Some(next),
+            Some(toml::Value::Array(_)) if k + 1 == parts.len() => {
+                let line_start = text[..pos.min(text.len())].rfind('\n').map_or(0, |i| i + 1);
+                let index = text[..line_start]
+                    .lines()
+                    .map(str::trim)
+                    .filter(|l| l.starts_with("[[") && header_path(l) == here)
+                    .count();
+                return format!("{here}[{index}].{field}");
+            }
+            // A datetime is a table to serde (toml's private wrapper): it stands where the
+            // table should. Another value at the end of the path is a key of the table
+            // lacking the field (a span that starts at its first key, not its header).
+            Some(toml::Value::Datetime(_)) => table = None,
+            Some(_) if k + 1 == parts.len() && k > 0 => {
+                return dotted(&join_key(&parts[..k]), field);
+            }
+            Some(_) => table = None,
+        }
+    }
+    match table {
+        Some(t) if t.contains_key(field) => field.to_string(),
+        _ => dotted(here, field),
+    }
+}
+
+/// A table header's dotted path: `[a.b]` and `[[a.b]]` are `a.b`.
+fn header_path(line: &str) -> String {
+    let inner = line.trim().trim_start_matches('[');
+    before_unquoted(inner, ']').trim().to_string()
+}
+
+/// Parts back into a dotted key, quoting those with a dot or a space.
+fn join_key(parts: &[String]) -> String {
+    parts
+        .iter()
+        .map(|p| {
+            if p.contains(['.', ' ', '"']) {
+                format!("\"{p}\"")
+            } else {
+                p.clone()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(".")
+}
+
+fn dotted(table: &str, field: &str) -> String {
+    if table.is_empty() {
+        field.to_string()
+    } else {
+        format!("{table}.{field}")
+    }
+}
+
+/// The parts of a dotted key, quotes removed (`seat."x.y"` is `seat`, `x.y`).
+fn split_key(key: &str) -> Vec<String> {
+    let mut parts = vec![String::new()];
+    let mut quote = None;
+    for c in key.chars() {
+        match (quote, c) {
+            (None, '"' | '\'') => quote = Some(c),
+            (Some(q), c) if c == q => quote = None,
+            (None, '.') => parts.push(String::new()),
+            (None, c) if c.is_whitespace() => {}
+            (_, c) => parts.last_mut().expect("one part").push(c),
+        }
+    }
+    parts
+}
+
+/// `s` up to the first `stop` outside quotes (a quoted key may hold `=` or `]`).
+fn before_unquoted(s: &str, stop: char) -> &str {
+    let mut quote = None;
+    for (i, c) in s.char_indices() {
+        match (quote, c) {
+            (None, '"' | '\'') => quote = Some(c),
+            (Some(q), c) if c == q => quote = None,
+            (None, c) if c == stop => return &s[..i],
+            _ => {}
+        }
+    }
+    s
+}
+
 /// The dotted key at byte `pos`: a table header's path, or `table.key` for a `key = value` line.
 fn key_at(text: &str, pos: usize) -> String {
     let line_start = text[..pos].rfind('\n').map_or(0, |i| i + 1);
-    let header = |l: &str| {
-        l.trim()
-            .trim_start_matches('[')
-            .split(']')
-            .next()
-            .unwrap_or("")
-            .trim()
-            .to_string()
-    };
     let line = text[line_start..].lines().next().unwrap_or("").trim();
     if line.starts_with('[') {
-        return header(line);
+        return header_path(line);
     }
-    let key = line.split('=').next().unwrap_or("").trim();
+    let key = before_unquoted(line, '=').trim();
     match text[..line_start]
         .lines()
         .rev()
         .map(str::trim)
         .find(|l| l.starts_with('['))
     {
-        Some(h) => format!("{}.{key}", header(h)),
+        Some(h) => format!("{}.{key}", header_path(h)),
         None => key.to_string(),
     }
 }

@@ -9,7 +9,7 @@ pub mod resolve;
 pub mod schema;
 
 pub use checks::{validate, validate_scenario};
-pub use load::{apply_set, load_config, parse_config, toml_error};
+pub use load::{apply_set, load_config, parse_config, toml_error, toml_error_in};
 pub use schema::*;
 
 /// A config as read, with the name it is reported under.

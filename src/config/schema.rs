@@ -6,6 +6,28 @@
 use crate::model::risk::*;
 use serde::{Deserialize, Serialize};
 
+/// `Config`'s top-level tables and arrays (its required fields), as a missing one is named
+/// (`config::toml_error_in`); the unit test below holds it to the struct.
+pub const CONFIG_TABLES: &[&str] = &[
+    "schedule",
+    "scenario",
+    "options",
+    "cases",
+    "vehicle",
+    "suspension",
+    "rails",
+    "bumper",
+    "tyre",
+    "abs",
+    "upc",
+    "occupant",
+    "restraints",
+    "seat",
+    "criteria",
+    "risks",
+    "limits",
+];
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Config {

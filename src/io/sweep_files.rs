@@ -453,7 +453,7 @@ pub fn partial_format(dir: &std::path::Path) -> Result<String, AppError> {
 
 fn read_partial_text(dir: &std::path::Path) -> Result<(std::path::PathBuf, String), AppError> {
     let path = dir.join("partial.json");
-    let text = std::fs::read_to_string(&path).map_err(|e| {
+    let text = crate::error::read_text(&path).map_err(|e| {
         AppError::Refused(format!(
             "{}: cannot read a shard's partial.json: {e}",
             path.display()

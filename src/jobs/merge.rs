@@ -48,8 +48,17 @@ impl ShardPartial for Partial {
         p.aggregate.check(&base.columns(), &cases, p.end - p.first)
     }
 
-    fn same_config(&self, first: &Self) -> bool {
-        self.identity == first.identity && self.n == first.n
+    fn config_difference(&self, first: &Self) -> Option<String> {
+        if self.identity != first.identity {
+            let recorded = |p: &Self| serde_json::json!({"sweep": p.sweep, "base": p.base});
+            Some(super::shards::identity_difference(
+                super::shards::first_difference(&recorded(self), &recorded(first)),
+            ))
+        } else if self.n != first.n {
+            Some("n".into())
+        } else {
+            None
+        }
     }
 
     fn differs(&self, first: &Self) -> Option<String> {

@@ -38,10 +38,23 @@ impl ShardPartial for SensitivityPartial {
         p.state.check(&p.meta, p.first..p.end)
     }
 
-    fn same_config(&self, first: &Self) -> bool {
-        self.identity == first.identity
-            && self.meta == first.meta
-            && self.design_csv == first.design_csv
+    fn config_difference(&self, first: &Self) -> Option<String> {
+        if self.identity != first.identity {
+            let recorded = |p: &Self| serde_json::json!({"config": p.config, "base": p.base});
+            Some(super::shards::identity_difference(
+                super::shards::first_difference(&recorded(self), &recorded(first)),
+            ))
+        } else if self.meta != first.meta {
+            let at = super::shards::first_difference(&self.meta, &first.meta);
+            Some(format!(
+                "meta{}",
+                at.map(|a| format!(".{a}")).unwrap_or_default()
+            ))
+        } else if self.design_csv != first.design_csv {
+            Some("design_csv".into())
+        } else {
+            None
+        }
     }
 }
 

@@ -7,6 +7,7 @@ use super::outcome::report_rejected;
 use crate::error::AppError;
 use crate::io::output_dir::OutputDir;
 use crate::io::sweep_files::{read_envelope, RunInfo};
+use std::collections::BTreeMap;
 use std::io::{BufRead, Write};
 use std::path::{Path, PathBuf};
 
@@ -22,8 +23,9 @@ pub trait ShardPartial: serde::de::DeserializeOwned {
     fn run(&self) -> &RunInfo;
     /// Its invariants besides the index (its range, its counts), the first broken in words.
     fn check(&self) -> Result<(), String>;
-    /// A shard of the same config as `first` (identity, size, files asked for).
-    fn same_config(&self, first: &Self) -> bool;
+    /// The partial.json field (identity, size, files asked for) that makes this a shard of
+    /// another config than `first`'s; `None`: the same config.
+    fn config_difference(&self, first: &Self) -> Option<String>;
     /// What else differs from `first` that a merge refuses, in words ("X but Y"; `None`: nothing).
     fn differs(&self, _first: &Self) -> Option<String> {
         None
@@ -81,7 +83,7 @@ pub fn read_shards<P: ShardPartial>(
     for (d, p) in &parts[1..] {
         check_same_run(
             P::WHAT,
-            (d, p.version(), p.same_config(first), p.count()),
+            (d, p.version(), p.config_difference(first), p.count()),
             (first_dir, first.version(), first.count()),
         )?;
         if let Some(why) = p.differs(first) {
@@ -136,15 +138,14 @@ fn check_shard_set_and_mix(
     check_mix(&kinds, allow_mixed)
 }
 
-/// A shard `(dir, version, same config, count)` against the first `(dir, version, count)`:
+/// A shard `(dir, version, config difference, count)` against the first `(dir, version, count)`:
 /// the same crate version, and a shard of the same `what` config split as many ways.
 fn check_same_run(
     what: &str,
-    shard: (&PathBuf, &str, bool, u64),
+    shard: (&PathBuf, &str, Option<String>, u64),
     first: (&PathBuf, &str, u64),
 ) -> Result<(), AppError> {
-    let ((d, version, same_config, count), (first_dir, first_version, first_count)) =
-        (shard, first);
+    let ((d, version, difference, count), (first_dir, first_version, first_count)) = (shard, first);
     if version != first_version {
         return Err(AppError::Refused(format!(
             "{}: crate version {version} differs from {first_version} in {}",
@@ -152,14 +153,61 @@ fn check_same_run(
             first_dir.display()
         )));
     }
-    if !same_config || count != first_count {
+    if count != first_count {
         return Err(AppError::Refused(format!(
-            "{}: shard of a different {what} config than {}",
+            "{}: shard_count {count}, but {} is one of {first_count}: shards of one split \
+             merge",
+            d.display(),
+            first_dir.display()
+        )));
+    }
+    if let Some(field) = difference {
+        return Err(AppError::Refused(format!(
+            "{}: shard of a different {what} config than {}: its partial.json's {field} \
+             differs",
             d.display(),
             first_dir.display()
         )));
     }
     Ok(())
+}
+
+/// The first place (a dotted path) where two shards' recorded configs differ, for a refusal to
+/// name: the identity is a hash of them.
+pub fn first_difference<T: serde::Serialize>(a: &T, b: &T) -> Option<String> {
+    fn walk(a: &serde_json::Value, b: &serde_json::Value, at: String) -> Option<String> {
+        use serde_json::Value::Object;
+        match (a, b) {
+            (serde_json::Value::Array(x), serde_json::Value::Array(y)) if x.len() == y.len() => x
+                .iter()
+                .zip(y)
+                .enumerate()
+                .find_map(|(i, (p, q))| walk(p, q, format!("{at}[{i}]"))),
+            (Object(x), Object(y)) => x
+                .keys()
+                .chain(y.keys().filter(|k| !x.contains_key(*k)))
+                .find_map(|k| {
+                    let next = if at.is_empty() {
+                        k.clone()
+                    } else {
+                        format!("{at}.{k}")
+                    };
+                    let null = serde_json::Value::Null;
+                    walk(x.get(k).unwrap_or(&null), y.get(k).unwrap_or(&null), next)
+                }),
+            _ => (a != b).then_some(at),
+        }
+    }
+    let (a, b) = (serde_json::to_value(a).ok()?, serde_json::to_value(b).ok()?);
+    walk(&a, &b, String::new())
+}
+
+/// The words for a differing identity: where the recorded configs differ, if they do.
+pub fn identity_difference(config: Option<String>) -> String {
+    match config {
+        Some(at) => format!("identity (its {at} differs)"),
+        None => "identity (the config and its base)".into(),
+    }
 }
 
 /// A shard's index must be below its count.
@@ -175,13 +223,14 @@ fn check_index(partial: &Path, index: u64, count: u64) -> Result<(), AppError> {
 
 /// Every shard index of `count` exactly once.
 fn check_shard_set(parts: &[(&PathBuf, u64)], count: u64) -> Result<(), AppError> {
-    let mut seen: Vec<Vec<&PathBuf>> = vec![Vec::new(); count as usize];
+    // By index, not a slot per shard of the count: a damaged partial.json's count can be
+    // anything up to u64::MAX.
+    let mut seen: BTreeMap<u64, Vec<&PathBuf>> = BTreeMap::new();
     for (d, i) in parts {
-        seen[*i as usize].push(d);
+        seen.entry(*i).or_default().push(d);
     }
     let dup: Vec<String> = seen
         .iter()
-        .enumerate()
         .filter(|(_, v)| v.len() > 1)
         .map(|(i, v)| {
             format!(
@@ -199,20 +248,38 @@ fn check_shard_set(parts: &[(&PathBuf, u64)], count: u64) -> Result<(), AppError
             dup.join("; ")
         )));
     }
-    let missing: Vec<String> = seen
-        .iter()
-        .enumerate()
-        .filter(|(_, v)| v.is_empty())
-        .map(|(i, _)| i.to_string())
-        .collect();
-    if !missing.is_empty() {
+    let absent = count.saturating_sub(seen.len() as u64);
+    if absent > 0 {
+        let missing: Vec<String> = (0..count)
+            .filter(|i| !seen.contains_key(i))
+            .take(SHOWN)
+            .map(|i| i.to_string())
+            .collect();
+        let more = match absent as usize - missing.len() {
+            0 => String::new(),
+            k => format!(" and {k} more"),
+        };
+        let given: Vec<String> = seen
+            .iter()
+            .take(SHOWN)
+            .map(|(i, d)| format!("shard {i} in {}", d[0].display()))
+            .collect();
+        let given_more = match seen.len() - given.len() {
+            0 => String::new(),
+            k => format!(", and {k} more"),
+        };
         return Err(AppError::Refused(format!(
-            "merge: missing shards {} of {count}",
+            "merge: missing shards {}{more} of {count} (given: {}{given_more}); run each with \
+             --shard I/{count} into its own directory and merge again",
             missing.join(", "),
+            given.join(", "),
         )));
     }
     Ok(())
 }
+
+/// The most shards a refusal lists by name.
+const SHOWN: usize = 10;
 
 /// Shards of one backend and precision, unless a mix is allowed (then warned about).
 fn check_mix(kinds: &[(&PathBuf, String)], allow_mixed: bool) -> Result<(), AppError> {

@@ -4,6 +4,7 @@
 //! factors and groups, the Sobol, Morris and grid settings, a grid axis's values.
 
 use super::config::*;
+use super::grid::axis_values;
 use crate::backend::BackendChoice;
 use crate::error::InputError;
 use crate::sweep::config::{check_sweep, LoadedSweep, SweepFile, SweepSection, MAX_INPUTS, MAX_N};
@@ -89,10 +90,20 @@ pub(super) fn crash_sweep(
     let loaded =
         check_sweep(path, source.to_string(), text.to_string(), sweep_file).map_err(|mut e| {
             // The sweep checks name inputs.X; a grid's are grid.X or nominal.X here.
-            if let Some(rest) = e.key.strip_prefix("inputs.") {
+            if e.key == "sweep.base" {
+                e.key = "sensitivity.base".into();
+            }
+            if let Some(rest) = e.key.clone().strip_prefix("inputs.") {
                 let name = rest.split('.').next().unwrap_or(rest);
-                if file.grid.contains_key(name) {
+                if let Some(axis) = file.grid.get(name) {
                     e.key = format!("grid.{rest}");
+                    // An axis given by its ends: name the end outside the range (the points
+                    // between lie between them), not a `values` the file does not have.
+                    if let (Some(lo), Some(r)) = (axis.lo, crate::eval::inputs::input_range(name)) {
+                        let (a, b) = r.bounds();
+                        let end = if lo < a || lo > b { "lo" } else { "hi" };
+                        e.key = format!("grid.{name}.{end}");
+                    }
                 } else if file.nominal.contains_key(name) {
                     e.key = format!("nominal.{name}");
                 }
@@ -269,78 +280,6 @@ pub(super) fn grid_settings(
         ));
     }
     Ok(Settings::Grid { axes, cases })
-}
-
-/// A grid axis's values, checked.
-pub(super) fn axis_values(source: &str, name: &str, a: &GridAxis) -> Result<Vec<f64>, InputError> {
-    let key = format!("grid.{name}");
-    let err = |k: &str, m: &str| InputError::new(source, format!("{key}{k}"), m.to_string());
-    match (&a.values, a.lo, a.hi, a.points) {
-        (Some(v), None, None, None) => {
-            if v.is_empty() {
-                return Err(err(
-                    ".values",
-                    "is empty: a grid axis needs at least one point",
-                ));
-            }
-            if v.iter().any(|x| !x.is_finite()) {
-                return Err(err(".values", "must be finite numbers"));
-            }
-            // A repeated point would run twice under two indices; an unsorted axis draws
-            // its curves out of order.
-            if let Some(x) = (1..v.len())
-                .map(|k| v[k])
-                .find(|x| v.iter().filter(|y| *y == x).count() > 1)
-            {
-                return Err(err(
-                    ".values",
-                    &format!("{x} appears twice: each grid point once"),
-                ));
-            }
-            for w in v.windows(2) {
-                if w[1] < w[0] {
-                    return Err(err(
-                        ".values",
-                        &format!(
-                            "must be increasing ({} after {}): list the points in order",
-                            w[1], w[0]
-                        ),
-                    ));
-                }
-            }
-            Ok(v.clone())
-        }
-        (None, Some(lo), Some(hi), Some(points)) => {
-            if points == 0 {
-                return Err(err(".points", "is 0: a grid axis needs at least one point"));
-            }
-            if points > MAX_GRID_POINTS {
-                return Err(err(".points", "too many points"));
-            }
-            if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
-                return Err(err("", "needs finite lo <= hi"));
-            }
-            if points == 1 && lo != hi {
-                return Err(err(
-                    ".points",
-                    "is 1 but lo != hi: give values = [x] for one point",
-                ));
-            }
-            Ok((0..points)
-                .map(|k| {
-                    if points == 1 {
-                        lo
-                    } else {
-                        lo + (hi - lo) * k as f64 / (points - 1) as f64
-                    }
-                })
-                .collect())
-        }
-        _ => Err(err(
-            "",
-            "give either values = [...] or lo, hi and points (evenly spaced, ends included)",
-        )),
-    }
 }
 
 /// Settings that belong to another method are refused rather than ignored.

@@ -204,11 +204,17 @@ pub(super) fn parse_enum<T: serde::de::DeserializeOwned>(
 /// inputs as a sweep, the factors, the groups, the method's settings.
 pub fn load_sensitivity(path: &Path) -> Result<LoadedSensitivity, InputError> {
     let source = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| {
+    let text = crate::error::read_text(path).map_err(|e| {
         InputError::new(&source, "", format!("cannot read sensitivity config: {e}"))
     })?;
-    let file: SensitivityFile =
-        toml::from_str(&text).map_err(|e| crate::config::toml_error(&source, &text, &e))?;
+    let file: SensitivityFile = toml::from_str(&text).map_err(|e| {
+        crate::config::toml_error_in(
+            &source,
+            &text,
+            &e,
+            &["sensitivity", "inputs", "grid", "nominal"],
+        )
+    })?;
     let s = &file.sensitivity;
     let method: Method = parse_enum(
         &source,

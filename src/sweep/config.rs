@@ -57,10 +57,10 @@ pub struct LoadedSweep {
 
 pub fn load_sweep(path: &Path) -> Result<LoadedSweep, InputError> {
     let source = path.display().to_string();
-    let text = std::fs::read_to_string(path)
+    let text = crate::error::read_text(path)
         .map_err(|e| InputError::new(&source, "", format!("cannot read sweep config: {e}")))?;
-    let file: SweepFile =
-        toml::from_str(&text).map_err(|e| crate::config::toml_error(&source, &text, &e))?;
+    let file: SweepFile = toml::from_str(&text)
+        .map_err(|e| crate::config::toml_error_in(&source, &text, &e, &["sweep", "inputs"]))?;
     check_sweep(path, source, text, file)
 }
 
@@ -111,6 +111,21 @@ pub fn check_sweep(
         ));
     }
     let base_path = path.parent().unwrap_or(Path::new(".")).join(&s.base);
+    // The base itself named by its key: the model config's own errors name its file.
+    if s.base.trim().is_empty() {
+        return Err(InputError::new(
+            &source,
+            "sweep.base",
+            "is empty: name the model config, e.g. base = \"paper.toml\"",
+        ));
+    }
+    if let Err(e) = crate::error::read_text(&base_path) {
+        return Err(InputError::new(
+            &source,
+            "sweep.base",
+            format!("cannot read {}: {e}", base_path.display()),
+        ));
+    }
     let base = load_config(&base_path, &[]).map_err(|mut e| {
         e.message = format!("{} (base of {source})", e.message);
         e
