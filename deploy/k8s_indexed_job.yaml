@@ -1,12 +1,14 @@
 # A crashsweep sweep as a Kubernetes Indexed Job: one shard per completion index (the shard
 # index comes from JOB_COMPLETION_INDEX, which runs 0 .. completions-1, the count from
 # CRASHSWEEP_SHARDS, which must equal `completions`). Shards land in a volume all pods share
-# (ReadWriteMany when pods run on several nodes); merge them afterwards:
+# (ReadWriteMany when pods run on several nodes); merge them afterwards, e.g. as a second Job or
+# `kubectl run` with the same image and volume:
 #   crashsweep merge /results/merged /results/shard-*
 #
-# The image: crashsweep on its PATH and the repository's configs/ under /app, e.g. built from
-# the repository with `cargo install --path . --root /usr/local` and `COPY configs /app/configs`
-# (CRASHSWEEP, the Slurm script's override, is not used here).
+# The image: deploy/Dockerfile (`docker build -f deploy/Dockerfile -t crashsweep:0.1.0 .`, then
+# push it where the cluster pulls from and name that here): crashsweep on its PATH, Mesa's
+# lavapipe, the configs under /app/configs. CPU-only as written (backend auto falls back to the
+# CPU path); on GPU nodes uncomment the nvidia.com/gpu limit.
 #
 # Output directories: two pods can never write the same shard directory: crashsweep takes an
 # exclusive lock on --out, and a second writer exits with code 2 (this can happen when a
@@ -21,21 +23,24 @@ spec:
   completionMode: Indexed
   completions: 16
   parallelism: 16
+  backoffLimitPerIndex: 2
   template:
     spec:
       restartPolicy: Never
       containers:
         - name: sweep
-          image: registry.example.com/crashsweep:0.1.0   # an image with the crashsweep binary and configs/
+          image: crashsweep:0.1.0   # deploy/Dockerfile's image, as your registry names it
           command: ["/bin/sh", "-c"]
           args:
-            - crashsweep sweep /app/configs/sweep_default.toml --out /results/shard-$(JOB_COMPLETION_INDEX) --backend auto
+            - crashsweep sweep /app/configs/sweep_default.toml --out /results/shard-$(JOB_COMPLETION_INDEX) --progress log
           env:
             - name: CRASHSWEEP_SHARDS
               value: "16"
           resources:
-            limits:
-              nvidia.com/gpu: 1
+            requests:
+              cpu: "2"
+            # limits:
+            #   nvidia.com/gpu: 1
           volumeMounts:
             - name: results
               mountPath: /results
