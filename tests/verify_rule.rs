@@ -7,7 +7,8 @@ use crashsweep::backend::Runner;
 use crashsweep::catalogue::history::{History, HISTORY_COLUMNS};
 use crashsweep::catalogue::G0_MPS2;
 use crashsweep::cpu::Precision;
-use crashsweep::eval::{CrashModel, Histories, Model, Row};
+use crashsweep::eval::{Histories, Model};
+use crashsweep::jobs::verify::{verify_model, verify_rows};
 use crashsweep::model::history::HISTORY_CHANNELS;
 use crashsweep::model::Outputs;
 use crashsweep::stats::agreement::{
@@ -24,29 +25,9 @@ use crate::common::*;
 #[test]
 fn f32_holds_the_pitch_acceleration_over_a_step_re_taken_to_land_on_an_event() {
     let cfg = paper_config(&[]);
-    let s = &verify_inputs(20261213, 90, &[1, 2, 3, 4, 5, 6])[89];
-    let model = CrashModel::new(
-        &cfg.source,
-        &cfg,
-        None,
-        vec![
-            "impact_speed_kmh",
-            "mass_kg",
-            "cg_height_m",
-            "belt_total_stiffness_npm",
-        ],
-    )
-    .unwrap();
-    let row = Row {
-        index: 89,
-        case: s.case,
-        values: vec![
-            s.impact_speed_kmh,
-            s.mass_kg,
-            s.cg_height_m,
-            s.belt_total_stiffness_npm,
-        ],
-    };
+    let inputs = verify_inputs(20261213, 90, &[1, 2, 3, 4, 5, 6]);
+    let model = verify_model(&cfg).unwrap();
+    let row = verify_rows(&inputs).swap_remove(89);
     let on = |precision| {
         let e = model
             .evaluate(

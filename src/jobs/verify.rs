@@ -14,7 +14,7 @@ use crate::sweep::verify_inputs;
 
 /// The crash model of the seam with the four first-class inputs verify (and the accuracy
 /// gate) draws.
-pub(super) fn verify_model(cfg: &LoadedConfig) -> Result<CrashModel<'_>, AppError> {
+pub fn verify_model(cfg: &LoadedConfig) -> Result<CrashModel<'_>, AppError> {
     Ok(CrashModel::new(
         &cfg.source,
         cfg,
@@ -29,7 +29,7 @@ pub(super) fn verify_model(cfg: &LoadedConfig) -> Result<CrashModel<'_>, AppErro
 }
 
 /// Rows of verify's drawn scenarios for `verify_model`.
-pub(super) fn verify_rows(inputs: &[ScenarioInputs]) -> Vec<Row> {
+pub fn verify_rows(inputs: &[ScenarioInputs]) -> Vec<Row> {
     inputs
         .iter()
         .enumerate()
