@@ -102,7 +102,9 @@ mod tests {
         let s = bs3_step(&params(), &y0, &f(&y0).0, h, true, f);
         let d = &s.dense;
         assert_eq!(d.at(0.0), y0);
-        assert_eq!(d.at(1.0), s.y1);
+        // Its end is y0 plus the step's increment, summed apart from y0 (in f32, y1 − y0
+        // loses eps|y| to cancellation): y1 to rounding, not bit for bit.
+        assert!((d.at(1.0) - s.y1).amax() <= 2.0 * f64::EPSILON * s.y1.amax());
         assert!((d.rate(0.0) - f(&y0).0 * h).amax() < 1e-15);
         assert!((d.rate(1.0) - s.k7 * h).amax() < 1e-15);
         // A cubic: its second derivative is linear in θ.
