@@ -54,8 +54,21 @@ if risk["n"].dtype.kind != "i":
 for c in ["mean_risk", "risk_se"]:
     if risk[c].dtype.kind != "f":
         fail(f"pandas types risk.csv column {c} as {risk[c].dtype}, not float")
-if risk.isna().any().any() or exceed.isna().any().any():
-    fail("an empty cell in exceedance.csv or risk.csv")
+# Every cell is written, but an estimate of a group with no valid scenario (n = 0: here the
+# EB cases, whose energy check fails): no mean, no risk, no proportion.
+for name, table, estimates in [
+    ("exceedance.csv", exceed, ["p_exceed"]),
+    ("risk.csv", risk, ["mean_risk", "risk_se"]),
+]:
+    filled = [c for c in table.columns if c not in estimates]
+    if table[filled].isna().any().any():
+        fail(f"an empty cell in {name} outside its estimates")
+    if table.loc[table["n"] > 0, estimates].isna().any().any():
+        fail(f"an empty estimate in {name} of a group with valid scenarios")
+    if table.loc[table["n"] == 0, estimates].notna().any().any():
+        fail(f"an estimate in {name} of a group with no valid scenario")
+if not (risk["n"] == 0).any():
+    fail("the test expects a group with no valid scenario (the EB cases' energy check)")
 
 # Recompute the statistics from the rows: the values are f32 (read them as such), the
 # statistics f64 of exactly those values.
