@@ -13,8 +13,10 @@
 # Output directories: two pods can never write the same shard directory: crashsweep takes an
 # exclusive lock on --out, and a second writer exits with code 2 (this can happen when a
 # replacement pod starts while the old one is still terminating). A pod that failed leaves no
-# shard directory (results are moved into place only when complete), so a retry just reruns it;
-# rerunning into an existing shard directory needs --force added to the command.
+# shard directory (results are moved into place only when complete); with --resume its retry
+# (backoffLimitPerIndex) continues from the checkpoint the failed pod kept in the volume (a
+# pod's SIGTERM keeps it too), or starts from the beginning when there is none. Rerunning into
+# an existing shard directory needs --force added to the command.
 apiVersion: batch/v1
 kind: Job
 metadata:
@@ -32,7 +34,7 @@ spec:
           image: crashsweep:0.1.0   # deploy/Dockerfile's image, as your registry names it
           command: ["/bin/sh", "-c"]
           args:
-            - crashsweep sweep /app/configs/sweep_default.toml --out /results/shard-$(JOB_COMPLETION_INDEX) --progress log
+            - crashsweep sweep /app/configs/sweep_default.toml --out /results/shard-$(JOB_COMPLETION_INDEX) --resume --progress log
           env:
             - name: CRASHSWEEP_SHARDS
               value: "16"

@@ -11,7 +11,7 @@
 #
 # Arguments: KIND (sweep or sensitivity), CONFIG, RESULTS (default results), then any further
 # crashsweep options, passed on as they are (e.g. --backend cpu, --precision f32, --force):
-# the script adds only --out and --shard.
+# the script adds only --out, --shard and --resume.
 #
 # The binary: ${CRASHSWEEP:-crashsweep} (`cargo install --path .` puts it in ~/.cargo/bin, which
 # the compute nodes' PATH must hold; or `cargo build --release` and
@@ -28,7 +28,14 @@
 # directory (results are moved into place only when complete), and merge names the shards it
 # lacks. Rerun one as part of the same set, with its index and the set's count given explicitly:
 #   SHARD=3 SHARDS=16 sbatch deploy/slurm_shards.sh sweep configs/sweep_default.toml results
-# then submit the merge again. A task is requeued when its node is pre-empted (--requeue).
+# then submit the merge again.
+#
+# Pre-emption: a task is requeued when its node is pre-empted or fails (--requeue), and the
+# script passes --resume, so the requeued task (or a rerun of its shard as above) continues
+# from the last checkpoint its earlier attempt kept (every 60 s by default; pass
+# --checkpoint-interval to change it) instead of starting again. Its log is appended to
+# (--open-mode=append): every attempt's lines stay. RESUME=0 starts a shard again instead
+# (after a config change, which a resume refuses).
 #
 # Output directories: two tasks never write one directory (crashsweep locks --out; a second
 # writer exits 2). An existing shard directory is replaced only with --force.
@@ -37,6 +44,7 @@
 ##SBATCH --gpus-per-task=1
 #SBATCH --time=02:00:00
 #SBATCH --requeue
+#SBATCH --open-mode=append
 #SBATCH --output=crashsweep-%x-%A_%a.log
 set -euo pipefail
 KIND=${1:-}
@@ -67,5 +75,17 @@ fi
 if [ -n "${SLURM_CPUS_PER_TASK:-}" ]; then
     export RAYON_NUM_THREADS=$SLURM_CPUS_PER_TASK
 fi
+RESUME_ARG=(--resume)
+if [ "${RESUME:-1}" = 0 ]; then
+    RESUME_ARG=()
+fi
+for a in "${@:4}"; do
+    if [ "$a" = --resume ]; then
+        RESUME_ARG=()
+    fi
+done
+if [ "${SLURM_RESTART_COUNT:-0}" -gt 0 ]; then
+    echo "crashsweep: task requeued (restart ${SLURM_RESTART_COUNT}) on $(hostname -s)" >&2
+fi
 mkdir -p "$RESULTS"
-exec "${CRASHSWEEP:-crashsweep}" "$KIND" "$CONFIG" --out "$RESULTS/shard-$INDEX" --shard "$INDEX/$COUNT" "${@:4}"
+exec "${CRASHSWEEP:-crashsweep}" "$KIND" "$CONFIG" --out "$RESULTS/shard-$INDEX" --shard "$INDEX/$COUNT" "${RESUME_ARG[@]}" "${@:4}"

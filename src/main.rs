@@ -1,38 +1,25 @@
 //! The `crashsweep` command line: argument parsing only; the work lives in the library.
 
-use clap::builder::TypedValueParser as _;
-use clap::{Args, Parser, Subcommand};
-use crashsweep::backend::{BackendChoice, BackendSpec, Runner};
+#[path = "cli/args.rs"]
+mod args;
+
+use args::*;
+use clap::{Parser, Subcommand};
+use crashsweep::backend::BackendChoice;
 use crashsweep::config::load_config;
 use crashsweep::cpu::Precision;
 use crashsweep::error::AppError;
-use crashsweep::gpu::RunOptions;
 use crashsweep::io::output_dir::{OutputCommand, OutputDir};
-use crashsweep::io::progress::ProgressMode;
-use crashsweep::jobs::outcome::{JobOutcome, ProgressOptions};
+use crashsweep::jobs::outcome::JobOutcome;
 use crashsweep::jobs::plot::{plot_job, PlotOptions};
-use crashsweep::jobs::{
-    accuracy, merge, open_runner, paper, sensitivity, sensitivity_merge, sweep, verify,
-};
+use crashsweep::jobs::resume::prepare_run;
+use crashsweep::jobs::{accuracy, merge, paper, sensitivity, sensitivity_merge, sweep, verify};
 use crashsweep::plot::{ImageFormat, Outputs};
-use crashsweep::sweep::run::Shard;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Most scenarios `verify` integrates (each path holds all of them in memory).
 const MAX_VERIFY_N: usize = 1_000_000;
-/// Most RK4 steps per GPU dispatch: lavapipe ends shader loops after 65,535 iterations.
-const MAX_STEPS_PER_DISPATCH: u32 = 10_000;
-
-/// `--precision f64|f32`: the model's Precision by its own names (the model knows no clap).
-fn precision_parser() -> impl clap::builder::TypedValueParser<Value = Precision> {
-    clap::builder::PossibleValuesParser::new(Precision::ALL.map(Precision::name)).map(|s| {
-        *Precision::ALL
-            .iter()
-            .find(|p| p.name() == s)
-            .expect("one of the possible values")
-    })
-}
 
 #[derive(Parser)]
 #[command(
@@ -56,185 +43,6 @@ fn precision_parser() -> impl clap::builder::TypedValueParser<Value = Precision>
 struct Cli {
     #[command(subcommand)]
     command: Command,
-}
-
-/// Where scenarios run.
-#[derive(Args, Clone)]
-struct BackendArgs {
-    /// auto (a working GPU adapter, else the CPU with a notice), cpu (the reference path) or
-    /// gpu. Default: cpu for paper and run, gpu for verify, the sweep file's for sweep.
-    #[arg(long)]
-    backend: Option<BackendChoice>,
-    /// Use the first adapter whose name contains this (case-insensitive); see `devices`.
-    #[arg(long, value_name = "NAME")]
-    adapter: Option<String>,
-    /// CPU float type: f64 (the reference, default) or f32. The GPU path is always f32, so
-    /// `--backend gpu --precision f64` is refused; for verify it is the CPU reference's type.
-    #[arg(long, value_parser = precision_parser())]
-    precision: Option<Precision>,
-    /// RK4 steps per GPU dispatch, 1 to 10,000; an adaptive (dp5) attempt counts as 16 (lavapipe
-    /// ends shader loops past 65,535 iterations, counted together: keep it low there).
-    #[arg(long, value_name = "STEPS", default_value_t = crashsweep::gpu::batch::DEFAULT_STEPS_PER_DISPATCH,
-          value_parser = clap::value_parser!(u32).range(1..=MAX_STEPS_PER_DISPATCH as i64))]
-    steps_per_dispatch: u32,
-    /// Scenarios per GPU batch; 0 (as in a config's batch_size) or absent: as many as the
-    /// device's limits allow.
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(0..=(1 << 22)))]
-    batch_size: Option<u64>,
-    /// GPU memory an automatically sized batch may take, in MiB, 16 to 1,048,576 [default:
-    /// 512]; `devices` shows the bytes per scenario. (The driver's own memory comes on top: on
-    /// lavapipe about 750 MB for the compiled kernels, whatever the batch.)
-    #[arg(long, value_name = "MIB", value_parser = clap::value_parser!(u64).range(16..=(1 << 20)))]
-    gpu_memory_mib: Option<u64>,
-}
-
-impl BackendArgs {
-    /// Nothing given on the command line.
-    fn is_default(&self) -> bool {
-        self.backend.is_none()
-            && self.adapter.is_none()
-            && self.precision.is_none()
-            && self.batch_size.is_none()
-            && self.gpu_memory_mib.is_none()
-            && self.steps_per_dispatch == crashsweep::gpu::batch::DEFAULT_STEPS_PER_DISPATCH
-    }
-
-    fn or_default(mut self, choice: BackendChoice) -> Self {
-        self.backend.get_or_insert(choice);
-        self
-    }
-
-    /// The spec, refusing what the chosen backend cannot do rather than changing it.
-    fn spec(&self) -> Result<BackendSpec, AppError> {
-        let choice = self.backend.unwrap_or(BackendChoice::Cpu);
-        if choice == BackendChoice::Gpu && self.precision == Some(Precision::F64) {
-            return Err(AppError::Refused(
-                "--precision f64 with --backend gpu: the GPU path integrates in f32; use \
-                 --backend cpu for f64"
-                    .into(),
-            ));
-        }
-        Ok(BackendSpec {
-            choice,
-            adapter: self.adapter.clone(),
-            precision: self.precision.unwrap_or(Precision::F64),
-            gpu: RunOptions {
-                steps_per_dispatch: self.steps_per_dispatch,
-                batch_size: self.batch_size.filter(|&b| b > 0).map(|b| b as usize),
-                memory_budget_bytes: self
-                    .gpu_memory_mib
-                    .unwrap_or(crashsweep::gpu::batch::DEFAULT_MEMORY_BUDGET_MIB)
-                    << 20,
-                ..Default::default()
-            },
-        })
-    }
-}
-
-/// Where and how results are written.
-impl BackendArgs {
-    fn open(&self) -> Result<Runner, AppError> {
-        open_runner(&self.spec()?, self.precision.is_some())
-    }
-}
-
-#[derive(Args, Clone)]
-struct OutArgs {
-    /// Replace an existing output directory (only one crashsweep wrote; never while another
-    /// run holds it).
-    #[arg(long)]
-    force: bool,
-}
-
-/// Figures at the end of a run.
-#[derive(Args, Clone)]
-struct PlotArgs {
-    /// When the run is written, draw its figures and report.html into OUT/plots (what
-    /// `crashsweep plot OUT` does; PNG and SVG, the key outputs).
-    #[arg(long)]
-    plot: bool,
-}
-
-impl PlotArgs {
-    /// Draw the committed run's figures, if asked and if anything worked.
-    fn after(&self, out: &std::path::Path, worked: bool) -> Result<bool, AppError> {
-        if self.plot && worked {
-            plot_job(out, None, false, PlotOptions::default())?;
-        }
-        Ok(worked)
-    }
-}
-
-/// How long runs show progress.
-#[derive(Args, Clone)]
-struct ProgressArgs {
-    /// auto: a bar on a terminal, else a log line every --progress-interval; bar; log; off.
-    #[arg(long, value_enum, default_value_t = ProgressMode::Auto)]
-    progress: ProgressMode,
-    /// Seconds between progress log lines.
-    #[arg(long, value_name = "SECONDS", default_value_t = 10.0)]
-    progress_interval: f64,
-}
-
-impl ProgressArgs {
-    fn options(&self) -> Result<ProgressOptions, AppError> {
-        if !(self.progress_interval.is_finite() && self.progress_interval > 0.0) {
-            return Err(AppError::Refused(format!(
-                "--progress-interval: must be a positive number of seconds (got {})",
-                self.progress_interval
-            )));
-        }
-        Ok(ProgressOptions {
-            mode: self.progress,
-            interval: std::time::Duration::from_secs_f64(self.progress_interval.min(86_400.0)),
-        })
-    }
-}
-
-/// What a sweep and a sensitivity run share: where, which shard, how shown, on what.
-#[derive(Args, Clone)]
-struct ShardedJobArgs {
-    /// Output directory (written whole, or not at all; locked while the run lasts).
-    #[arg(long)]
-    out: PathBuf,
-    /// Shard I of N, 0 <= I < N (default: from SLURM_ARRAY_TASK_ID − SLURM_ARRAY_TASK_MIN
-    /// of SLURM_ARRAY_TASK_COUNT, or JOB_COMPLETION_INDEX of CRASHSWEEP_SHARDS; else all).
-    #[arg(long, value_name = "I/N")]
-    shard: Option<String>,
-    #[command(flatten)]
-    out_args: OutArgs,
-    #[command(flatten)]
-    progress: ProgressArgs,
-    #[command(flatten)]
-    backend: BackendArgs,
-    #[command(flatten)]
-    plot: PlotArgs,
-}
-
-impl ShardedJobArgs {
-    /// The shard, the progress options and the backend (the config's backend and batch size
-    /// unless the command line gives them), all checked before the output is taken.
-    fn checked(
-        &self,
-        backend: BackendChoice,
-        batch_size: u64,
-    ) -> Result<(Shard, ProgressOptions, BackendArgs), AppError> {
-        let shard = sweep::shard_from(self.shard.as_deref())?;
-        if self.plot.plot && shard.count > 1 {
-            return Err(AppError::Refused(format!(
-                "--plot with shard {}/{}: one shard's partial result has no figures of its \
-                 own; merge the shards, then `crashsweep plot MERGED`",
-                shard.index, shard.count
-            )));
-        }
-        let progress = self.progress.options()?;
-        let mut args = self.backend.clone().or_default(backend);
-        if args.batch_size.is_none() && batch_size > 0 {
-            args.batch_size = Some(batch_size);
-        }
-        args.spec()?;
-        Ok((shard, progress, args))
-    }
 }
 
 #[derive(Subcommand)]
@@ -443,27 +251,53 @@ fn main_inner() -> Result<bool, AppError> {
             crashsweep::sweep::run::preflight(&plan)?;
             let (shard, progress, args) =
                 job.checked(plan.file.sweep.backend, plan.file.sweep.batch_size)?;
-            let dir = OutputDir::prepare(&job.out, job.out_args.force, OutputCommand::Sweep)?;
-            let mut runner = args.open()?;
-            let worked = outcome(sweep::sweep_job(&plan, &mut runner, shard, dir, progress)?)?;
+            let mut resume = job.checkpoint.resume()?;
+            let (dir, mut runner, from) = prepare_run(
+                &job.out,
+                job.out_args.force,
+                OutputCommand::Sweep,
+                job.checkpoint.resume,
+                || args.open(),
+                |runner, staging| sweep::sweep_checkpoint(&plan, shard, runner, staging),
+            )?;
+            resume.from = from;
+            let worked = outcome(sweep::sweep_job(
+                &plan,
+                &mut runner,
+                shard,
+                dir,
+                progress,
+                resume,
+            )?)?;
             job.plot.after(&job.out, worked)
         }
         Command::Sensitivity { config, job } => {
             let study = crashsweep::sensitivity::config::load_sensitivity(&config)?;
             let (shard, progress, args) = job.checked(study.backend, study.batch_size)?;
             sensitivity::unit_range(&study, shard)?;
-            let dir = OutputDir::prepare(&job.out, job.out_args.force, OutputCommand::Sensitivity)?;
-            // The analytic test models are evaluated directly: no backend to open.
-            let mut runner = match study.sweep {
-                Some(_) => Some(args.open()?),
-                None => None,
-            };
+            let mut resume = job.checkpoint.resume()?;
+            let (dir, mut runner, from) = prepare_run(
+                &job.out,
+                job.out_args.force,
+                OutputCommand::Sensitivity,
+                job.checkpoint.resume,
+                // The analytic test models are evaluated directly: no backend to open.
+                || match study.sweep {
+                    Some(_) => Ok(Some(args.open()?)),
+                    None => Ok(None),
+                },
+                |runner, staging| {
+                    sensitivity::sensitivity_checkpoint(&study, shard, runner.as_ref(), staging)
+                },
+            )?;
+            resume.from = from;
             let worked = outcome(sensitivity::sensitivity_job(
                 &study,
                 runner.as_mut(),
                 shard,
                 dir,
                 progress,
+                resume,
             )?)?;
             job.plot.after(&job.out, worked)
         }

@@ -61,7 +61,8 @@ fn no_module_imports_a_layer_above_its_own() {
             .unwrap()
             .to_string_lossy()
             .to_string();
-        if rel == "main.rs" || rel == "lib.rs" {
+        // The binary (main.rs and its argument groups in cli/) stands above every layer.
+        if rel == "main.rs" || rel == "lib.rs" || rel.starts_with("cli/") {
             continue;
         }
         let module = rel.split(['/', '.']).next().unwrap().to_string();

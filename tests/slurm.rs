@@ -205,3 +205,88 @@ fn slurm_arrays_merge_to_the_single_run_and_a_lost_shard_is_named_and_rerun() {
     sbatch(logs_s, &["--wait", "deploy/slurm_merge.sh", results_s], &[]);
     assert_same_csv(&single, &merged, "after the rerun");
 }
+
+/// The state of job `id` (one task) as squeue shows it; empty once it ended.
+fn job_state(id: &str) -> String {
+    let o = Command::new("squeue")
+        .args(["-h", "-j", id, "-o", "%T"])
+        .output()
+        .unwrap();
+    String::from_utf8_lossy(&o.stdout).trim().to_string()
+}
+
+#[test]
+fn slurm_requeues_a_killed_task_and_it_resumes_from_its_checkpoint() {
+    if !slurm_up("slurm requeue") {
+        return;
+    }
+    let dir = scratch_dir("slurm-requeue");
+    let logs = dir.join("logs");
+    std::fs::create_dir_all(&logs).unwrap();
+    let sweep = short_sweep(&dir, 1500, "random", "");
+    let single = dir.join("single");
+    let (code, err) = sweep_cli(&sweep, &single, &["--progress", "off"]);
+    assert_eq!(code, Some(0), "{err}");
+    let results = dir.join("results");
+    let results_s = results.to_str().unwrap();
+    let id = sbatch(
+        &logs,
+        &[
+            "--array=0-1",
+            "deploy/slurm_shards.sh",
+            "sweep",
+            sweep.to_str().unwrap(),
+            results_s,
+            "--progress",
+            "off",
+            "--chunk",
+            "50",
+            "--checkpoint-interval",
+            "0",
+        ],
+        &[],
+    );
+    // Task 0 is killed as a pre-emption kills it, once it has a checkpoint: Slurm requeues it.
+    let task = format!("{id}_0");
+    let checkpointed = || {
+        names_in(&results).iter().any(|n| {
+            n.starts_with(".shard-0.partial-")
+                && results.join(n).join("checkpoint").is_dir()
+                && names_in(&results.join(n).join("checkpoint"))
+                    .iter()
+                    .any(|c| c.ends_with(".json") && !c.starts_with('.'))
+        })
+    };
+    assert!(
+        wait_for(120.0, || results.is_dir() && checkpointed()),
+        "task 0 wrote no checkpoint"
+    );
+    assert!(Command::new("scontrol")
+        .args(["requeue", &task])
+        .status()
+        .unwrap()
+        .success());
+    // A requeued job waits two minutes before it is eligible again: start it now.
+    assert!(wait_for(60.0, || job_state(&task) == "PENDING"));
+    assert!(Command::new("scontrol")
+        .args(["update", &format!("JobId={task}"), "StartTime=now"])
+        .status()
+        .unwrap()
+        .success());
+    sbatch(
+        &logs,
+        &[
+            "--wait",
+            "--kill-on-invalid-dep=yes",
+            &format!("--dependency=afterok:{id}"),
+            "deploy/slurm_merge.sh",
+            results_s,
+        ],
+        &[],
+    );
+    let log = std::fs::read_to_string(logs.join(format!("crashsweep-{id}_0.log"))).unwrap();
+    assert!(log.contains("DUE TO JOB REQUEUE"), "{log}");
+    assert!(log.contains("task requeued (restart 1)"), "{log}");
+    assert!(log.contains("resuming from"), "{log}");
+    assert_same_csv(&single, &results.join("merged"), "requeued array");
+}

@@ -24,6 +24,7 @@ mod output_ownership;
 mod paper_cases;
 mod plot;
 mod progress;
+mod resume;
 mod sensitivity;
 mod sensitivity_refusals;
 mod slurm;

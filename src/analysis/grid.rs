@@ -1,8 +1,7 @@
 //! A full-factorial grid as an analysis: every point and case run once, each run a formatted
 //! grid.csv row (nothing is estimated; a failed run stays in its row with its status).
 
-use super::run::CHUNK_RUNS;
-use super::state::DesignMeta;
+use super::state::{DesignMeta, DesignState, DesignStateRef};
 use super::{Analysis, Estimates};
 use crate::io::sensitivity_files::{grid_csv, grid_row};
 use crate::sensitivity::config::LoadedSensitivity;
@@ -38,8 +37,8 @@ pub type GridRows = Vec<Vec<String>>;
 impl Analysis for GridAnalysis<'_> {
     type Estimates = GridRows;
 
-    fn units_per_chunk(&self) -> u64 {
-        CHUNK_RUNS
+    fn units_per_chunk(&self, chunk_runs: u64) -> u64 {
+        chunk_runs
     }
 
     fn runs(&self, units: Range<u64>) -> Vec<DesignRun> {
@@ -70,6 +69,17 @@ fn failed(row: &[String]) -> bool {
 }
 
 impl Estimates for GridRows {
+    fn as_state(&self) -> DesignStateRef<'_> {
+        DesignStateRef::Grid(self)
+    }
+
+    fn from_state(state: DesignState) -> Option<Self> {
+        match state {
+            DesignState::Grid(e) => Some(e),
+            _ => None,
+        }
+    }
+
     fn merge(&mut self, other: &Self) {
         self.extend(other.iter().cloned());
     }

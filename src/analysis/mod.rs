@@ -27,8 +27,9 @@ use std::ops::Range;
 /// A method's design in a run: its runs, chunk by chunk, and how their results fold.
 pub trait Analysis: Sync {
     type Estimates: Estimates;
-    /// Design units per chunk (a chunk holds every group's runs of its units).
-    fn units_per_chunk(&self) -> u64;
+    /// Design units per chunk of about `chunk_runs` runs (a chunk holds every group's runs of
+    /// its units).
+    fn units_per_chunk(&self, chunk_runs: u64) -> u64;
     /// The runs of design units `units`, every group, in the order `fold` takes them.
     fn runs(&self, units: Range<u64>) -> Vec<DesignRun>;
     /// The estimates of no run yet.
@@ -46,7 +47,11 @@ pub trait Analysis: Sync {
 }
 
 /// What a method's estimates do, whether a run or a merge holds them.
-pub trait Estimates: Clone + Send {
+pub trait Estimates: Clone + Send + Sync {
+    /// The estimates as a checkpoint holds them (the method's variant, borrowed).
+    fn as_state(&self) -> state::DesignStateRef<'_>;
+    /// The estimates of a checkpoint's state, if it is this method's.
+    fn from_state(state: state::DesignState) -> Option<Self>;
     /// The shard's last runs are in (the Sobol bootstrap flushes its open block).
     fn finalise(&mut self) {}
     /// Add another shard's estimates (shards in order).

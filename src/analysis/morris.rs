@@ -2,8 +2,11 @@
 //! the candidates), folded trajectory by trajectory into each group's effects
 //! (`stats::morris_effects`), finalised into morris.csv.
 
-use super::run::{run_values, CHUNK_RUNS};
-use super::state::{check_groups, dropping_counts, dropping_totals, DesignMeta, Dropping};
+use super::run::run_values;
+use super::state::{
+    check_groups, dropping_counts, dropping_totals, DesignMeta, DesignState, DesignStateRef,
+    Dropping,
+};
 use super::{Analysis, Estimates};
 use crate::io::sensitivity_files::morris_csv;
 use crate::sensitivity::config::{LoadedSensitivity, Settings};
@@ -52,8 +55,8 @@ impl<'a> MorrisAnalysis<'a> {
 impl Analysis for MorrisAnalysis<'_> {
     type Estimates = Vec<MorrisGroup>;
 
-    fn units_per_chunk(&self) -> u64 {
-        (CHUNK_RUNS / (self.per() as u64 * self.study.groups.len() as u64)).max(1)
+    fn units_per_chunk(&self, chunk_runs: u64) -> u64 {
+        (chunk_runs / (self.per() as u64 * self.study.groups.len() as u64)).max(1)
     }
 
     fn runs(&self, units: Range<u64>) -> Vec<DesignRun> {
@@ -97,6 +100,17 @@ impl Analysis for MorrisAnalysis<'_> {
 }
 
 impl Estimates for Vec<MorrisGroup> {
+    fn as_state(&self) -> DesignStateRef<'_> {
+        DesignStateRef::Morris(self)
+    }
+
+    fn from_state(state: DesignState) -> Option<Self> {
+        match state {
+            DesignState::Morris(e) => Some(e),
+            _ => None,
+        }
+    }
+
     fn merge(&mut self, other: &Self) {
         self.iter_mut().zip(other).for_each(|(a, b)| a.merge(b));
     }

@@ -2,8 +2,11 @@
 //! by row into each group's exact sums and bootstrap (`stats::sobol_analysis`), finalised into
 //! sobol.csv, sobol2.csv (second order) and convergence.csv.
 
-use super::run::{run_values, CHUNK_RUNS};
-use super::state::{check_groups, dropping_counts, dropping_totals, DesignMeta, Dropping};
+use super::run::run_values;
+use super::state::{
+    check_groups, dropping_counts, dropping_totals, DesignMeta, DesignState, DesignStateRef,
+    Dropping,
+};
 use super::{Analysis, Estimates};
 use crate::io::sensitivity_files::{convergence_csv, sobol2_csv, sobol_csv};
 use crate::sensitivity::config::{LoadedSensitivity, Settings};
@@ -44,8 +47,8 @@ impl<'a> SobolAnalysis<'a> {
 impl Analysis for SobolAnalysis<'_> {
     type Estimates = Vec<SobolGroup>;
 
-    fn units_per_chunk(&self) -> u64 {
-        (CHUNK_RUNS / (self.per_row as u64 * self.study.groups.len() as u64)).max(1)
+    fn units_per_chunk(&self, chunk_runs: u64) -> u64 {
+        (chunk_runs / (self.per_row as u64 * self.study.groups.len() as u64)).max(1)
     }
 
     fn runs(&self, units: Range<u64>) -> Vec<DesignRun> {
@@ -90,6 +93,17 @@ impl Analysis for SobolAnalysis<'_> {
 }
 
 impl Estimates for Vec<SobolGroup> {
+    fn as_state(&self) -> DesignStateRef<'_> {
+        DesignStateRef::Sobol(self)
+    }
+
+    fn from_state(state: DesignState) -> Option<Self> {
+        match state {
+            DesignState::Sobol(e) => Some(e),
+            _ => None,
+        }
+    }
+
     fn finalise(&mut self) {
         self.iter_mut().for_each(SobolGroup::finish);
     }

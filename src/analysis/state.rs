@@ -2,7 +2,7 @@
 //! design (`DesignMeta`), the method's estimates (`DesignState`, one variant per method: the one
 //! place the method is dispatched), and a shard's partial.json (`SensitivityPartial`).
 
-use super::run::{run_design, DesignEvaluator, DesignWriter};
+use super::run::{run_design, AtChunkEnd, DesignEvaluator, DesignStart, DesignWriter, Tally};
 use super::{grid::GridAnalysis, morris::MorrisAnalysis, sobol::SobolAnalysis, Estimates};
 use crate::error::AppError;
 use crate::io::sensitivity_files::DesignFailuresCsv;
@@ -86,6 +86,15 @@ pub enum DesignState {
     Grid(Vec<Vec<String>>),
 }
 
+/// `DesignState` borrowed: what a checkpoint serialises (the same JSON as `DesignState`'s).
+#[derive(Debug, Clone, Copy, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DesignStateRef<'a> {
+    Sobol(&'a Vec<SobolGroup>),
+    Morris(&'a Vec<MorrisGroup>),
+    Grid(&'a Vec<Vec<String>>),
+}
+
 /// `$body` on the estimates of whichever method `$state` holds, bound to `$e`.
 macro_rules! on_estimates {
     ($state:expr, $e:ident => $body:expr) => {
@@ -98,29 +107,75 @@ macro_rules! on_estimates {
 }
 
 impl DesignState {
-    /// Run the design units `units` of `study` (`meta` its `DesignMeta`; one shard, or all)
-    /// on `evaluator`, writing design.csv's rows and collecting failures.csv's (the failed
-    /// runs) as they come: the finalised estimates.
+    /// Run the design units `start.units` of `study` (`meta` its `DesignMeta`; one shard, all,
+    /// or what a resumed run has left, `start.estimates` its checkpoint's state) on
+    /// `evaluator`, writing design.csv's rows and collecting failures.csv's (the failed runs)
+    /// as they come: the finalised estimates.
+    #[allow(clippy::too_many_arguments)]
     pub fn run(
         study: &LoadedSensitivity,
         meta: &DesignMeta,
         evaluator: &mut DesignEvaluator,
         design: &mut Option<DesignWriter>,
         failures: &mut DesignFailuresCsv,
-        units: Range<u64>,
+        tally: &mut Tally,
+        start: DesignStart<DesignState>,
+        at_chunk_end: &mut AtChunkEnd,
     ) -> Result<Self, AppError> {
+        fn typed<E: Estimates>(
+            start: DesignStart<DesignState>,
+        ) -> Result<DesignStart<E>, AppError> {
+            let estimates = match start.estimates {
+                None => None,
+                Some(s) => Some(E::from_state(s).ok_or_else(|| {
+                    AppError::Refused("the checkpoint holds another method's estimates".into())
+                })?),
+            };
+            Ok(DesignStart {
+                units: start.units,
+                estimates,
+                chunk_runs: start.chunk_runs,
+            })
+        }
         Ok(match &study.settings {
             Settings::Sobol { .. } => {
                 let a = SobolAnalysis::new(study, meta);
-                DesignState::Sobol(run_design(&a, evaluator, design, failures, units)?)
+                let s = typed(start)?;
+                DesignState::Sobol(run_design(
+                    &a,
+                    evaluator,
+                    design,
+                    failures,
+                    tally,
+                    s,
+                    at_chunk_end,
+                )?)
             }
             Settings::Morris { .. } => {
                 let a = MorrisAnalysis::new(study, meta);
-                DesignState::Morris(run_design(&a, evaluator, design, failures, units)?)
+                let s = typed(start)?;
+                DesignState::Morris(run_design(
+                    &a,
+                    evaluator,
+                    design,
+                    failures,
+                    tally,
+                    s,
+                    at_chunk_end,
+                )?)
             }
             Settings::Grid { .. } => {
                 let a = GridAnalysis::new(study, meta);
-                DesignState::Grid(run_design(&a, evaluator, design, failures, units)?)
+                let s = typed(start)?;
+                DesignState::Grid(run_design(
+                    &a,
+                    evaluator,
+                    design,
+                    failures,
+                    tally,
+                    s,
+                    at_chunk_end,
+                )?)
             }
         })
     }

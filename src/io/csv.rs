@@ -81,6 +81,53 @@ impl CsvDoc {
         let bytes = self.out.into_inner().expect("CSV into memory");
         String::from_utf8(bytes).expect("CSV of UTF-8 cells")
     }
+
+    /// The text so far (a checkpoint keeps it).
+    pub fn text(&mut self) -> String {
+        self.out.flush().expect("CSV into memory");
+        String::from_utf8(self.out.get_ref().clone()).expect("CSV of UTF-8 cells")
+    }
+
+    /// The document a checkpoint kept (`text`), to go on from.
+    pub fn from_text(text: String) -> Self {
+        Self {
+            out: csv::WriterBuilder::new().from_writer(text.into_bytes()),
+        }
+    }
+}
+
+/// An in-memory CSV document's rows so far, as a checkpoint keeps them.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct DocState {
+    pub text: String,
+    pub rows: u64,
+}
+
+/// A streamed file's length once what was written to it is on disk (the caller flushed its
+/// writers): what a checkpoint records of it.
+pub fn synced_len(f: &std::fs::File) -> std::io::Result<u64> {
+    f.sync_data()?;
+    Ok(f.metadata()?.len())
+}
+
+/// A streamed file of a resumed run, cut back to the length its checkpoint recorded (rows
+/// written after the checkpoint are written again) and continued from there.
+pub fn continue_streamed(
+    path: &std::path::Path,
+    len: u64,
+) -> std::io::Result<std::io::BufWriter<std::fs::File>> {
+    use std::io::Seek;
+    let mut f = std::fs::OpenOptions::new().write(true).open(path)?;
+    let have = f.metadata()?.len();
+    if have < len {
+        return Err(std::io::Error::other(format!(
+            "{}: {have} bytes, shorter than the {len} its checkpoint recorded",
+            path.display()
+        )));
+    }
+    f.set_len(len)?;
+    f.seek(std::io::SeekFrom::End(0))?;
+    Ok(std::io::BufWriter::new(f))
 }
 
 #[cfg(test)]

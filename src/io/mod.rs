@@ -1,6 +1,7 @@
 //! File formats and terminal output: CSV files, the sweep files, output directories that are
 //! locked and written whole, progress, signals, the paper table; reading the files back.
 
+pub mod checkpoint;
 pub mod csv;
 pub mod output_dir;
 pub mod paper_table;

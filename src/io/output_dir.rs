@@ -9,9 +9,11 @@
 //!   `.crashsweep-output`): a plot never replaces results, a sweep never replaces a
 //!   sensitivity study. A directory that holds another command's output is refused with or
 //!   without `--force`.
-//! - Interrupted runs remove their staging directory (`signals`); whatever an earlier run left
+//! - Interrupted runs remove their staging directory (`signals`), unless it holds a checkpoint
+//!   (`checkpoint`: SIGTERM is how Slurm pre-empts and requeues); whatever an earlier run left
 //!   (a killed process, a power cut) is removed by the next run that holds the lock, which says
-//!   so: holding the lock proves that no live run owns those names.
+//!   so: holding the lock proves that no live run owns those names. A run with `--resume`
+//!   takes the newest leftover with a checkpoint over as its own staging directory instead.
 
 use crate::error::AppError;
 use std::fs;
@@ -96,6 +98,10 @@ fn holds(target: &Path) -> Result<Holds, AppError> {
         Holds::Unknown
     })
 }
+
+/// Reads and checks the checkpoint of an interrupted run's staging directory (`None`: it
+/// holds none).
+pub type LoadCheckpoint<'a, T> = dyn FnMut(&Path) -> Result<Option<T>, AppError> + 'a;
 
 pub struct OutputDir {
     target: PathBuf,
@@ -237,6 +243,31 @@ impl OutputDir {
     /// Take the target's lock, refuse an existing `target` unless `force` (and then only a
     /// crashsweep output), clear what interrupted runs left, create the staging directory.
     pub fn prepare(target: &Path, force: bool, kind: OutputCommand) -> Result<Self, AppError> {
+        Ok(Self::open::<()>(target, force, kind, None)?.0)
+    }
+
+    /// `prepare` for `--resume`: under the lock, the staging directory that an interrupted
+    /// run of this output left with a checkpoint (the newest, if several) is handed to `load`,
+    /// which reads and checks its checkpoint. When it gives one back, that directory becomes
+    /// this run's staging directory (its streamed files and checkpoints kept), and the other
+    /// leftovers are removed as `prepare` removes them; when `load` refuses, nothing is
+    /// removed or written (the checkpoint stays for a resume that fits it). With no
+    /// checkpoint left, this is `prepare`.
+    pub fn prepare_resuming<T>(
+        target: &Path,
+        force: bool,
+        kind: OutputCommand,
+        load: &mut LoadCheckpoint<T>,
+    ) -> Result<(Self, Option<T>), AppError> {
+        Self::open(target, force, kind, Some(load))
+    }
+
+    fn open<T>(
+        target: &Path,
+        force: bool,
+        kind: OutputCommand,
+        resume: Option<&mut LoadCheckpoint<T>>,
+    ) -> Result<(Self, Option<T>), AppError> {
         let name = target
             .file_name()
             .filter(|n| *n != "." && *n != "..")
@@ -268,18 +299,31 @@ impl OutputDir {
         let lock = OutputLock::take(target, parent.join(format!(".{name}.lock")))?;
         // Checked again under the lock: a run that held it may have just committed.
         check_target(target, force, kind)?;
-        remove_leftovers(parent, &name);
         let staging = parent.join(format!(".{name}.partial-{}", std::process::id()));
+        let mut resumed = None;
+        if let Some(load) = resume {
+            if let Some(left) = newest_checkpointed(parent, &name, kind) {
+                if let Some(t) = load(&left)? {
+                    fs::rename(&left, &staging)
+                        .map_err(|e| AppError::io(&left, "cannot take over", e))?;
+                    resumed = Some(t);
+                }
+            }
+        }
+        remove_leftovers(parent, &name, &staging);
         fs::create_dir_all(&staging).map_err(|e| AppError::io(&staging, "cannot create", e))?;
         super::signals::register(staging.clone());
         fs::write(staging.join(KIND_FILE), format!("{}\n", kind.name()))
             .map_err(|e| AppError::io(&staging, "cannot write", e))?;
-        Ok(Self {
-            target: target.to_path_buf(),
-            staging,
-            _lock: lock,
-            committed: false,
-        })
+        Ok((
+            Self {
+                target: target.to_path_buf(),
+                staging,
+                _lock: lock,
+                committed: false,
+            },
+            resumed,
+        ))
     }
 
     /// Write one file (relative path) into the staging directory, itself via a temporary name.
@@ -300,6 +344,11 @@ impl OutputDir {
     /// staging directory is itself the temporary name).
     pub fn staging_path(&self, rel: &str) -> PathBuf {
         self.staging.join(rel)
+    }
+
+    /// The staging directory (checkpoints go in it).
+    pub fn staging(&self) -> &Path {
+        &self.staging
     }
 
     /// Move the finished directory into place (replacing the old one, which `prepare` allowed).
@@ -339,7 +388,16 @@ impl OutputDir {
 impl Drop for OutputDir {
     fn drop(&mut self) {
         if !self.committed {
-            let _ = fs::remove_dir_all(&self.staging);
+            // A run that failed after a checkpoint (a lost device, a full disk) can be resumed
+            // once the cause is fixed; the next run without --resume removes it.
+            if super::checkpoint::has_checkpoint(&self.staging) {
+                eprintln!(
+                    "kept {} for its checkpoint: the same command with --resume continues from it",
+                    self.staging.display()
+                );
+            } else {
+                let _ = fs::remove_dir_all(&self.staging);
+            }
             super::signals::unregister(&self.staging);
         }
     }
@@ -395,24 +453,56 @@ fn check_target(target: &Path, force: bool, kind: OutputCommand) -> Result<(), A
     Ok(())
 }
 
-/// Remove `.NAME.partial-*` and `.NAME.old-*` beside the target: the caller holds the lock on
-/// NAME, so no live run owns them.
-fn remove_leftovers(parent: &Path, name: &str) {
+/// The staging directory an interrupted run of `kind` left for NAME with a checkpoint, the
+/// most recently written if several (the caller holds the lock on NAME).
+fn newest_checkpointed(parent: &Path, name: &str, kind: OutputCommand) -> Option<PathBuf> {
+    let prefix = format!(".{name}.partial-");
+    fs::read_dir(parent)
+        .ok()?
+        .flatten()
+        .filter(|e| e.file_name().to_string_lossy().starts_with(&prefix))
+        .map(|e| e.path())
+        .filter(|p| super::checkpoint::has_checkpoint(p))
+        .filter(|p| {
+            fs::read_to_string(p.join(KIND_FILE))
+                .ok()
+                .and_then(|t| OutputCommand::parse(&t))
+                == Some(kind)
+        })
+        .max_by_key(|p| {
+            fs::metadata(p.join(super::checkpoint::CHECKPOINT_DIR))
+                .and_then(|m| m.modified())
+                .ok()
+        })
+}
+
+/// Remove `.NAME.partial-*` and `.NAME.old-*` beside the target but `ours` (a resumed run's
+/// staging directory): the caller holds the lock on NAME, so no live run owns them.
+fn remove_leftovers(parent: &Path, name: &str, ours: &Path) {
     let Ok(entries) = fs::read_dir(parent) else {
         return;
     };
     let prefixes = [format!(".{name}.partial-"), format!(".{name}.old-")];
     for e in entries.flatten() {
         let file = e.file_name().to_string_lossy().to_string();
-        if prefixes.iter().any(|p| file.starts_with(p.as_str())) {
+        if prefixes.iter().any(|p| file.starts_with(p.as_str())) && e.path() != ours {
             let path = e.path();
+            let checkpointed = super::checkpoint::has_checkpoint(&path);
             let removed = if path.is_dir() {
                 fs::remove_dir_all(&path)
             } else {
                 fs::remove_file(&path)
             };
             match removed {
-                Ok(()) => eprintln!("removed {}, left by an interrupted run", path.display()),
+                Ok(()) => eprintln!(
+                    "removed {}, left by an interrupted run{}",
+                    path.display(),
+                    if checkpointed {
+                        " (it held a checkpoint: --resume would have continued it)"
+                    } else {
+                        ""
+                    }
+                ),
                 Err(err) => eprintln!(
                     "warning: cannot remove {}, left by an interrupted run: {err}",
                     path.display()

@@ -237,7 +237,6 @@ impl<W: Write> DesignCsv<W> {
         inputs: &[String],
         outputs: &[String],
     ) -> std::io::Result<Self> {
-        let mut out = csv::WriterBuilder::new().from_writer(out);
         let mut header = vec!["group".to_string()];
         if with_case {
             header.push("case".into());
@@ -246,12 +245,18 @@ impl<W: Write> DesignCsv<W> {
         header.extend(inputs.iter().map(|a| input_column(a)));
         header.extend(outputs.iter().cloned());
         header.push("status".into());
-        out.write_record(&header)?;
-        Ok(Self {
-            out,
+        let mut csv = Self::continuing(out, with_case, groups);
+        csv.out.write_record(&header)?;
+        Ok(csv)
+    }
+
+    /// The file of a resumed run, its header and earlier rows already written.
+    pub fn continuing(out: W, with_case: bool, groups: Vec<String>) -> Self {
+        Self {
+            out: csv::WriterBuilder::new().from_writer(out),
             groups,
             with_case,
-        })
+        }
     }
 
     pub fn row(&mut self, run: &DesignRun, e: &Evaluated) -> std::io::Result<()> {
@@ -268,6 +273,14 @@ impl<W: Write> DesignCsv<W> {
         self.out
             .into_inner()
             .map_err(|e| std::io::Error::other(e.to_string()))
+    }
+}
+
+impl DesignCsv<std::io::BufWriter<std::fs::File>> {
+    /// Flush every row written to disk: the file's length (a checkpoint records it).
+    pub fn synced_len(&mut self) -> std::io::Result<u64> {
+        self.out.flush()?;
+        crate::io::csv::synced_len(self.out.get_ref().get_ref())
     }
 }
 
@@ -330,5 +343,19 @@ impl DesignFailuresCsv {
     /// The file's text, or `None` when no run failed.
     pub fn finish(self) -> Option<String> {
         (self.rows > 0).then(|| self.doc.finish())
+    }
+
+    /// The rows so far, for a checkpoint.
+    pub fn state(&mut self) -> crate::io::csv::DocState {
+        crate::io::csv::DocState {
+            text: self.doc.text(),
+            rows: self.rows,
+        }
+    }
+
+    /// Go on from a checkpoint's rows.
+    pub fn restore(&mut self, state: crate::io::csv::DocState) {
+        self.doc = CsvDoc::from_text(state.text);
+        self.rows = state.rows;
     }
 }

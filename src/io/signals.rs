@@ -1,6 +1,7 @@
 //! Interrupted runs leave nothing behind: on SIGINT, SIGTERM or SIGHUP the paths registered
 //! here (staging directories, output locks) are removed and the process exits with 128 + the
-//! signal number, as a shell reports it.
+//! signal number, as a shell reports it. A staging directory that holds a checkpoint is kept
+//! for `--resume` (the next run without it removes it).
 
 use std::path::PathBuf;
 use std::sync::Mutex;
@@ -68,6 +69,17 @@ pub fn install() {
             let paths = std::mem::take(&mut *CLEANUP.lock().unwrap_or_else(|e| e.into_inner()));
             for (p, announce) in paths.iter().rev() {
                 let staging = *announce && p.is_dir();
+                // SIGTERM is how Slurm and Kubernetes pre-empt (and requeue): what a run's
+                // checkpoint holds is kept for `--resume`.
+                if staging && super::checkpoint::has_checkpoint(p) {
+                    eprintln!(
+                        "interrupted: kept the staging directory {} for its checkpoint; the same \
+                         command with --resume continues from it (without, the next run \
+                         removes it)",
+                        p.display()
+                    );
+                    continue;
+                }
                 remove(p);
                 if staging {
                     eprintln!("interrupted: removed the staging directory {}", p.display());

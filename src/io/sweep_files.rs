@@ -210,16 +210,22 @@ pub struct ScenarioCsv<W: Write> {
 
 impl<W: Write> ScenarioCsv<W> {
     pub fn new(out: W, input_names: &[String], columns: &[Column]) -> std::io::Result<Self> {
-        let mut out = csv::WriterBuilder::new().from_writer(out);
+        let mut csv = Self::continuing(out, input_names, columns);
         let mut header = scenario_header(input_names);
         header.extend(columns.iter().map(|c| c.name.clone()));
         header.push("status".into());
-        out.write_record(&header)?;
-        Ok(Self {
+        csv.out.write_record(&header)?;
+        Ok(csv)
+    }
+
+    /// The file of a resumed run, its header and earlier rows already written.
+    pub fn continuing(out: W, input_names: &[String], columns: &[Column]) -> Self {
+        let out = csv::WriterBuilder::new().from_writer(out);
+        Self {
             out,
             columns: columns.to_vec(),
             keep: input_names.iter().map(|n| n != "case").collect(),
-        })
+        }
     }
 
     pub fn row(&mut self, d: &Draw, o: &Outputs) -> std::io::Result<()> {
@@ -250,6 +256,14 @@ impl<W: Write> ScenarioCsv<W> {
         self.out
             .into_inner()
             .map_err(|e| std::io::Error::other(e.to_string()))
+    }
+}
+
+impl ScenarioCsv<std::io::BufWriter<std::fs::File>> {
+    /// Flush every row written to disk: the file's length (a checkpoint records it).
+    pub fn synced_len(&mut self) -> std::io::Result<u64> {
+        self.out.flush()?;
+        crate::io::csv::synced_len(self.out.get_ref().get_ref())
     }
 }
 
@@ -326,6 +340,20 @@ impl FailuresCsv {
     pub fn finish(self) -> Option<String> {
         (self.rows > 0).then(|| self.doc.finish())
     }
+
+    /// The rows so far, for a checkpoint.
+    pub fn state(&mut self) -> crate::io::csv::DocState {
+        crate::io::csv::DocState {
+            text: self.doc.text(),
+            rows: self.rows,
+        }
+    }
+
+    /// Go on from a checkpoint's rows.
+    pub fn restore(&mut self, state: crate::io::csv::DocState) {
+        self.doc = CsvDoc::from_text(state.text);
+        self.rows = state.rows;
+    }
 }
 
 /// Failures per group, for the manifest.
@@ -376,6 +404,10 @@ pub struct RunInfo {
     /// Scenarios whose inputs were refused, and the first few reasons.
     pub rejected: u64,
     pub rejected_examples: Vec<String>,
+    /// The checkpoints the run wrote and the resumes it took (none: it wrote none and was
+    /// not resumed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub checkpoints: Option<crate::io::checkpoint::CheckpointInfo>,
 }
 
 /// A shard's mergeable result, with the configs the merged files need.
@@ -428,7 +460,19 @@ pub fn partial_json(p: &Partial) -> Result<String, AppError> {
 
 /// Any shard file: `format`, the checksum of the body's exact text, the body.
 pub fn envelope_json<T: Serialize>(format: &str, body: &T) -> Result<String, AppError> {
-    let body = to_json(body)?;
+    envelope_of(format, to_json(body)?)
+}
+
+/// `envelope_json` with the body on one line: a checkpoint, written often and read by
+/// crashsweep alone (a third of the pretty text's bytes).
+pub fn compact_envelope_json<T: Serialize>(format: &str, body: &T) -> Result<String, AppError> {
+    envelope_of(
+        format,
+        serde_json::to_string(body).map_err(|e| AppError::Runtime(format!("json: {e}")))?,
+    )
+}
+
+fn envelope_of(format: &str, body: String) -> Result<String, AppError> {
     Ok(format!(
         "{{\n\"format\": \"{format}\",\n\"checksum\": \"{}\",\n\"body\": {body}\n}}\n",
         checksum(&body)
@@ -468,8 +512,18 @@ pub fn read_envelope<T: serde::de::DeserializeOwned>(
     format: &str,
 ) -> Result<T, AppError> {
     let (path, text) = read_partial_text(dir)?;
+    parse_envelope(&path, &text, format)
+}
+
+/// An envelope's text (`envelope_json`), read from `path`: its body, once tag and checksum
+/// are checked.
+pub fn parse_envelope<T: serde::de::DeserializeOwned>(
+    path: &std::path::Path,
+    text: &str,
+    format: &str,
+) -> Result<T, AppError> {
     let bad = |what: String| AppError::Refused(format!("{}: {what}", path.display()));
-    let file: PartialFile = serde_json::from_str(&text)
+    let file: PartialFile = serde_json::from_str(text)
         .map_err(|e| bad(format!("not a crashsweep partial aggregate: {e}")))?;
     if file.format != format {
         return Err(bad(format!(

@@ -83,6 +83,9 @@ impl Manifest<'_> {
             m["shard"] =
                 json!({ "index": shard.index, "count": shard.count, "first": first, "end": end });
             m["rejected_examples"] = json!(self.runs[0].rejected_examples);
+            if let Some(c) = &self.runs[0].checkpoints {
+                m["checkpoints"] = json!(c);
+            }
         } else {
             m["mixed"] = json!(self
                 .runs

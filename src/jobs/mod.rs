@@ -9,6 +9,7 @@ pub mod merge;
 pub mod outcome;
 pub mod paper;
 pub mod plot;
+pub mod resume;
 pub mod sensitivity;
 pub mod sensitivity_merge;
 pub mod shards;

@@ -3,19 +3,22 @@
 //! `merge` combines bit for bit).
 
 use super::outcome::{report_rejected, JobOutcome, ProgressOptions};
-use crate::analysis::run::DesignEvaluator;
+use super::resume::{load_checked, resumed_base, CheckpointBody, Resume};
+use crate::analysis::run::{ChunkEnd, DesignEvaluator, DesignStart, Tally};
 use crate::analysis::state::*;
 use crate::analysis::{shard_pieces, shard_units, unit_names};
 use crate::backend::Runner;
 use crate::error::AppError;
+use crate::io::checkpoint::{CheckpointInfo, Checkpointer, Loaded, RunIdentity, CHECKPOINT_DIR};
+use crate::io::csv::{continue_streamed, DocState};
 use crate::io::output_dir::OutputDir;
 use crate::io::progress::Progress;
 use crate::io::sensitivity_files::{DesignCsv, DesignFailuresCsv};
 use crate::io::sweep_files::{envelope_json, to_json, RunInfo, FAILURES_CSV};
 use crate::sensitivity::config::LoadedSensitivity;
-use crate::sweep::run::{RunReport, Shard};
+use crate::sweep::run::Shard;
 use serde_json::json;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// The design units of a shard (see `analysis::shard_units`). Refused, before anything runs,
 /// when there are more shards than pieces.
@@ -36,28 +39,149 @@ pub fn unit_range(
     Ok(shard_units(study.method(), units, shard))
 }
 
+/// File format tag of a sensitivity study's checkpoint.
+pub const SENSITIVITY_CHECKPOINT_FORMAT: &str = "crashsweep-sensitivity-checkpoint-1";
+
+/// A study's (or shard's) state at the end of a chunk (`S`: the estimates, borrowed when
+/// written, owned when read back).
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct SensitivityCheckpoint<S = DesignState> {
+    pub run: RunIdentity,
+    pub config: crate::sensitivity::config::SensitivityFile,
+    pub base: Option<crate::config::Config>,
+    /// The shard's design units [first, end); those before `next_unit` are folded in.
+    pub first: u64,
+    pub end: u64,
+    pub next_unit: u64,
+    /// The estimates before `finalise` (a Sobol bootstrap's open block included).
+    pub estimates: S,
+    pub failures: DocState,
+    pub tally: Tally,
+    /// design.csv's length at the checkpoint (None: the study writes none).
+    pub design_csv_bytes: Option<u64>,
+    pub wall_time_s: f64,
+    pub checkpoints: CheckpointInfo,
+}
+
+impl CheckpointBody for SensitivityCheckpoint {
+    fn run(&self) -> &RunIdentity {
+        &self.run
+    }
+    fn configs(&self) -> serde_json::Value {
+        json!({"config": self.config, "base": self.base})
+    }
+    fn done_of(&self) -> (u64, u64) {
+        (self.next_unit - self.first, self.end - self.first)
+    }
+    fn unit(&self) -> &'static str {
+        "design unit"
+    }
+}
+
+/// What this run is, as a checkpoint records it.
+fn run_identity(study: &LoadedSensitivity, shard: Shard, runner: Option<&Runner>) -> RunIdentity {
+    let (backend, precision) = match runner {
+        Some(r) => (r.kind(), r.precision().name()),
+        None => ("analytic", "f64"),
+    };
+    RunIdentity::current(study.identity(), shard, backend, precision)
+}
+
+/// The checks a study's checkpoint passes before `--resume` takes it over (`OutputDir::
+/// prepare_resuming`'s `load`).
+pub fn sensitivity_checkpoint(
+    study: &LoadedSensitivity,
+    shard: Shard,
+    runner: Option<&Runner>,
+    staging: &Path,
+) -> Result<Option<Loaded<SensitivityCheckpoint>>, AppError> {
+    let now = run_identity(study, shard, runner);
+    let configs = json!({
+        "config": study.file,
+        "base": study.sweep.as_ref().map(|s| &s.base.config),
+    });
+    let loaded = load_checked::<SensitivityCheckpoint>(
+        staging,
+        SENSITIVITY_CHECKPOINT_FORMAT,
+        &now,
+        &configs,
+    )?;
+    if let Some(l) = &loaded {
+        let range = unit_range(study, shard)?;
+        let b = &l.body;
+        if (b.first, b.end) != (range.start, range.end)
+            || !(b.first..=b.end).contains(&b.next_unit)
+            || b.estimates.method() != study.method()
+        {
+            return Err(AppError::Refused(format!(
+                "--resume: {}: design units {}..{} (next {}) of a {:?} design do not fit this \
+                 shard's {}..{} of a {:?} design",
+                l.path.display(),
+                b.first,
+                b.end,
+                b.next_unit,
+                b.estimates.method(),
+                range.start,
+                range.end,
+                study.method()
+            )));
+        }
+    }
+    Ok(loaded)
+}
+
 /// Run a sensitivity design (or one shard of it) into `dir`, prepared (and locked) by the
 /// caller; `runner` is the backend for the crash model (none for the analytic models).
+/// Checkpoints as `resume` says, and continues from its checkpoint.
 pub fn sensitivity_job(
     study: &LoadedSensitivity,
     runner: Option<&mut Runner>,
     shard: Shard,
     dir: OutputDir,
     progress: ProgressOptions,
+    resume: Resume<SensitivityCheckpoint>,
 ) -> Result<JobOutcome, AppError> {
     let range = unit_range(study, shard)?;
     let meta = DesignMeta::of(study);
-    let runs_total = meta.runs_of(range.end - range.start);
+    let run_id = run_identity(study, shard, runner.as_deref());
+    let mut failures = DesignFailuresCsv::new(
+        unit_names(study.method()).column,
+        study.sweep.is_some(),
+        meta.groups.clone(),
+        &meta.parameters,
+        &meta.outputs,
+    );
+    let (mut next, mut tally, mut wall_before) = (range.start, Tally::default(), 0.0);
+    let (mut estimates, mut csv_bytes, mut counts) = (None, None, CheckpointInfo::default());
+    let after = resume.from.as_ref().map_or(0, |l| l.number);
+    if let Some(l) = resume.from {
+        let b = l.body;
+        next = b.next_unit;
+        tally = b.tally;
+        wall_before = b.wall_time_s;
+        estimates = Some(b.estimates);
+        csv_bytes = b.design_csv_bytes;
+        failures.restore(b.failures);
+        counts = resumed_base(Some((&b.checkpoints, next)));
+    }
+    let csv_path = dir.staging_path("design.csv");
     let mut design = if study.design_csv {
-        let f = std::fs::File::create(dir.staging_path("design.csv"))?;
-        Some(DesignCsv::new(
-            std::io::BufWriter::new(f),
-            unit_names(study.method()).column,
-            study.sweep.is_some(),
-            meta.groups.clone(),
-            &meta.parameters,
-            &meta.outputs,
-        )?)
+        Some(match csv_bytes {
+            Some(len) => DesignCsv::continuing(
+                continue_streamed(&csv_path, len)
+                    .map_err(|e| AppError::io(&csv_path, "cannot continue", e))?,
+                study.sweep.is_some(),
+                meta.groups.clone(),
+            ),
+            None => DesignCsv::new(
+                std::io::BufWriter::new(std::fs::File::create(&csv_path)?),
+                unit_names(study.method()).column,
+                study.sweep.is_some(),
+                meta.groups.clone(),
+                &meta.parameters,
+                &meta.outputs,
+            )?,
+        })
     } else {
         None
     };
@@ -70,29 +194,51 @@ pub fn sensitivity_job(
         ),
         None => ("analytic".into(), None, "f64".into()),
     };
+    let runs_left = meta.runs_of(range.end - next);
     let mut evaluator = DesignEvaluator {
         study,
         runner,
         bar: std::sync::Arc::new(std::sync::Mutex::new(
-            Progress::new(progress.mode, runs_total, progress.interval).counting_estimators(),
+            Progress::new(progress.mode, runs_left, progress.interval).counting_estimators(),
         )),
         done: 0,
-        report: RunReport::default(),
     };
-    let mut failures = DesignFailuresCsv::new(
-        unit_names(study.method()).column,
-        study.sweep.is_some(),
-        meta.groups.clone(),
-        &meta.parameters,
-        &meta.outputs,
-    );
+    let mut checkpointer = Checkpointer::new(dir.staging(), resume.policy, after);
+    let t0 = std::time::Instant::now();
     let state = DesignState::run(
         study,
         &meta,
         &mut evaluator,
         &mut design,
         &mut failures,
-        range.clone(),
+        &mut tally,
+        DesignStart {
+            units: next..range.end,
+            estimates,
+            chunk_runs: resume.chunk,
+        },
+        &mut |end: ChunkEnd| {
+            if !checkpointer.due() {
+                return Ok(());
+            }
+            let body = SensitivityCheckpoint {
+                run: run_id.clone(),
+                config: study.file.clone(),
+                base: study.sweep.as_ref().map(|s| s.base.config.clone()),
+                first: range.start,
+                end: range.end,
+                next_unit: end.next_unit,
+                estimates: end.estimates,
+                failures: end.failures.state(),
+                tally: end.tally.clone(),
+                design_csv_bytes: end.design.as_mut().map(|c| c.synced_len()).transpose()?,
+                wall_time_s: wall_before + t0.elapsed().as_secs_f64(),
+                checkpoints: counts.plus(&checkpointer),
+            };
+            checkpointer
+                .write(SENSITIVITY_CHECKPOINT_FORMAT, &body)
+                .map_err(std::io::Error::other)
+        },
     )?;
     let failed_runs = failures.rows;
     evaluator.bar().finish();
@@ -105,16 +251,19 @@ pub fn sensitivity_job(
             .map_err(|e| e.into_error())?
             .sync_all()?;
     }
-    let wall = evaluator.bar().elapsed_s();
+    // The checkpoints are of no use once the files are written.
+    let _ = std::fs::remove_dir_all(dir.staging_path(CHECKPOINT_DIR));
+    let wall = wall_before + t0.elapsed().as_secs_f64();
     let run = RunInfo {
         backend,
         adapter,
         precision,
         description: description.unwrap_or_else(|| "analytic model (no integration)".into()),
         wall_time_s: wall,
-        scenarios_per_s: evaluator.done as f64 / wall.max(1e-9),
-        rejected: evaluator.report.rejected,
-        rejected_examples: evaluator.report.rejected_examples.clone(),
+        scenarios_per_s: tally.runs as f64 / wall.max(1e-9),
+        rejected: tally.report.rejected,
+        rejected_examples: tally.report.rejected_examples.clone(),
+        checkpoints: counts.plus(&checkpointer).of(wall),
     };
     let whole = shard.count == 1;
     if whole {
@@ -155,7 +304,7 @@ pub fn sensitivity_job(
     eprintln!(
         "sensitivity ({}): {} runs ({} failed) in {}, {:.1} runs/s on {}{} -> {}",
         format!("{:?}", study.method()).to_lowercase(),
-        evaluator.done,
+        tally.runs,
         failed_runs,
         crate::io::progress::fmt_duration(wall),
         run.scenarios_per_s,
@@ -167,10 +316,7 @@ pub fn sensitivity_job(
         },
         path.display()
     );
-    report_rejected(
-        evaluator.report.rejected,
-        &evaluator.report.rejected_examples,
-    );
+    report_rejected(run.rejected, &run.rejected_examples);
     Ok(unit_outcome(path, &meta, &state))
 }
 
@@ -245,6 +391,12 @@ pub(super) fn manifest_json(
         "sensitivity_config": config,
         "base_config": base,
     });
+    if let (Some(c), []) = (
+        runs.first().and_then(|r| r.checkpoints.as_ref()),
+        merged_from,
+    ) {
+        m["checkpoints"] = json!(c);
+    }
     if let Some((s, first, end)) = shard {
         m["shard"] = json!({ "index": s.index, "count": s.count, "first": first, "end": end });
     } else if !merged_from.is_empty() {

@@ -2,15 +2,19 @@
 
 use super::manifest::Manifest;
 use super::outcome::{report_rejected, JobOutcome, ProgressOptions};
+use super::resume::{load_checked, resumed_base, CheckpointBody, Resume};
 use crate::backend::Runner;
 use crate::config::LoadedConfig;
 use crate::error::AppError;
+use crate::io::checkpoint::{CheckpointInfo, Checkpointer, Loaded, RunIdentity, CHECKPOINT_DIR};
+use crate::io::csv::{continue_streamed, DocState};
 use crate::io::output_dir::OutputDir;
 use crate::io::progress::Progress;
 use crate::io::sweep_files::*;
 use crate::stats::SweepAgg;
 use crate::sweep::config::LoadedSweep;
-use crate::sweep::run::{run_sweep, Shard};
+use crate::sweep::run::{run_sweep, RunReport, Shard};
+use std::path::Path;
 
 /// The shard from `--shard I/N`, else from a job array's index, else the whole sweep:
 /// Slurm's SLURM_ARRAY_TASK_ID − SLURM_ARRAY_TASK_MIN of SLURM_ARRAY_TASK_COUNT (so
@@ -92,43 +96,169 @@ pub(super) fn write_final(
     dir.write("histograms.csv", &histograms_csv(agg, bins))
 }
 
+/// File format tag of a sweep's checkpoint.
+pub const SWEEP_CHECKPOINT_FORMAT: &str = "crashsweep-sweep-checkpoint-1";
+
+/// A sweep's (or shard's) state at the end of a chunk: all a killed run needs to go on and
+/// write the files an uninterrupted run writes.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct SweepCheckpoint {
+    pub run: RunIdentity,
+    pub sweep: crate::sweep::config::SweepFile,
+    pub base: crate::config::Config,
+    /// The shard's scenarios [first, end); those before `next` are in the state below.
+    pub first: u64,
+    pub end: u64,
+    pub next: u64,
+    pub aggregate: SweepAgg,
+    pub failures: DocState,
+    pub report: RunReport,
+    /// scenarios.csv's length at the checkpoint (None: the sweep writes none).
+    pub scenarios_csv_bytes: Option<u64>,
+    /// The run's wall time so far, over every process that worked on it.
+    pub wall_time_s: f64,
+    pub checkpoints: CheckpointInfo,
+}
+
+impl CheckpointBody for SweepCheckpoint {
+    fn run(&self) -> &RunIdentity {
+        &self.run
+    }
+    fn configs(&self) -> serde_json::Value {
+        serde_json::json!({"sweep": self.sweep, "base": self.base})
+    }
+    fn done_of(&self) -> (u64, u64) {
+        (self.next - self.first, self.end - self.first)
+    }
+    fn unit(&self) -> &'static str {
+        "scenario"
+    }
+}
+
+/// The checks a sweep's checkpoint passes before `--resume` takes it over (`OutputDir::
+/// prepare_resuming`'s `load`): this binary, config, shard, backend and precision.
+pub fn sweep_checkpoint(
+    sweep: &LoadedSweep,
+    shard: Shard,
+    runner: &Runner,
+    staging: &Path,
+) -> Result<Option<Loaded<SweepCheckpoint>>, AppError> {
+    let now = RunIdentity::current(
+        sweep.identity(),
+        shard,
+        runner.kind(),
+        runner.precision().name(),
+    );
+    let configs = serde_json::json!({"sweep": sweep.file, "base": sweep.base.config});
+    let loaded = load_checked::<SweepCheckpoint>(staging, SWEEP_CHECKPOINT_FORMAT, &now, &configs)?;
+    if let Some(l) = &loaded {
+        let range = shard.range(sweep.file.sweep.n);
+        let b = &l.body;
+        if (b.first, b.end) != (range.start, range.end) || !(b.first..=b.end).contains(&b.next) {
+            return Err(AppError::Refused(format!(
+                "--resume: {}: scenarios {}..{} (next {}) do not fit this shard's {}..{}",
+                l.path.display(),
+                b.first,
+                b.end,
+                b.next,
+                range.start,
+                range.end
+            )));
+        }
+    }
+    Ok(loaded)
+}
+
 /// Run a sweep (or one shard of it) into `dir`, which the caller prepared (and locked) before
-/// opening the backend.
+/// opening the backend; checkpoints as `resume` says, and continues from its checkpoint.
 pub fn sweep_job(
     sweep: &LoadedSweep,
     runner: &mut Runner,
     shard: Shard,
     dir: OutputDir,
     progress: ProgressOptions,
+    resume: Resume<SweepCheckpoint>,
 ) -> Result<JobOutcome, AppError> {
     let cols = sweep.base.columns();
     let mut agg = SweepAgg::new(&cols);
     let range = shard.range(sweep.file.sweep.n);
     let count = range.end - range.start;
     let input_names: Vec<String> = sweep.file.inputs.keys().cloned().collect();
+    let mut failures = FailuresCsv::new(&input_names);
+    let mut report = RunReport::default();
+    let (mut next, mut wall_before, mut counts) = (range.start, 0.0, CheckpointInfo::default());
+    let csv_path = dir.staging_path("scenarios.csv");
+    let mut csv_bytes = None;
+    let after = resume.from.as_ref().map_or(0, |l| l.number);
+    if let Some(l) = resume.from {
+        let b = l.body;
+        agg = b.aggregate;
+        failures.restore(b.failures);
+        report = b.report;
+        next = b.next;
+        wall_before = b.wall_time_s;
+        counts = resumed_base(Some((&b.checkpoints, next)));
+        csv_bytes = b.scenarios_csv_bytes;
+    }
     let mut csv = if sweep.file.sweep.scenarios_csv {
-        let f = std::fs::File::create(dir.staging_path("scenarios.csv"))?;
-        Some(ScenarioCsv::new(
-            std::io::BufWriter::new(f),
-            &input_names,
-            &cols,
-        )?)
+        Some(match csv_bytes {
+            Some(len) => ScenarioCsv::continuing(
+                continue_streamed(&csv_path, len)
+                    .map_err(|e| AppError::io(&csv_path, "cannot continue", e))?,
+                &input_names,
+                &cols,
+            ),
+            None => ScenarioCsv::new(
+                std::io::BufWriter::new(std::fs::File::create(&csv_path)?),
+                &input_names,
+                &cols,
+            )?,
+        })
     } else {
         None
     };
-    let mut failures = FailuresCsv::new(&input_names);
-    let mut bar = Progress::new(progress.mode, count, progress.interval);
-    let report = run_sweep(
+    let mut bar = Progress::new(progress.mode, range.end - next, progress.interval);
+    let mut checkpointer = Checkpointer::new(dir.staging(), resume.policy, after);
+    let run_id = RunIdentity::current(
+        sweep.identity(),
+        shard,
+        runner.kind(),
+        runner.precision().name(),
+    );
+    let t0 = std::time::Instant::now();
+    run_sweep(
         sweep,
         runner,
-        shard,
-        &mut |draws, outputs| {
+        next..range.end,
+        resume.chunk,
+        &mut |draws, outputs, chunk_report| {
             agg.merge(&crate::stats::aggregate::chunk_aggregate(
                 &cols, draws, outputs,
             ));
             failures.rows(draws, outputs);
             if let Some(c) = csv.as_mut() {
                 c.rows(draws, outputs)?;
+            }
+            report.absorb(chunk_report);
+            next = draws.last().map_or(next, |d| d.index + 1);
+            if next < range.end && checkpointer.due() {
+                let body = SweepCheckpoint {
+                    run: run_id.clone(),
+                    sweep: sweep.file.clone(),
+                    base: sweep.base.config.clone(),
+                    first: range.start,
+                    end: range.end,
+                    next,
+                    aggregate: agg.clone(),
+                    failures: failures.state(),
+                    report: report.clone(),
+                    scenarios_csv_bytes: csv.as_mut().map(|c| c.synced_len()).transpose()?,
+                    wall_time_s: wall_before + t0.elapsed().as_secs_f64(),
+                    checkpoints: counts.plus(&checkpointer),
+                };
+                checkpointer
+                    .write(SWEEP_CHECKPOINT_FORMAT, &body)
+                    .map_err(std::io::Error::other)?;
             }
             Ok(())
         },
@@ -141,7 +271,9 @@ pub fn sweep_job(
             .map_err(|e| e.into_error())?
             .sync_all()?;
     }
-    let wall = bar.elapsed_s();
+    // The checkpoints are of no use once the files are written.
+    let _ = std::fs::remove_dir_all(dir.staging_path(CHECKPOINT_DIR));
+    let wall = wall_before + t0.elapsed().as_secs_f64();
     let all = agg
         .groups
         .get(crate::stats::ALL)
@@ -156,6 +288,7 @@ pub fn sweep_job(
         scenarios_per_s: count as f64 / wall.max(1e-9),
         rejected: report.rejected,
         rejected_examples: report.rejected_examples.clone(),
+        checkpoints: counts.plus(&checkpointer).of(wall),
     };
     debug_assert_eq!(failures.rows, all.failed);
     if let Some(text) = failures.finish() {
@@ -207,7 +340,7 @@ pub fn sweep_job(
         },
         path.display()
     );
-    report_rejected(report.rejected, &report.rejected_examples);
+    report_rejected(run.rejected, &run.rejected_examples);
     Ok(JobOutcome {
         path,
         unit: "scenario",

@@ -419,8 +419,9 @@ pub fn aggregate_sweep(
     crate::sweep::run::run_sweep(
         sweep,
         runner,
-        shard,
-        &mut |draws, outputs| {
+        shard.range(sweep.file.sweep.n),
+        crate::sweep::run::CHUNK,
+        &mut |draws, outputs, _| {
             agg.merge(&chunk_aggregate(&cols, draws, outputs));
             Ok(())
         },

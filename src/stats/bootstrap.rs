@@ -57,10 +57,11 @@ pub struct BootstrapSums {
     pub seed: u64,
     pub resamples: usize,
     pub width: usize,
-    /// The block the f64 sums hold (flushed before serialising).
-    #[serde(skip)]
+    /// The block the f64 sums hold: flushed before a shard's partial.json is written, open
+    /// (and kept, bit for bit) in a checkpoint taken in the middle of a block.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     block: Option<u64>,
-    #[serde(skip)]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     acc: Vec<f64>,
     /// resamples × width, resample-major.
     sums: Vec<CompactSum>,
@@ -102,6 +103,11 @@ impl BootstrapSums {
                     *a += w * t;
                 }
             });
+    }
+
+    /// Whether no block is open (what a shard's sums must be to merge).
+    pub fn is_flushed(&self) -> bool {
+        self.block.is_none() && self.acc.is_empty()
     }
 
     /// Move the current block's f64 sums into the exact sums.

@@ -140,6 +140,12 @@ impl SobolGroup {
         {
             return Err(format!("group `{name}`: its bootstrap is not the design's"));
         }
+        if !self.boot.is_flushed() {
+            return Err(format!(
+                "group `{name}`: its bootstrap has an open block (a checkpoint's state, not a \
+                 finished shard's)"
+            ));
+        }
         Ok(())
     }
 

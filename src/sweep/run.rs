@@ -13,7 +13,9 @@ use crate::eval::{Histories, Model, RowResult};
 use crate::model::{Outputs, Params};
 use rayon::prelude::*;
 
-/// Scenarios integrated per chunk (the GPU engine cuts chunks into device-sized batches).
+/// Scenarios integrated per chunk by default (`--chunk`; the GPU engine cuts chunks into
+/// device-sized batches). The aggregate's sums are exact, so the chunking never changes a
+/// result's bits.
 pub const CHUNK: u64 = 16_384;
 
 /// Shard `index` of `count`: a contiguous range of scenario indices.
@@ -136,7 +138,7 @@ impl From<SweepError> for crate::error::AppError {
 pub const REJECTED_EXAMPLES: usize = 5;
 
 /// What a run reports besides the outputs it hands on.
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RunReport {
     /// Scenarios whose drawn inputs were refused (flagged `input_rejected`, never integrated).
     pub rejected: u64,
@@ -151,6 +153,14 @@ impl RunReport {
         if self.rejected_examples.len() < REJECTED_EXAMPLES {
             self.rejected_examples.push(reason());
         }
+    }
+
+    /// Add a later chunk's report.
+    pub fn absorb(&mut self, later: &RunReport) {
+        self.rejected += later.rejected;
+        let room = REJECTED_EXAMPLES.saturating_sub(self.rejected_examples.len());
+        self.rejected_examples
+            .extend(later.rejected_examples.iter().take(room).cloned());
     }
 }
 
@@ -202,31 +212,36 @@ pub fn preflight(sweep: &LoadedSweep) -> Result<(), InputError> {
     Ok(())
 }
 
-/// What takes a sweep's chunks (draws and outputs, in index order), on its own thread.
-pub type ChunkConsumer<'a> = dyn FnMut(&[Draw], &[Outputs]) -> std::io::Result<()> + Send + 'a;
+/// What takes a sweep's chunks (draws, outputs and the chunk's refused inputs, in index
+/// order), on its own thread.
+pub type ChunkConsumer<'a> =
+    dyn FnMut(&[Draw], &[Outputs], &RunReport) -> std::io::Result<()> + Send + 'a;
 
-/// Integrate a shard of the sweep, handing each chunk's draws and outputs to `consume` in
-/// index order (the caller aggregates them, and writes scenarios.csv if asked). `consume` runs
-/// on its own thread, on chunk k while chunk k + 1 is drawn, resolved and integrated, so the
+/// Integrate scenarios `scenarios` (a shard of the sweep, or what a resumed shard has left),
+/// `chunk` at a time, handing each chunk's draws and outputs to `consume` in index order (the
+/// caller aggregates them, writes scenarios.csv if asked, and checkpoints). `consume` runs on
+/// its own thread, on chunk k while chunk k + 1 is drawn, resolved and integrated, so the
 /// host's work overlaps the backend's (one chunk waits at most). A scenario whose inputs do not
 /// resolve (a draw outside its key's range under `out_of_range = "reject"`) is not integrated:
-/// it is handed on with `STATUS_INPUT_REJECTED` and counted in the report.
+/// it is handed on with `STATUS_INPUT_REJECTED` and counted in its chunk's report. `progress`
+/// counts from the range's start.
 pub fn run_sweep(
     sweep: &LoadedSweep,
     runner: &mut Runner,
-    shard: Shard,
+    scenarios: std::ops::Range<u64>,
+    chunk: u64,
     consume: &mut ChunkConsumer,
     progress: &mut dyn FnMut(f64),
-) -> Result<RunReport, SweepError> {
-    let range = shard.range(sweep.file.sweep.n);
-    let mut report = RunReport::default();
+) -> Result<(), SweepError> {
+    let range = scenarios;
+    let chunk = chunk.max(1);
     let mut start = range.start;
-    type Chunk = (Vec<Draw>, Vec<Outputs>);
+    type Chunk = (Vec<Draw>, Vec<Outputs>, RunReport);
     let mut produce = || -> Result<Option<Chunk>, SweepError> {
         if start >= range.end {
             return Ok(None);
         }
-        let end = (start + CHUNK).min(range.end);
+        let end = start.saturating_add(chunk).min(range.end);
         let draws: Vec<Draw> = (start..end)
             .into_par_iter()
             .map(|i| draw(sweep, i))
@@ -234,6 +249,7 @@ pub fn run_sweep(
         let done_before = (start - range.start) as f64;
         let integrated =
             integrate_chunk(runner, sweep, &draws, &mut |k| progress(done_before + k))?;
+        let mut report = RunReport::default();
         let mut outputs = Vec::with_capacity(draws.len());
         for (d, r) in draws.iter().zip(integrated) {
             outputs.push(r.unwrap_or_else(|e| {
@@ -243,16 +259,15 @@ pub fn run_sweep(
         }
         progress((end - range.start) as f64);
         start = end;
-        Ok(Some((draws, outputs)))
+        Ok(Some((draws, outputs, report)))
     };
-    drive(&mut produce, &mut |(draws, outputs)| {
-        consume(&draws, &outputs)
+    drive(&mut produce, &mut |(draws, outputs, report)| {
+        consume(&draws, &outputs, &report)
     })
     .map_err(|e| match e {
         Stopped::Produce(e) => e,
         Stopped::Consume(e) => SweepError::Consume(e),
-    })?;
-    Ok(report)
+    })
 }
 
 /// The inputs' distributions by name (for the manifest and scenarios.csv header).
