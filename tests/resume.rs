@@ -10,7 +10,6 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use crate::common::*;
-use crate::sensitivity::files_of;
 
 /// The staging directories beside `out` (`.NAME.partial-PID`).
 fn stagings(out: &Path) -> Vec<PathBuf> {
@@ -95,23 +94,6 @@ fn kill_when(child: &mut Child, limit: Duration, mut until: impl FnMut() -> bool
     }
 }
 
-/// The CSV files of two result directories are the same, byte for byte.
-fn assert_same_csv(a: &Path, b: &Path, what: &str) {
-    let (fa, fb) = (files_of(a), files_of(b));
-    assert!(!fa.is_empty(), "{what}: no CSV in {}", a.display());
-    assert_eq!(
-        fa.keys().collect::<Vec<_>>(),
-        fb.keys().collect::<Vec<_>>(),
-        "{what}"
-    );
-    for (name, text) in &fa {
-        assert!(
-            *text == fb[name],
-            "{what}: {name} differs from the uninterrupted run"
-        );
-    }
-}
-
 /// `command` with `--resume` until it completes, each attempt but the last `kills` killed by
 /// `kill` (given the attempt): the stderr of every attempt.
 fn kill_and_resume(
@@ -144,6 +126,23 @@ fn args(parts: &[&str]) -> Vec<String> {
     parts.iter().map(|s| s.to_string()).collect()
 }
 
+/// `crashsweep JOB CONFIG --out OUT`, quiet, checkpointing after every chunk of `chunk` runs.
+fn checkpointed(job: &str, config: &Path, out: &Path, chunk: u32) -> Vec<String> {
+    let chunk = chunk.to_string();
+    args(&[
+        job,
+        config.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--progress",
+        "off",
+        "--chunk",
+        &chunk,
+        "--checkpoint-interval",
+        "0",
+    ])
+}
+
 #[test]
 fn a_sweep_killed_at_random_moments_resumes_to_the_uninterrupted_files() {
     let dir = scratch_dir("resume-sweep");
@@ -158,18 +157,7 @@ fn a_sweep_killed_at_random_moments_resumes_to_the_uninterrupted_files() {
     let mut resumed = 0;
     for seed in [1u64, 2, 3] {
         let out = dir.join(format!("run{seed}"));
-        let command = args(&[
-            "sweep",
-            config.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--progress",
-            "off",
-            "--chunk",
-            "60",
-            "--checkpoint-interval",
-            "0",
-        ]);
+        let command = checkpointed("sweep", &config, &out, 60);
         // Killed twice, each time at a random moment of the run.
         let logs = kill_and_resume(&command, 2, |child, attempt| {
             let at = t_ref.mul_f64(0.2 + 1.2 * fraction(seed, attempt));
@@ -188,18 +176,7 @@ fn a_sweep_killed_at_random_moments_resumes_to_the_uninterrupted_files() {
     // A torn newest checkpoint (a disk that lied about its flush) and the temporary file of a
     // write cut off: the one before is used, and the files are still the uninterrupted run's.
     let out = dir.join("torn");
-    let command = args(&[
-        "sweep",
-        config.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--progress",
-        "off",
-        "--chunk",
-        "60",
-        "--checkpoint-interval",
-        "0",
-    ]);
+    let command = checkpointed("sweep", &config, &out, 60);
     let mut child = spawn(&command);
     assert!(kill_when(&mut child, t_ref * 20, || checkpoints(&out)
         .len()
@@ -247,18 +224,7 @@ fn a_study_killed_while_writing_a_checkpoint_resumes_to_the_uninterrupted_files(
     let mut mid_write = 0;
     for seed in [4u64, 5] {
         let out = dir.join(format!("run{seed}"));
-        let command = args(&[
-            "sensitivity",
-            config.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--progress",
-            "off",
-            "--chunk",
-            "96",
-            "--checkpoint-interval",
-            "0",
-        ]);
+        let command = checkpointed("sensitivity", &config, &out, 96);
         // First while a checkpoint is being written (after one or two whole ones), then at a
         // random moment.
         let logs = kill_and_resume(&command, 2, |child, attempt| {
@@ -289,18 +255,7 @@ fn a_resume_that_does_not_fit_is_refused_naming_what_changed_and_keeps_the_check
     let dir = scratch_dir("resume-refused");
     let config = short_sweep(&dir, 900, "random", "");
     let out = dir.join("out");
-    let command = args(&[
-        "sweep",
-        config.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--progress",
-        "off",
-        "--chunk",
-        "50",
-        "--checkpoint-interval",
-        "0",
-    ]);
+    let command = checkpointed("sweep", &config, &out, 50);
     // SIGTERM (how Slurm pre-empts) keeps the staging directory for its checkpoint.
     let mut child = spawn(&command);
     assert!(wait_for(60.0, || checkpoints(&out).len() >= 2));

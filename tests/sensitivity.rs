@@ -5,7 +5,7 @@
 
 use crate::common;
 
-use common::{names_in, run_cli, scratch_dir, sensitivity_with_rejected_runs, short_base};
+use common::{files_of, run_cli, scratch_dir, sensitivity_with_rejected_runs, short_base};
 use crashsweep::sensitivity::saltelli::analytic;
 use crashsweep::stats::bootstrap::{poisson1_weight, BootstrapSums};
 use std::collections::BTreeMap;
@@ -218,18 +218,6 @@ fn morris_statistics_equal_salib_formulas() {
             );
         }
     }
-}
-
-/// All files of a directory but the manifest (which records the run's own timing).
-pub(crate) fn files_of(dir: &Path) -> BTreeMap<String, String> {
-    names_in(dir)
-        .into_iter()
-        .filter(|n| n.ends_with(".csv"))
-        .map(|n| {
-            let text = std::fs::read_to_string(dir.join(&n)).unwrap();
-            (n, text)
-        })
-        .collect()
 }
 
 pub(crate) fn shard_and_merge(dir: &Path, cfg: &Path, shards: u64, extra: &[&str]) -> PathBuf {

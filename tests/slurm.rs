@@ -9,7 +9,6 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use crate::common::*;
-use crate::sensitivity::files_of;
 
 /// Whether a Slurm controller answers; SKIP (or, required, a failure) when none does.
 fn slurm_up(test: &str) -> bool {
@@ -81,6 +80,11 @@ fn array_then_merge(logs: &Path, kind: &str, config: &Path, results: &Path, coun
         ],
         &[],
     );
+    merge_after(logs, &id, results)
+}
+
+/// The merge as a job that depends on array `id` (and waits): the merged directory.
+fn merge_after(logs: &Path, id: &str, results: &Path) -> PathBuf {
     sbatch(
         logs,
         &[
@@ -88,28 +92,11 @@ fn array_then_merge(logs: &Path, kind: &str, config: &Path, results: &Path, coun
             "--kill-on-invalid-dep=yes",
             &format!("--dependency=afterok:{id}"),
             "deploy/slurm_merge.sh",
-            results_s,
+            results.to_str().unwrap(),
         ],
         &[],
     );
     results.join("merged")
-}
-
-/// The CSV files of two result directories are the same, byte for byte.
-fn assert_same_csv(a: &Path, b: &Path, what: &str) {
-    let (fa, fb) = (files_of(a), files_of(b));
-    assert!(!fa.is_empty(), "{what}: no CSV in {}", a.display());
-    assert_eq!(
-        fa.keys().collect::<Vec<_>>(),
-        fb.keys().collect::<Vec<_>>(),
-        "{what}"
-    );
-    for (name, text) in &fa {
-        assert!(
-            *text == fb[name],
-            "{what}: {name} differs from the single run"
-        );
-    }
 }
 
 #[test]
@@ -273,20 +260,10 @@ fn slurm_requeues_a_killed_task_and_it_resumes_from_its_checkpoint() {
         .status()
         .unwrap()
         .success());
-    sbatch(
-        &logs,
-        &[
-            "--wait",
-            "--kill-on-invalid-dep=yes",
-            &format!("--dependency=afterok:{id}"),
-            "deploy/slurm_merge.sh",
-            results_s,
-        ],
-        &[],
-    );
+    let merged = merge_after(&logs, &id, &results);
     let log = std::fs::read_to_string(logs.join(format!("crashsweep-{id}_0.log"))).unwrap();
     assert!(log.contains("DUE TO JOB REQUEUE"), "{log}");
     assert!(log.contains("task requeued (restart 1)"), "{log}");
     assert!(log.contains("resuming from"), "{log}");
-    assert_same_csv(&single, &results.join("merged"), "requeued array");
+    assert_same_csv(&single, &merged, "requeued array");
 }

@@ -95,6 +95,23 @@ pub enum DesignStateRef<'a> {
     Grid(&'a Vec<Vec<String>>),
 }
 
+impl DesignStart<DesignState> {
+    /// The start with a checkpoint's estimates as method `E`'s (refused if they are another's).
+    fn typed<E: Estimates>(self) -> Result<DesignStart<E>, AppError> {
+        let estimates = match self.estimates {
+            None => None,
+            Some(s) => Some(E::from_state(s).ok_or_else(|| {
+                AppError::Refused("the checkpoint holds another method's estimates".into())
+            })?),
+        };
+        Ok(DesignStart {
+            units: self.units,
+            estimates,
+            chunk_runs: self.chunk_runs,
+        })
+    }
+}
+
 /// `$body` on the estimates of whichever method `$state` holds, bound to `$e`.
 macro_rules! on_estimates {
     ($state:expr, $e:ident => $body:expr) => {
@@ -122,60 +139,19 @@ impl DesignState {
         start: DesignStart<DesignState>,
         at_chunk_end: &mut AtChunkEnd,
     ) -> Result<Self, AppError> {
-        fn typed<E: Estimates>(
-            start: DesignStart<DesignState>,
-        ) -> Result<DesignStart<E>, AppError> {
-            let estimates = match start.estimates {
-                None => None,
-                Some(s) => Some(E::from_state(s).ok_or_else(|| {
-                    AppError::Refused("the checkpoint holds another method's estimates".into())
-                })?),
-            };
-            Ok(DesignStart {
-                units: start.units,
-                estimates,
-                chunk_runs: start.chunk_runs,
-            })
-        }
+        let (e, d, f, t, c) = (evaluator, design, failures, tally, at_chunk_end);
         Ok(match &study.settings {
             Settings::Sobol { .. } => {
                 let a = SobolAnalysis::new(study, meta);
-                let s = typed(start)?;
-                DesignState::Sobol(run_design(
-                    &a,
-                    evaluator,
-                    design,
-                    failures,
-                    tally,
-                    s,
-                    at_chunk_end,
-                )?)
+                DesignState::Sobol(run_design(&a, e, d, f, t, start.typed()?, c)?)
             }
             Settings::Morris { .. } => {
                 let a = MorrisAnalysis::new(study, meta);
-                let s = typed(start)?;
-                DesignState::Morris(run_design(
-                    &a,
-                    evaluator,
-                    design,
-                    failures,
-                    tally,
-                    s,
-                    at_chunk_end,
-                )?)
+                DesignState::Morris(run_design(&a, e, d, f, t, start.typed()?, c)?)
             }
             Settings::Grid { .. } => {
                 let a = GridAnalysis::new(study, meta);
-                let s = typed(start)?;
-                DesignState::Grid(run_design(
-                    &a,
-                    evaluator,
-                    design,
-                    failures,
-                    tally,
-                    s,
-                    at_chunk_end,
-                )?)
+                DesignState::Grid(run_design(&a, e, d, f, t, start.typed()?, c)?)
             }
         })
     }

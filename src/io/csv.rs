@@ -82,16 +82,12 @@ impl CsvDoc {
         String::from_utf8(bytes).expect("CSV of UTF-8 cells")
     }
 
-    /// The text so far (a checkpoint keeps it).
-    pub fn text(&mut self) -> String {
+    /// The text so far and its count of `rows`, as a checkpoint keeps them.
+    pub fn state(&mut self, rows: u64) -> DocState {
         self.out.flush().expect("CSV into memory");
-        String::from_utf8(self.out.get_ref().clone()).expect("CSV of UTF-8 cells")
-    }
-
-    /// The document a checkpoint kept (`text`), to go on from.
-    pub fn from_text(text: String) -> Self {
-        Self {
-            out: csv::WriterBuilder::new().from_writer(text.into_bytes()),
+        DocState {
+            text: String::from_utf8(self.out.get_ref().clone()).expect("CSV of UTF-8 cells"),
+            rows,
         }
     }
 }
@@ -101,6 +97,14 @@ impl CsvDoc {
 pub struct DocState {
     pub text: String,
     pub rows: u64,
+}
+
+impl DocState {
+    /// The document to go on from, and its count of rows.
+    pub fn into_doc(self) -> (CsvDoc, u64) {
+        let out = csv::WriterBuilder::new().from_writer(self.text.into_bytes());
+        (CsvDoc { out }, self.rows)
+    }
 }
 
 /// A streamed file's length once what was written to it is on disk (the caller flushed its

@@ -341,18 +341,13 @@ impl FailuresCsv {
         (self.rows > 0).then(|| self.doc.finish())
     }
 
-    /// The rows so far, for a checkpoint.
+    /// The rows so far, for a checkpoint; `restore` goes on from them.
     pub fn state(&mut self) -> crate::io::csv::DocState {
-        crate::io::csv::DocState {
-            text: self.doc.text(),
-            rows: self.rows,
-        }
+        self.doc.state(self.rows)
     }
 
-    /// Go on from a checkpoint's rows.
     pub fn restore(&mut self, state: crate::io::csv::DocState) {
-        self.doc = CsvDoc::from_text(state.text);
-        self.rows = state.rows;
+        (self.doc, self.rows) = state.into_doc();
     }
 }
 

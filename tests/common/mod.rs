@@ -207,3 +207,30 @@ pub fn sweep_cli(config: &Path, out: &Path, extra: &[&str]) -> (Option<i32>, Str
     args.extend(extra);
     run_cli(&args)
 }
+
+/// The CSV files of a directory by name (not the manifest, which records the run's own
+/// timing).
+pub fn files_of(dir: &Path) -> std::collections::BTreeMap<String, String> {
+    names_in(dir)
+        .into_iter()
+        .filter(|n| n.ends_with(".csv"))
+        .map(|n| {
+            let text = std::fs::read_to_string(dir.join(&n)).unwrap();
+            (n, text)
+        })
+        .collect()
+}
+
+/// The CSV files of two result directories are the same, byte for byte.
+pub fn assert_same_csv(a: &Path, b: &Path, what: &str) {
+    let (fa, fb) = (files_of(a), files_of(b));
+    assert!(!fa.is_empty(), "{what}: no CSV in {}", a.display());
+    assert_eq!(
+        fa.keys().collect::<Vec<_>>(),
+        fb.keys().collect::<Vec<_>>(),
+        "{what}"
+    );
+    for (name, text) in &fa {
+        assert!(*text == fb[name], "{what}: {name} differs");
+    }
+}
