@@ -32,7 +32,7 @@ fn status_names_are_words_no_reader_takes_for_missing() {
 
 /// The Python to run the reader scripts with, if it imports `modules`; else SKIP (or, with
 /// `CRASHSWEEP_REQUIRE_READERS=1`, fail) naming the test.
-fn python(modules: &str, test: &str) -> Option<String> {
+pub(crate) fn python(modules: &str, test: &str) -> Option<String> {
     let py = std::env::var("CRASHSWEEP_PYTHON").unwrap_or_else(|_| "python3".into());
     let ok = std::process::Command::new(&py)
         .args(["-c", &format!("import {modules}")])

@@ -16,6 +16,7 @@ mod edges;
 mod eval;
 mod fuzz;
 mod gpu;
+mod iso18571;
 mod layers;
 mod merge_integrity;
 mod occupant;

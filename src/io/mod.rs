@@ -3,6 +3,7 @@
 
 pub mod checkpoint;
 pub mod csv;
+pub mod curve;
 pub mod output_dir;
 pub mod paper_table;
 pub mod progress;

@@ -1,5 +1,5 @@
 //! Statistics of sweeps: exact mergeable sums, a quantile sketch with a stated error, the
-//! per-group aggregates, and binomial intervals.
+//! per-group aggregates, binomial intervals, and ISO/TS 18571 curve ratings.
 
 pub mod aggregate;
 pub mod agreement;
@@ -8,6 +8,7 @@ pub mod compact_sum;
 pub mod design_failures;
 pub mod exact_sum;
 pub mod interval;
+pub mod iso18571;
 pub mod morris_effects;
 pub mod sketch;
 pub mod sobol_analysis;
