@@ -10,6 +10,11 @@ pub(super) fn set_key(s: &str) -> &str {
 /// The key an error's Display names (`SOURCE: key `K`: ...`), canonical: list indices
 /// dropped, TOML-quoted segments read as TOML reads them, stray quotes dropped.
 pub(super) fn key_named(msg: &str) -> Option<String> {
+    key_parts(msg).map(|parts| parts.join("."))
+}
+
+/// `key_named`'s key as its parts (a quoted part may hold a dot).
+fn key_parts(msg: &str) -> Option<Vec<String>> {
     let rest = &msg[msg.find(": key `")? + 7..];
     let mut key = rest[..rest.find("`: ")?].to_string();
     while let Some((i, j)) = key.find('[').zip(key.find(']')) {
@@ -26,9 +31,14 @@ pub(super) fn key_named(msg: &str) -> Option<String> {
                 parts.push(k.clone());
                 v = next.clone();
             }
-            parts.join(".")
+            parts
         });
-    Some(parsed.unwrap_or_else(|| key.replace(['"', '\''], "")))
+    Some(parsed.unwrap_or_else(|| {
+        key.replace(['"', '\''], "")
+            .split('.')
+            .map(String::from)
+            .collect()
+    }))
 }
 
 pub(super) fn has_line(msg: &str) -> bool {
@@ -79,12 +89,17 @@ pub(super) fn unclear(loader: Loader, dir: &Path, case: &Case, msg: &str) -> Opt
     if !msg.contains(&dir.display().to_string()) {
         return Some("names no file");
     }
-    // A required key the input lacks, in a table the input has: at the depth the seeds have it.
+    // A required key the input lacks, in a table the input has: at the depth the seeds have it
+    // (the message's key counted by its parts, which a quoted name with a dot keeps whole).
     let depth = |k: &str| k.matches('.').count();
+    let named_depth = key_parts(msg).map_or(usize::MAX, |p| p.len().saturating_sub(1));
     let like = |k: &str, f: &str| {
-        case.keys
-            .iter()
-            .any(|s| s.ends_with(f) && depth(s) == depth(k))
+        let want = if Some(k) == key_named(msg).as_deref() {
+            named_depth
+        } else {
+            depth(k)
+        };
+        case.keys.iter().any(|s| s.ends_with(f) && depth(s) == want)
     };
     let missing = |k: &str| {
         let (table, field) = k.rsplit_once('.').unwrap_or(("", k));

@@ -225,3 +225,44 @@ fn implausible_values_are_refused_and_an_all_failed_run_exits_1() {
         12
     );
 }
+
+/// What the long fuzz run found (125,000 inputs): a quoted key holding an escaped quote was
+/// named by its whole line, and a table that exists only as the parent of a sub-table's header
+/// (an unquoted dotted input name) was not named at all for the field it lacks.
+#[test]
+fn escaped_quotes_and_implicit_parent_tables_are_named_as_the_file_has_them() {
+    let dir = scratch_dir("fuzz-found");
+    let text = sweep_text(&dir);
+    expect_refused(
+        &dir,
+        &format!("\"odd\\\"key\" = [\"x = y\", true]\n{text}"),
+        &["key `\"odd\\\"key\"`: unknown field `odd\"key`"],
+    );
+    let dotted = text.replace(
+        "[inputs.\"rails.force_scale\"]",
+        "[inputs.rails.force_scale]",
+    );
+    assert_ne!(dotted, text);
+    expect_refused(
+        &dir,
+        &dotted,
+        &["key `inputs.rails.dist`: missing field `dist`"],
+    );
+}
+
+/// Also from the long fuzz run: a file that begins with a byte-order mark named a key of its
+/// first table without the table.
+#[test]
+fn a_byte_order_mark_does_not_hide_the_first_table() {
+    let dir = scratch_dir("fuzz-bom");
+    let text = sweep_text(&dir);
+    let sweep_first = format!(
+        "\u{feff}[sweep]\nsigma = false\n{}",
+        text.replacen("[sweep]\n", "", 1)
+    );
+    expect_refused(
+        &dir,
+        &sweep_first,
+        &["key `sweep.sigma`: unknown field `sigma`"],
+    );
+}

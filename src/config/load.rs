@@ -273,9 +273,26 @@ fn missing_key(text: &str, pos: usize, here: &str, field: &str) -> String {
         }
     }
     match table {
-        Some(t) if t.contains_key(field) => field.to_string(),
+        // The table named at the span has the field: the one lacking it is an ancestor that
+        // exists only as the parent of this table's header (serde's span for it is this
+        // header), or else the document itself.
+        Some(t) if t.contains_key(field) => (1..parts.len())
+            .rev()
+            .find(|&k| {
+                table_at(&doc, &parts[..k]).is_some_and(|parent| !parent.contains_key(field))
+            })
+            .map_or_else(
+                || field.to_string(),
+                |k| dotted(&join_key(&parts[..k]), field),
+            ),
         _ => dotted(here, field),
     }
+}
+
+/// The table at `path` in `doc`, if every part of it is a table.
+fn table_at<'a>(doc: &'a toml::Table, path: &[String]) -> Option<&'a toml::Table> {
+    path.iter()
+        .try_fold(doc, |t, part| t.get(part).and_then(toml::Value::as_table))
 }
 
 /// A table header's dotted path: `[a.b]` and `[[a.b]]` are `a.b`.
@@ -307,12 +324,19 @@ fn dotted(table: &str, field: &str) -> String {
     }
 }
 
-/// The parts of a dotted key, quotes removed (`seat."x.y"` is `seat`, `x.y`).
+/// The parts of a dotted key, quotes removed (`seat."x.y"` is `seat`, `x.y`; in a basic
+/// string `\"` is a quote and `\\` a backslash).
 fn split_key(key: &str) -> Vec<String> {
     let mut parts = vec![String::new()];
     let mut quote = None;
+    let mut escaped = false;
     for c in key.chars() {
         match (quote, c) {
+            (Some('"'), c) if escaped => {
+                escaped = false;
+                parts.last_mut().expect("one part").push(c);
+            }
+            (Some('"'), '\\') => escaped = true,
             (None, '"' | '\'') => quote = Some(c),
             (Some(q), c) if c == q => quote = None,
             (None, '.') => parts.push(String::new()),
@@ -323,11 +347,15 @@ fn split_key(key: &str) -> Vec<String> {
     parts
 }
 
-/// `s` up to the first `stop` outside quotes (a quoted key may hold `=` or `]`).
+/// `s` up to the first `stop` outside quotes (a quoted key may hold `=` or `]`, and a basic
+/// string an escaped quote).
 fn before_unquoted(s: &str, stop: char) -> &str {
     let mut quote = None;
+    let mut escaped = false;
     for (i, c) in s.char_indices() {
         match (quote, c) {
+            (Some('"'), _) if escaped => escaped = false,
+            (Some('"'), '\\') => escaped = true,
             (None, '"' | '\'') => quote = Some(c),
             (Some(q), c) if c == q => quote = None,
             (None, c) if c == stop => return &s[..i],
@@ -338,9 +366,11 @@ fn before_unquoted(s: &str, stop: char) -> &str {
 }
 
 /// The dotted key at byte `pos`: a table header's path, or `table.key` for a `key = value` line.
+/// (A byte-order mark before the first line is no part of it.)
 fn key_at(text: &str, pos: usize) -> String {
     let line_start = text[..pos].rfind('\n').map_or(0, |i| i + 1);
-    let line = text[line_start..].lines().next().unwrap_or("").trim();
+    let line = text[line_start..].lines().next().unwrap_or("");
+    let line = line.trim_start_matches('\u{feff}').trim();
     if line.starts_with('[') {
         return header_path(line);
     }
@@ -348,7 +378,7 @@ fn key_at(text: &str, pos: usize) -> String {
     match text[..line_start]
         .lines()
         .rev()
-        .map(str::trim)
+        .map(|l| l.trim_start_matches('\u{feff}').trim())
         .find(|l| l.starts_with('['))
     {
         Some(h) => format!("{}.{key}", header_path(h)),
