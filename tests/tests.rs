@@ -7,6 +7,7 @@ mod common;
 mod accuracy;
 mod cli;
 mod cli_input;
+mod cmaes;
 mod config_base;
 mod config_keys;
 mod cpu_features;
