@@ -1,11 +1,14 @@
 //! CMA-ES (`analysis::cmaes`) held to pycma: on the 10-D sphere and Rosenbrock, the median
 //! evaluations to 1e-8 over 10 seeds within 2× of pycma's; on the 10-D Rastrigin with IPOP
 //! restarts and 2·10⁵ evaluations, the global optimum (1e-8) in at least as many of 10 seeds
-//! as pycma. Needs a Python with `cma` (`CRASHSWEEP_PYTHON`); SKIP without, a failure in CI
-//! (`CRASHSWEEP_REQUIRE_READERS=1`). Also: one seed gives the same search bit for bit.
+//! as pycma; its default bound transformation to 1e-12 of the box. Needs a Python with `cma`
+//! (`CRASHSWEEP_PYTHON`); SKIP without, a failure in CI (`CRASHSWEEP_REQUIRE_READERS=1`).
+//! Also: one seed gives the same search bit for bit, and a bounded search finds an optimum on
+//! the bounds.
 
 use crate::csv_readers::python;
-use crashsweep::analysis::cmaes::{minimize, Found, Ipop};
+use crashsweep::analysis::bounds::Bound;
+use crashsweep::analysis::cmaes::{minimize, minimize_bounded, Found, Ipop};
 
 fn sphere(x: &[f64]) -> f64 {
     x.iter().map(|v| v * v).sum()
@@ -120,4 +123,50 @@ fn cma_es_does_as_well_as_pycma() {
         solved >= theirs_solved,
         "{solved} against pycma's {theirs_solved}"
     );
+
+    // Bounds as pycma handles them: its box transformation, point for point.
+    let mut worst = 0.0f64;
+    for case in theirs["transform"].as_array().unwrap() {
+        let b = Bound {
+            lo: case["lo"].as_f64().unwrap(),
+            hi: case["hi"].as_f64().unwrap(),
+        };
+        let (xs, ys) = (case["x"].as_array().unwrap(), case["y"].as_array().unwrap());
+        for (x, y) in xs.iter().zip(ys) {
+            let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
+            let ours = b.transform(x);
+            let d = (ours - y).abs() / (b.hi - b.lo);
+            worst = worst.max(d);
+            assert!(
+                d <= 1e-12,
+                "[{}, {}] at {x}: {ours} against {y}",
+                b.lo,
+                b.hi
+            );
+        }
+    }
+    eprintln!("bound transformation: largest difference {worst:.1e} of the box's width");
+}
+
+#[test]
+fn a_bounded_search_finds_an_optimum_on_the_bounds() {
+    // The sphere about 3 in the box [-1, 1]^10: the optimum is the corner at 1, f = 40.
+    let bounds = vec![Bound { lo: -1.0, hi: 1.0 }; 10];
+    let options = Ipop {
+        sigma0: 0.5,
+        max_evals: 50_000,
+        target: f64::NEG_INFINITY,
+        restarts: 0,
+        seed: 5,
+    };
+    let found = minimize_bounded(&[0.0; 10], &bounds, options, &mut |xs| {
+        xs.iter()
+            .map(|x| x.iter().map(|v| (v - 3.0).powi(2)).sum())
+            .collect()
+    });
+    assert!(
+        found.best_x.iter().all(|v| (-1.0..=1.0).contains(v)),
+        "{found:?}"
+    );
+    assert!(found.best_value - 40.0 < 1e-8, "{found:?}");
 }

@@ -231,6 +231,27 @@ pub struct Found {
     pub runs: u32,
 }
 
+/// `minimize` within box bounds, as pycma handles them by default (`bounds::Bound`): the
+/// search is unbounded and `f` sees every candidate mapped into the box; `x0` (inside the box,
+/// where the map is the identity but for the margins) is where the search starts, and the
+/// best point found is reported mapped.
+pub fn minimize_bounded(
+    x0: &[f64],
+    bounds: &[super::bounds::Bound],
+    options: Ipop,
+    f: &mut dyn FnMut(&[Vec<f64>]) -> Vec<f64>,
+) -> Found {
+    let mut found = minimize(x0, options, &mut |xs| {
+        let mapped: Vec<Vec<f64>> = xs
+            .iter()
+            .map(|x| super::bounds::transform(bounds, x))
+            .collect();
+        f(&mapped)
+    });
+    found.best_x = super::bounds::transform(bounds, &found.best_x);
+    found
+}
+
 /// Minimise `f` (a generation's candidates in, their values out) from `x0` with IPOP-CMA-ES.
 pub fn minimize(x0: &[f64], options: Ipop, f: &mut dyn FnMut(&[Vec<f64>]) -> Vec<f64>) -> Found {
     let mut found = Found {

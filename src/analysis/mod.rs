@@ -12,6 +12,7 @@
 //! and writes `io`'s formats. The designs it draws (`sensitivity`: Saltelli rows, Morris
 //! trajectories, grid points) stay below, beside `sweep`, as pure functions of the config.
 
+pub mod bounds;
 pub mod cmaes;
 pub mod grid;
 pub mod morris;

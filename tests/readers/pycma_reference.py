@@ -1,8 +1,8 @@
 """pycma's figures for crashsweep's CMA-ES (tests/cmaes.rs): evaluations to 1e-8 on the 10-D
 sphere (from 1, sigma 0.5) and Rosenbrock (from 0, sigma 0.5) for seeds 1..10 (null: not
 reached), and on the 10-D Rastrigin (from a uniform draw in [-5, 5], sigma 2) with IPOP (9
-restarts, the population doubled) and 2e5 evaluations, how many seeds reach 1e-8. JSON on
-stdout."""
+restarts, the population doubled) and 2e5 evaluations, how many seeds reach 1e-8; and its
+default bound transformation at points in and around several boxes. JSON on stdout."""
 import json
 
 import cma
@@ -26,4 +26,15 @@ for seed in range(1,11):
     r=cma.fmin(rastrigin, x0, 2.0, {'seed':seed,'ftarget':1e-8,'verbose':-9,'maxfevals':2e5}, restarts=9, incpopsize=2)
     succ += r[1] <= 1e-8; ev.append(int(r[3]))
 out["rastrigin_success"]=succ; out["rastrigin_evals"]=ev
+# Its default bound handling, BoundTransform's box transformation, on points inside, in the
+# margins, mirrored and far outside, for bounds of several sizes and signs.
+from cma.transformations import BoxConstraintsLinQuadTransformation
+
+transform = []
+for lo, hi in [(1.0, 2.0), (1.0, 11.0), (-5.0, 5.0), (-1e3, -10.0), (0.0, 1e-3), (-0.5, 100.0)]:
+    w = hi - lo
+    xs = list(np.linspace(lo - 3 * w, hi + 3 * w, 401)) + [lo - 1e6 * w, hi + 1e6 * w, lo, hi]
+    tf = BoxConstraintsLinQuadTransformation([[lo, hi]])
+    transform.append({"lo": lo, "hi": hi, "x": xs, "y": [float(tf([x])[0]) for x in xs]})
+out["transform"] = transform
 print(json.dumps(out))
