@@ -135,6 +135,16 @@ impl CheckpointBody for SweepCheckpoint {
     }
 }
 
+/// What this run is, as a checkpoint records it (and a resume checks).
+fn run_identity(sweep: &LoadedSweep, shard: Shard, runner: &Runner) -> RunIdentity {
+    RunIdentity::current(
+        sweep.identity(),
+        shard,
+        runner.kind(),
+        runner.precision().name(),
+    )
+}
+
 /// The checks a sweep's checkpoint passes before `--resume` takes it over (`OutputDir::
 /// prepare_resuming`'s `load`): this binary, config, shard, backend and precision.
 pub fn sweep_checkpoint(
@@ -143,12 +153,7 @@ pub fn sweep_checkpoint(
     runner: &Runner,
     staging: &Path,
 ) -> Result<Option<Loaded<SweepCheckpoint>>, AppError> {
-    let now = RunIdentity::current(
-        sweep.identity(),
-        shard,
-        runner.kind(),
-        runner.precision().name(),
-    );
+    let now = run_identity(sweep, shard, runner);
     let configs = serde_json::json!({"sweep": sweep.file, "base": sweep.base.config});
     let loaded = load_checked::<SweepCheckpoint>(staging, SWEEP_CHECKPOINT_FORMAT, &now, &configs)?;
     if let Some(l) = &loaded {
@@ -219,12 +224,7 @@ pub fn sweep_job(
     };
     let mut bar = Progress::new(progress.mode, range.end - next, progress.interval);
     let mut checkpointer = Checkpointer::new(dir.staging(), resume.policy, after);
-    let run_id = RunIdentity::current(
-        sweep.identity(),
-        shard,
-        runner.kind(),
-        runner.precision().name(),
-    );
+    let run_id = run_identity(sweep, shard, runner);
     let t0 = std::time::Instant::now();
     run_sweep(
         sweep,
