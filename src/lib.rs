@@ -24,12 +24,15 @@
 //!     into, how shards merge, the files it gives; Sobol, Morris, grid) run through the seam;
 //!     figures of the output files (what a figure shows, its PNG/SVG drawing) and the HTML
 //!     report.
-//! 12. `jobs`: paper, run, sweep, sensitivity, merge, verify, plot, devices.
+//!     `calibrate` beside them: fitting a model config to figures and curves (a global stage,
+//!     then CMA-ES), its targets' residuals and the files it writes.
+//! 12. `jobs`: paper, run, sweep, sensitivity, merge, verify, plot, devices, calibrate.
 //!
 //! The `crashsweep` binary (src/main.rs) parses arguments and calls a job.
 
 pub mod analysis;
 pub mod backend;
+pub mod calibrate;
 pub mod catalogue;
 pub mod config;
 pub mod cpu;

@@ -13,7 +13,9 @@ use crashsweep::io::output_dir::{OutputCommand, OutputDir};
 use crashsweep::jobs::outcome::JobOutcome;
 use crashsweep::jobs::plot::{plot_job, PlotOptions};
 use crashsweep::jobs::resume::prepare_run;
-use crashsweep::jobs::{accuracy, merge, paper, sensitivity, sensitivity_merge, sweep, verify};
+use crashsweep::jobs::{
+    accuracy, calibrate, merge, paper, sensitivity, sensitivity_merge, sweep, verify,
+};
 use crashsweep::plot::{ImageFormat, Outputs};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -116,6 +118,36 @@ enum Command {
         config: PathBuf,
         #[command(flatten)]
         job: ShardedJobArgs,
+    },
+    /// Fit a model config's inputs to figures and measured curves (ISO/TS 18571): a global
+    /// Sobol stage, then IPOP-CMA-ES; writes candidates.csv, fit.csv, calibrated.toml,
+    /// profiles.csv, correlations.csv, identifiability.csv, curves.csv and manifest.json.
+    #[command(
+        long_about = "Fit a model config's unpublished inputs to stated figures or to your own \
+                      crash test, by massively parallel search: every generation's candidates \
+                      x cases run as one batch.\n\nThe config has a [calibration] table (base \
+                      model config, seed, budget in candidates, population, restarts, \
+                      tolerances), [parameters.NAME] (any numeric model key, first-class \
+                      input, a list as one factor or one element `key[i]`, with lo, hi and an \
+                      optional scale = \"log\") and [[targets]] of kind scalar, difference, \
+                      ordering, boolean or curve (a CSV `t_s, value` rated by ISO/TS 18571 or \
+                      L2). Start with configs/calibrate_paper.toml or \
+                      configs/examples/calibrate_pulse.toml; docs/CALIBRATION.md explains \
+                      every key and file.\n\n`crashsweep paper --config OUT/calibrated.toml` \
+                      runs the fit."
+    )]
+    Calibrate {
+        /// The calibration config (TOML), e.g. configs/calibrate_paper.toml.
+        config: PathBuf,
+        /// Output directory (written whole, or not at all).
+        #[arg(long)]
+        out: PathBuf,
+        #[command(flatten)]
+        out_args: OutArgs,
+        #[command(flatten)]
+        backend: BackendArgs,
+        #[command(flatten)]
+        plot: PlotArgs,
     },
     /// Combine shard directories into the files of a single run (statistics, scenarios.csv,
     /// a manifest of every shard's backend and timing).
@@ -300,6 +332,20 @@ fn main_inner() -> Result<bool, AppError> {
                 resume,
             )?)?;
             job.plot.after(&job.out, worked)
+        }
+        Command::Calibrate {
+            config,
+            out,
+            out_args,
+            backend,
+            plot,
+        } => {
+            let cal = crashsweep::calibrate::load_calibration(&config)?;
+            let backend = backend.or_default(cal.file.calibration.backend);
+            backend.spec()?;
+            let dir = OutputDir::prepare(&out, out_args.force, OutputCommand::Calibrate)?;
+            let worked = outcome(calibrate::calibrate_job(&cal, &mut backend.open()?, dir)?)?;
+            plot.after(&out, worked)
         }
         Command::Merge {
             out,

@@ -34,6 +34,7 @@ fn run(f: fn(&[f64]) -> f64, x0: &[f64], sigma0: f64, restarts: u32, max: u64, s
         target: 1e-8,
         restarts,
         seed,
+        ..Default::default()
     };
     minimize(x0, options, &mut |xs| xs.iter().map(|x| f(x)).collect())
 }
@@ -158,6 +159,7 @@ fn a_bounded_search_finds_an_optimum_on_the_bounds() {
         target: f64::NEG_INFINITY,
         restarts: 0,
         seed: 5,
+        ..Default::default()
     };
     let found = minimize_bounded(&[0.0; 10], &bounds, options, &mut |xs| {
         xs.iter()

@@ -22,12 +22,13 @@ const LAYERS: &[(&str, u32)] = &[
     ("stats", 8),
     ("io", 9),
     ("analysis", 10),
+    ("calibrate", 10),
     ("plot", 10),
     ("jobs", 11),
 ];
 
 /// Modules of one rank that do not use each other either.
-const APART: &[(&str, &str)] = &[("cpu", "gpu"), ("analysis", "plot")];
+const APART: &[(&str, &str)] = &[("cpu", "gpu"), ("analysis", "plot"), ("calibrate", "plot")];
 
 fn rank(module: &str) -> u32 {
     LAYERS

@@ -208,6 +208,15 @@ fn force_replaces_only_what_the_same_command_wrote() {
         "[sensitivity]\nseed = 1\nmethod = \"morris\"\nmodel = \"ishigami\"\ntrajectories = 4\n",
     )
     .unwrap();
+    let calibration = dir.join("calibrate.toml");
+    std::fs::write(
+        &calibration,
+        "[calibration]\nbase = \"base.toml\"\nseed = 1\nbudget = 12\nglobal = 4\n\
+         profile_points = 3\nbackend = \"cpu\"\n\n[parameters.\"rails.force_scale\"]\nlo = 0.9\n\
+         hi = 1.1\n\n[[targets]]\nkind = \"scalar\"\nmetric = \"peak_decel_g\"\ncase = 1\n\
+         value = 31.0\nrel_tol = 0.02\n",
+    )
+    .unwrap();
     let s = |p: &Path| p.to_str().unwrap().to_string();
     let out = |name: &str| s(&dir.join(name));
     // Two shards for merge.
@@ -262,6 +271,7 @@ fn force_replaces_only_what_the_same_command_wrote() {
                 "off".into(),
             ],
         ),
+        ("calibrate", vec!["calibrate".into(), s(&calibration)]),
         (
             "merge",
             vec!["merge".into(), "{OUT}".into(), out("shard0"), out("shard1")],

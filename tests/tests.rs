@@ -5,6 +5,7 @@
 mod common;
 
 mod accuracy;
+mod calibrate;
 mod cli;
 mod cli_input;
 mod cmaes;

@@ -50,6 +50,8 @@ pub struct CmaEs {
     /// The best value of each generation, for tolfun.
     best_history: Vec<f64>,
     last_values: Vec<f64>,
+    tol_fun: f64,
+    tol_x: f64,
 }
 
 /// tolfun and tolx as pycma sets them.
@@ -100,7 +102,35 @@ impl CmaEs {
             z: Vec::new(),
             best_history: Vec::new(),
             last_values: Vec::new(),
+            tol_fun: TOL_FUN,
+            tol_x: TOL_X,
         }
+    }
+
+    /// The same run with other stop tolerances (pycma's tolfun and tolx).
+    pub fn with_tolerances(mut self, tol_fun: f64, tol_x: f64) -> Self {
+        (self.tol_fun, self.tol_x) = (tol_fun, tol_x);
+        self
+    }
+
+    /// The correlations of the search distribution's covariance (σ² C): which coordinates
+    /// the objective lets trade against each other (near ±1) and which it pins apart (near 0).
+    pub fn correlations(&self) -> Vec<Vec<f64>> {
+        let c = &self.cov;
+        (0..self.n)
+            .map(|i| {
+                (0..self.n)
+                    .map(|j| c[(i, j)] / (c[(i, i)] * c[(j, j)]).sqrt())
+                    .collect()
+            })
+            .collect()
+    }
+
+    /// Each coordinate's standard deviation of the search distribution, σ √C_ii.
+    pub fn std_devs(&self) -> Vec<f64> {
+        (0..self.n)
+            .map(|i| self.sigma * self.cov[(i, i)].sqrt())
+            .collect()
     }
 
     pub fn lambda(&self) -> usize {
@@ -185,12 +215,13 @@ impl CmaEs {
             let (lo, hi) = all.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
                 (lo.min(*v), hi.max(*v))
             });
-            if hi - lo < TOL_FUN {
+            if hi - lo < self.tol_fun {
                 return Some(Stop::TolFun);
             }
         }
         let small = (0..self.n).all(|i| {
-            self.sigma * self.cov[(i, i)].sqrt() < TOL_X && self.sigma * self.pc[i].abs() < TOL_X
+            self.sigma * self.cov[(i, i)].sqrt() < self.tol_x
+                && self.sigma * self.pc[i].abs() < self.tol_x
         });
         if small {
             return Some(Stop::TolX);
@@ -219,6 +250,28 @@ pub struct Ipop {
     /// Restarts after the first run, each with twice the population of the one before.
     pub restarts: u32,
     pub seed: u64,
+    /// The first run's population; `None`: pycma's default, 4 + ⌊3 ln n⌋.
+    pub population: Option<usize>,
+    /// A run stops when its recent best values span less than this (pycma's tolfun).
+    pub tol_fun: f64,
+    /// A run stops when every coordinate's step is below this (pycma's tolx).
+    pub tol_x: f64,
+}
+
+impl Default for Ipop {
+    /// pycma's defaults, with nine restarts: σ0 = 0.3, no target, 10⁶ evaluations.
+    fn default() -> Self {
+        Ipop {
+            sigma0: 0.3,
+            max_evals: 1_000_000,
+            target: f64::NEG_INFINITY,
+            restarts: 9,
+            seed: 1,
+            population: None,
+            tol_fun: TOL_FUN,
+            tol_x: TOL_X,
+        }
+    }
 }
 
 /// What an IPOP search found.
@@ -229,7 +282,23 @@ pub struct Found {
     pub evaluations: u64,
     /// Runs made (1 + restarts taken).
     pub runs: u32,
+    /// The covariance's correlations at the end of the run that found `best_x`.
+    pub correlations: Vec<Vec<f64>>,
+    /// The search distribution's standard deviations at the end of that run.
+    pub std_devs: Vec<f64>,
 }
+
+/// Where a generation stands in an IPOP search (for a caller that records it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Generation {
+    /// The run: 0 the first, k the k-th restart.
+    pub run: u32,
+    /// The generation within the run, from 0.
+    pub generation: u64,
+}
+
+/// A generation's objective: its candidates and where it stands in, their values out.
+pub type Objective<'a> = dyn FnMut(&[Vec<f64>], Generation) -> Vec<f64> + 'a;
 
 /// `minimize` within box bounds, as pycma handles them by default (`bounds::Bound`): the
 /// search is unbounded and `f` sees every candidate mapped into the box; `x0` (inside the box,
@@ -241,43 +310,70 @@ pub fn minimize_bounded(
     options: Ipop,
     f: &mut dyn FnMut(&[Vec<f64>]) -> Vec<f64>,
 ) -> Found {
-    let mut found = minimize(x0, options, &mut |xs| {
-        let mapped: Vec<Vec<f64>> = xs
-            .iter()
-            .map(|x| super::bounds::transform(bounds, x))
-            .collect();
-        f(&mapped)
-    });
-    found.best_x = super::bounds::transform(bounds, &found.best_x);
-    found
+    search(x0, Some(bounds), options, &mut |xs, _| f(xs))
 }
 
 /// Minimise `f` (a generation's candidates in, their values out) from `x0` with IPOP-CMA-ES.
 pub fn minimize(x0: &[f64], options: Ipop, f: &mut dyn FnMut(&[Vec<f64>]) -> Vec<f64>) -> Found {
+    search(x0, None, options, &mut |xs, _| f(xs))
+}
+
+/// IPOP-CMA-ES from `x0`, within `bounds` if given (as `minimize_bounded`), `f` told where
+/// each generation stands.
+pub fn search(
+    x0: &[f64],
+    bounds: Option<&[super::bounds::Bound]>,
+    options: Ipop,
+    f: &mut Objective,
+) -> Found {
+    let map = |x: &[f64]| match bounds {
+        Some(b) => super::bounds::transform(b, x),
+        None => x.to_vec(),
+    };
     let mut found = Found {
         best_x: x0.to_vec(),
         best_value: f64::INFINITY,
         evaluations: 0,
         runs: 0,
+        correlations: Vec::new(),
+        std_devs: Vec::new(),
     };
-    let base = CmaEs::new(x0, options.sigma0, None, options.seed).lambda();
+    let base = options
+        .population
+        .unwrap_or_else(|| CmaEs::new(x0, options.sigma0, None, options.seed).lambda());
     for run in 0..=options.restarts {
         found.runs = run + 1;
         let seed = options.seed ^ (run as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15);
-        let mut es = CmaEs::new(x0, options.sigma0, Some(base << run), seed);
+        let mut es = CmaEs::new(x0, options.sigma0, Some(base << run), seed)
+            .with_tolerances(options.tol_fun, options.tol_x);
+        let mut best_here = false;
+        let mut generation = 0;
         loop {
-            let xs = es.ask();
-            let values = f(&xs);
+            let mut xs: Vec<Vec<f64>> = es.ask();
+            // The budget is a limit: the last generation is cut to what is left of it (it is
+            // not told, so its missing candidates cost nothing).
+            let left = options.max_evals.saturating_sub(found.evaluations) as usize;
+            xs.truncate(left.max(1));
+            let mapped: Vec<Vec<f64>> = xs.iter().map(|x| map(x)).collect();
+            let values = f(&mapped, Generation { run, generation });
+            generation += 1;
             found.evaluations += xs.len() as u64;
-            for (x, v) in xs.iter().zip(&values) {
+            for (x, v) in mapped.iter().zip(&values) {
                 if *v < found.best_value {
                     (found.best_value, found.best_x) = (*v, x.clone());
+                    best_here = true;
                 }
             }
-            if found.best_value <= options.target || found.evaluations >= options.max_evals {
+            let done = found.best_value <= options.target || found.evaluations >= options.max_evals;
+            if !done {
+                es.tell(&values);
+            }
+            if best_here {
+                (found.correlations, found.std_devs) = (es.correlations(), es.std_devs());
+            }
+            if done {
                 return found;
             }
-            es.tell(&values);
             if es.stop().is_some() {
                 break;
             }

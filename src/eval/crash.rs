@@ -4,7 +4,7 @@
 //! integrated on a backend in one batch; the rows that asked for histories in groups within
 //! `HISTORY_BUDGET_BYTES`.
 
-use super::inputs::{apply_first_class, check_input_name, input_range, FIRST_CLASS};
+use super::inputs::{apply_first_class, check_input_name, input_range, set_key, FIRST_CLASS};
 use super::model::*;
 use crate::backend::Runner;
 use crate::catalogue::history::History;
@@ -87,6 +87,15 @@ impl<'a> CrashModel<'a> {
 
     /// The flat parameters of one row.
     pub fn resolve(&self, row: &Row) -> Result<Params, InputError> {
+        let config = self.config(row)?;
+        let source = format!("{} (scenario {})", self.source, row.index);
+        validate_scenario(&source, &config)?;
+        LoadedConfig { source, config }.resolve(row.case)
+    }
+
+    /// The model config of one row: the base with the row's inputs applied (not yet checked
+    /// as a scenario; `resolve` checks it).
+    pub fn config(&self, row: &Row) -> Result<Config, InputError> {
         let mut config: Config = if self.generic() {
             let mut t = self
                 .base_table
@@ -106,9 +115,7 @@ impl<'a> CrashModel<'a> {
         for (n, v) in self.names.iter().zip(&row.values) {
             apply_first_class(&mut config, n, *v);
         }
-        let source = format!("{} (scenario {})", self.source, row.index);
-        validate_scenario(&source, &config)?;
-        LoadedConfig { source, config }.resolve(row.case)
+        Ok(config)
     }
 
     /// Resolve rows, in parallel. With first-class inputs only (the usual sweep) each thread
@@ -142,18 +149,6 @@ impl<'a> CrashModel<'a> {
             )
             .collect()
     }
-}
-
-fn set_key(t: &mut toml::Table, key: &str, v: f64) {
-    let parts: Vec<&str> = key.split('.').collect();
-    let mut node = t;
-    for p in &parts[..parts.len() - 1] {
-        node = node
-            .get_mut(*p)
-            .and_then(|x| x.as_table_mut())
-            .expect("key checked at load");
-    }
-    node.insert(parts[parts.len() - 1].to_string(), toml::Value::Float(v));
 }
 
 /// Bytes one recorded history of `p` takes (f64 rows on the host).

@@ -28,9 +28,104 @@ pub fn first_class_key(name: &str) -> Option<&'static str> {
     }
 }
 
-/// The valid range of an input: its config key's (a first-class input's is the key it sets).
+/// The valid range of an input: its config key's (a first-class input's is the key it sets,
+/// a list element's is its list's). A list named whole is a scale factor on every element
+/// (`KeyPath::Factor`): no declared range of its own.
 pub fn input_range(name: &str) -> Option<&'static crate::config::ranges::KeyRange> {
-    crate::config::ranges::range_of(first_class_key(name).unwrap_or(name))
+    use crate::config::ranges::{range_of, Get};
+    if let Some((list, _)) = element_of(name) {
+        return range_of(list).filter(|r| matches!(r.get, Get::Each(_)));
+    }
+    range_of(first_class_key(name).unwrap_or(name)).filter(|r| matches!(r.get, Get::One(_)))
+}
+
+/// How an input that is a dotted key sets the base config's table.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum KeyPath<'a> {
+    /// A number: set to the value.
+    Scalar(&'a str),
+    /// `key[i]`: element i of a list of numbers (a rail's `force_kn[2]`), set to the value.
+    Element(&'a str, usize),
+    /// A list of numbers named whole: every element multiplied by the value.
+    Factor(&'a str),
+}
+
+impl KeyPath<'_> {
+    /// The dotted key of the table value it changes (the list, for an element).
+    pub fn key(&self) -> &str {
+        match self {
+            KeyPath::Scalar(k) | KeyPath::Element(k, _) | KeyPath::Factor(k) => k,
+        }
+    }
+}
+
+/// `list[i]` split into the list's key and the index.
+fn element_of(name: &str) -> Option<(&str, usize)> {
+    let inner = name.strip_suffix(']')?;
+    let (list, index) = inner.rsplit_once('[')?;
+    let index = index.parse().ok()?;
+    Some((list, index))
+}
+
+/// What `name` is in the table `t`: a number, an element of a list of numbers within its
+/// length, or a list of numbers named whole; `None` for anything else.
+pub fn key_path<'a>(t: &toml::Table, name: &'a str) -> Option<KeyPath<'a>> {
+    let numeric = |v: &toml::Value| matches!(v, toml::Value::Float(_) | toml::Value::Integer(_));
+    let (key, index) = match element_of(name) {
+        Some((list, i)) => (list, Some(i)),
+        None => (name, None),
+    };
+    let mut node = t;
+    let parts: Vec<&str> = key.split('.').collect();
+    for (i, p) in parts.iter().enumerate() {
+        let last = i + 1 == parts.len();
+        match (node.get(*p), last) {
+            (Some(toml::Value::Table(sub)), false) => node = sub,
+            (Some(v), true) if numeric(v) && index.is_none() => return Some(KeyPath::Scalar(key)),
+            (Some(toml::Value::Array(a)), true) if !a.is_empty() && a.iter().all(numeric) => {
+                return match index {
+                    Some(i) if i < a.len() => Some(KeyPath::Element(key, i)),
+                    Some(_) => None,
+                    None => Some(KeyPath::Factor(key)),
+                };
+            }
+            _ => return None,
+        }
+    }
+    None
+}
+
+/// Set the input `name` (a `key_path` of `t`, checked before) to `v` in `t`.
+pub fn set_key(t: &mut toml::Table, name: &str, v: f64) {
+    let path = key_path(t, name).expect("input names checked against the table at load");
+    let parts: Vec<&str> = path.key().split('.').collect();
+    let mut node = t;
+    for p in &parts[..parts.len() - 1] {
+        node = node
+            .get_mut(*p)
+            .and_then(|x| x.as_table_mut())
+            .expect("key checked at load");
+    }
+    let leaf = parts[parts.len() - 1];
+    let number = |x: &toml::Value| x.as_float().or(x.as_integer().map(|i| i as f64));
+    match path {
+        KeyPath::Scalar(_) => {
+            node.insert(leaf.to_string(), toml::Value::Float(v));
+        }
+        KeyPath::Element(_, i) => {
+            let list = node.get_mut(leaf).and_then(|x| x.as_array_mut());
+            list.expect("a list")[i] = toml::Value::Float(v);
+        }
+        KeyPath::Factor(_) => {
+            for x in node
+                .get_mut(leaf)
+                .and_then(|x| x.as_array_mut())
+                .expect("a list")
+            {
+                *x = toml::Value::Float(number(x).expect("numbers") * v);
+            }
+        }
+    }
 }
 
 /// One scenario's varied inputs.
@@ -111,24 +206,15 @@ pub fn check_input_name(
         source,
         format!("inputs.{name}"),
         format!(
-            "unknown parameter: not a first-class input ({}) nor a numeric key of {base_source}",
+            "unknown parameter: not a first-class input ({}) nor a numeric key of {base_source} \
+                 (a number, a list of numbers as one scale factor, or one element `key[i]`)",
             FIRST_CLASS.join(", ")
         ),
     ))
 }
 
-/// `key` names a number (float or integer) in the TOML table `t`.
+/// `key` names an input of the table `t`: a number (float or integer), an element of a list
+/// of numbers (`key[i]`) or such a list whole (a scale factor), as `key_path` reads it.
 pub fn is_scalar_key(t: &toml::Table, key: &str) -> bool {
-    let mut node = t;
-    let parts: Vec<&str> = key.split('.').collect();
-    for (i, p) in parts.iter().enumerate() {
-        match node.get(*p) {
-            Some(toml::Value::Table(sub)) if i + 1 < parts.len() => node = sub,
-            Some(toml::Value::Float(_)) | Some(toml::Value::Integer(_)) if i + 1 == parts.len() => {
-                return true
-            }
-            _ => return false,
-        }
-    }
-    false
+    key_path(t, key).is_some()
 }

@@ -35,16 +35,18 @@ pub enum OutputCommand {
     Sensitivity,
     Merge,
     Plot,
+    Calibrate,
 }
 
 impl OutputCommand {
-    const ALL: [OutputCommand; 6] = [
+    const ALL: [OutputCommand; 7] = [
         OutputCommand::Paper,
         OutputCommand::Run,
         OutputCommand::Sweep,
         OutputCommand::Sensitivity,
         OutputCommand::Merge,
         OutputCommand::Plot,
+        OutputCommand::Calibrate,
     ];
 
     /// The command's name, as `.crashsweep-output` records it.
@@ -56,6 +58,7 @@ impl OutputCommand {
             OutputCommand::Sensitivity => "sensitivity",
             OutputCommand::Merge => "merge",
             OutputCommand::Plot => "plot",
+            OutputCommand::Calibrate => "calibrate",
         }
     }
 

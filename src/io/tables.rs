@@ -97,6 +97,8 @@ pub enum OutputKind {
     Sweep,
     /// `sensitivity` (or its merge); the method: sobol, morris or grid.
     Sensitivity(String),
+    /// `calibrate`: candidates.csv, fit.csv, profiles.csv, identifiability.csv, curves.csv.
+    Calibration,
 }
 
 impl OutputKind {
@@ -105,6 +107,7 @@ impl OutputKind {
             OutputKind::Cases => "cases (paper or run)".into(),
             OutputKind::Sweep => "sweep".into(),
             OutputKind::Sensitivity(m) => format!("sensitivity ({m})"),
+            OutputKind::Calibration => "calibration".into(),
         }
     }
 }
@@ -137,6 +140,9 @@ pub fn output_kind(dir: &Path) -> Result<OutputKind, AppError> {
     }
     if dir.join("manifest.json").exists() {
         let manifest = read_manifest(dir)?;
+        if manifest.get("command").and_then(|c| c.as_str()) == Some("calibrate") {
+            return Ok(OutputKind::Calibration);
+        }
         if let Some(method) = manifest.get("method").and_then(|m| m.as_str()) {
             return Ok(OutputKind::Sensitivity(method.to_string()));
         }

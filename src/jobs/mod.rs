@@ -1,8 +1,9 @@
 //! The jobs the command line runs, each over the library's layers: `paper` and `run` (cases),
-//! `sweep`, `sensitivity`, `merge`, `verify` (and its accuracy gate), `plot`, `devices`. Each checks its input, takes its output directory,
+//! `sweep`, `sensitivity`, `merge`, `verify` (and its accuracy gate), `plot`, `devices`, `calibrate`. Each checks its input, takes its output directory,
 //! opens its backend, runs and writes; `main.rs` only parses arguments and calls one.
 
 pub mod accuracy;
+pub mod calibrate;
 pub mod devices;
 pub mod manifest;
 pub mod merge;

@@ -6,6 +6,7 @@
 use crate::error::AppError;
 use crate::io::output_dir::{OutputCommand, OutputDir};
 use crate::io::tables::{output_kind, read_manifest, OutputKind, Table};
+use crate::plot::calibration::CalibrationData;
 use crate::plot::cases::CasesData;
 use crate::plot::chart::Figure;
 use crate::plot::report::{report_html, HtmlTable, ReportText};
@@ -214,6 +215,54 @@ fn study_report(
     Ok((figures, text))
 }
 
+fn calibration_report(dir: &Path) -> Result<(Vec<Figure>, ReportText), AppError> {
+    let data = CalibrationData::load(dir)?;
+    let figures = crate::plot::calibration::figures(&data)?;
+    let m = read_manifest(dir)?;
+    let mut facts = vec![
+        ("kind".to_string(), OutputKind::Calibration.describe()),
+        ("directory".to_string(), dir.display().to_string()),
+    ];
+    for key in [
+        "calibration",
+        "base",
+        "seed",
+        "budget",
+        "candidates",
+        "failed",
+        "base_objective",
+        "backend",
+        "adapter",
+        "wall_time_s",
+        "candidates_per_s",
+        "version",
+    ] {
+        if let Some(v) = fact(&m, key) {
+            facts.push((key.to_string(), v));
+        }
+    }
+    if let Some(v) = m.pointer("/best/objective") {
+        facts.push(("best objective".into(), v.to_string()));
+    }
+    let text = ReportText {
+        title: "crashsweep report: calibration".into(),
+        facts,
+        tables: vec![
+            whole(
+                &data.fit,
+                "fit.csv: every target at the base and at the fit",
+            ),
+            whole(
+                &data.identifiability,
+                "identifiability.csv: what the targets pin (profile width: the share of the \
+                 range within one of the best objective)",
+            ),
+        ],
+        manifest: manifest_text(dir)?,
+    };
+    Ok((figures, text))
+}
+
 /// Read `input`, build its figures and the report's text (nothing written).
 pub fn prepare(
     input: &Path,
@@ -224,6 +273,7 @@ pub fn prepare(
         OutputKind::Cases => cases_report(input)?,
         OutputKind::Sweep => sweep_report(input, which)?,
         OutputKind::Sensitivity(method) => study_report(input, method, which)?,
+        OutputKind::Calibration => calibration_report(input)?,
     };
     Ok((kind, figures, text))
 }

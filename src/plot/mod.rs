@@ -1,10 +1,11 @@
 //! Figures of a run's files: what `crashsweep plot` draws and `report.html` shows.
 //!
 //! `chart` is what a figure shows (panels of series, bars, cells, in data units); `cases`,
-//! `sweep` and `sensitivity` build those from the files of each kind of output directory;
+//! `sweep`, `sensitivity` and `calibration` build those from the files of each kind of output directory;
 //! `render` draws a figure to PNG and SVG with plotters (pure Rust, the font compiled in);
 //! `report` puts the tables, the manifest and the figures into one self-contained HTML page.
 
+pub mod calibration;
 pub mod cases;
 pub mod chart;
 pub mod labels;

@@ -110,36 +110,7 @@ pub fn check_sweep(
             ),
         ));
     }
-    let base_path = path.parent().unwrap_or(Path::new(".")).join(&s.base);
-    // The base itself named by its key: the model config's own errors name its file.
-    if s.base.trim().is_empty() {
-        return Err(InputError::new(
-            &source,
-            "sweep.base",
-            "is empty: name the model config, e.g. base = \"paper.toml\"",
-        ));
-    }
-    if let Err(e) = crate::error::read_text(&base_path) {
-        return Err(InputError::new(
-            &source,
-            "sweep.base",
-            format!("cannot read {}: {e}", base_path.display()),
-        ));
-    }
-    let base = load_config(&base_path, &[]).map_err(|mut e| {
-        e.message = format!("{} (base of {source})", e.message);
-        e
-    })?;
-    let mut base_text = std::fs::read_to_string(&base_path).unwrap_or_default();
-    let mut base_table: toml::Table =
-        toml::from_str(&base_text).map_err(|e| InputError::new(&base.source, "", e.to_string()))?;
-    if base_table.contains_key("base") {
-        // The model config names a base of its own: inputs are set on the merged config, and
-        // the identity covers every value, not only this file's.
-        base_table = toml::Table::try_from(&base.config)
-            .map_err(|e| InputError::new(&base.source, "", e.to_string()))?;
-        base_text.push_str(&format!("\n---\n{base_table}"));
-    }
+    let (base, base_table, base_text) = load_base(&source, "sweep.base", path, &s.base)?;
     for (name, dist) in &file.inputs {
         let key = format!("inputs.{name}");
         dist.validate()
@@ -187,6 +158,48 @@ pub fn check_sweep(
         base_table,
         text: format!("{text}\n---\n{base_text}"),
     })
+}
+
+/// The model config `base` names (relative to `path`, the file whose key `key` names it) with
+/// its table for setting inputs by key and the text its identity covers: shared by sweep,
+/// sensitivity and calibration configs. Errors name the key, or the model config's own file.
+pub fn load_base(
+    source: &str,
+    key: &str,
+    path: &Path,
+    base: &str,
+) -> Result<(LoadedConfig, toml::Table, String), InputError> {
+    let base_path = path.parent().unwrap_or(Path::new(".")).join(base);
+    // The base itself named by its key: the model config's own errors name its file.
+    if base.trim().is_empty() {
+        return Err(InputError::new(
+            source,
+            key,
+            "is empty: name the model config, e.g. base = \"paper.toml\"",
+        ));
+    }
+    if let Err(e) = crate::error::read_text(&base_path) {
+        return Err(InputError::new(
+            source,
+            key,
+            format!("cannot read {}: {e}", base_path.display()),
+        ));
+    }
+    let base = load_config(&base_path, &[]).map_err(|mut e| {
+        e.message = format!("{} (base of {source})", e.message);
+        e
+    })?;
+    let mut base_text = std::fs::read_to_string(&base_path).unwrap_or_default();
+    let mut base_table: toml::Table =
+        toml::from_str(&base_text).map_err(|e| InputError::new(&base.source, "", e.to_string()))?;
+    if base_table.contains_key("base") {
+        // The model config names a base of its own: inputs are set on the merged config, and
+        // the identity covers every value, not only this file's.
+        base_table = toml::Table::try_from(&base.config)
+            .map_err(|e| InputError::new(&base.source, "", e.to_string()))?;
+        base_text.push_str(&format!("\n---\n{base_table}"));
+    }
+    Ok((base, base_table, base_text))
 }
 
 /// The input's support must lie in its key's valid range; an unbounded distribution needs
