@@ -2,8 +2,9 @@
 //! and validation of everything a user hands in, never a simulation: model configs
 //! (`load_config` with `base` chains and `--set` overrides, then `resolve` of every case),
 //! `--set` strings (`apply_set`), sweep configs (`load_sweep`, `preflight`), sensitivity
-//! configs (`load_sensitivity`, `unit_range`) and merge's shards (`read_shards` through
-//! `check_merge` and `check_sensitivity_merge`).
+//! configs (`load_sensitivity`, `unit_range`), merge's shards (`read_shards` through
+//! `check_merge` and `check_sensitivity_merge`), calibration configs and the curve files they
+//! read (`load_calibration`; fuzz_calibration.rs).
 //!
 //! Why: the README promises that bad input "prints an error naming the file, the key and the
 //! problem and exits with code 2 before anything is integrated or written". Hand-written
@@ -24,7 +25,7 @@
 //! partial.json: ...`) name the rule broken, not a field; a missing or doubled shard is the
 //! set's fault, not a field's.
 //!
-//! Size: `CRASHSWEEP_FUZZ_CASES` (default 12,500, shared by the five tests; at least 10,000
+//! Size: `CRASHSWEEP_FUZZ_CASES` (default 12,500, shared by the seven tests; at least 11,350
 //! distinct inputs) and `CRASHSWEEP_FUZZ_SEED` (default 23: fixed, so CI is reproducible).
 //! `--nocapture` shows each test's census: inputs, distinct, accepted, refused, the slowest
 //! call, refusals by kind (the message with numbers, paths and quoted names blanked: the
@@ -98,6 +99,8 @@ enum Loader {
     Sweep,
     Sensitivity,
     Shards,
+    Calibration,
+    Curve,
 }
 
 /// One input: the files it writes into the work directory (the first is the one loaded), its
@@ -185,6 +188,9 @@ fn call(loader: Loader, dir: &Path, case: &Case) -> (Verdict, Duration) {
             let st = crashsweep::sensitivity::config::load_sensitivity(&input).map_err(s)?;
             unit_range(&st, Shard::WHOLE).map(drop).map_err(s)
         }
+        Loader::Calibration | Loader::Curve => crashsweep::calibrate::load_calibration(&input)
+            .map(drop)
+            .map_err(s),
         Loader::Shards => match sensitivity_merge::is_sensitivity(&shards) {
             Ok(true) => sensitivity_merge::check_sensitivity_merge(&shards, false).map(drop),
             Ok(false) => merge::check_merge(&shards, false).map(drop),
@@ -196,6 +202,9 @@ fn call(loader: Loader, dir: &Path, case: &Case) -> (Verdict, Duration) {
 
 #[path = "fuzz_judge.rs"]
 mod judge_rules;
+
+#[path = "fuzz_calibration.rs"]
+mod calibration;
 use judge_rules::{cli, kind, set_key, through_binary, unclear, Census};
 
 /// Run a case: the verdict, the time, and `(failure class, message)` for a panic, a hang or an
@@ -222,6 +231,8 @@ fn plan(loader: Loader) -> (u64, u64, usize) {
         Loader::Sweep => (20, 1900, 30),
         Loader::Sensitivity => (20, 1800, 30),
         Loader::Shards => (10, 1000, 10),
+        Loader::Calibration => (10, 1000, 30),
+        Loader::Curve => (4, 350, 6),
     }
 }
 
@@ -316,6 +327,7 @@ fn setup(dir: &Path) {
         std::fs::write(dir.join(name), body).unwrap();
     }
     std::fs::write(dir.join("paper.toml"), repo_text("configs/paper.toml")).unwrap();
+    calibration::curve_files(dir);
 }
 
 /// The declared valid range of the key at `p` (model keys; sweep and sensitivity inputs).
@@ -455,6 +467,7 @@ fn family(loader: Loader, seeds: &[&str], sets: BoxedStrategy<Vec<String>>) {
     let at = match loader {
         Loader::Sweep => Some("sweep"),
         Loader::Sensitivity => Some("sensitivity"),
+        Loader::Calibration => Some("calibration"),
         _ => None,
     };
     let build = |i: &DocInput| build_doc(&seeds, &schema, at, i);

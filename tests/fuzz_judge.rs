@@ -17,8 +17,11 @@ pub(super) fn key_named(msg: &str) -> Option<String> {
 fn key_parts(msg: &str) -> Option<Vec<String>> {
     let rest = &msg[msg.find(": key `")? + 7..];
     let mut key = rest[..rest.find("`: ")?].to_string();
+    // List indices outside quotes (`targets[3].metric`); inside, brackets are the name's own
+    // (`parameters."rails.upper.force_kn[2]"`).
+    let unquoted = |key: &str, i: usize| key[..i].matches('"').count() % 2 == 0;
     while let Some((i, j)) = key.find('[').zip(key.find(']')) {
-        if i > j || !key[i + 1..j].chars().all(|c| c.is_ascii_digit()) {
+        if i > j || !key[i + 1..j].chars().all(|c| c.is_ascii_digit()) || !unquoted(&key, i) {
             break;
         }
         key.replace_range(i..=j, "");
@@ -230,6 +233,9 @@ pub(super) fn through_binary(loader: Loader, dir: &Path, samples: &[(Case, Strin
             Loader::Model => format!("run\n--config\n{d}/input.toml\n--case\n1\n--out\n{d}/out"),
             Loader::Sweep => format!("sweep\n{d}/input.toml\n--out\n{d}/out"),
             Loader::Sensitivity => format!("sensitivity\n{d}/input.toml\n--out\n{d}/out"),
+            Loader::Calibration | Loader::Curve => {
+                format!("calibrate\n{d}/input.toml\n--out\n{d}/out")
+            }
             _ => format!(
                 "merge\n{d}/out\n{d}/{}",
                 case.shards.join(&format!("\n{d}/"))

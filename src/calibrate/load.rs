@@ -195,7 +195,7 @@ fn check_parameter(
     name: &str,
     spec: &ParameterSpec,
 ) -> Result<Parameter, InputError> {
-    let key = format!("parameters.{name}");
+    let key = parameter_key(name);
     let err = |sub: &str, msg: String| InputError::new(source, format!("{key}{sub}"), msg);
     if name == "case" {
         return Err(err(
@@ -324,6 +324,23 @@ fn check_parameter(
     })
 }
 
+/// `parameters.NAME` as TOML writes it: NAME quoted when it holds a dot or a bracket (as the
+/// config must write it), so that the key an error names is the one to look for.
+pub fn parameter_key(name: &str) -> String {
+    let bare = !name.is_empty()
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
+    if bare {
+        format!("parameters.{name}")
+    } else {
+        format!(
+            "parameters.\"{}\"",
+            name.replace('\\', "\\\\").replace('"', "\\\"")
+        )
+    }
+}
+
 /// No two parameters set one value: a first-class input and its key, or a list's factor and
 /// one of its elements (which would apply in an order the config does not show).
 fn check_overlaps(source: &str, parameters: &[Parameter]) -> Result<(), InputError> {
@@ -335,7 +352,7 @@ fn check_overlaps(source: &str, parameters: &[Parameter]) -> Result<(), InputErr
             if same {
                 return Err(InputError::new(
                     source,
-                    format!("parameters.{}", a.name),
+                    parameter_key(&a.name),
                     format!(
                         "sets `{}` as parameters.{} does: fit each value once (a list either \
                          by one factor or element by element)",

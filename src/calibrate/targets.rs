@@ -419,15 +419,12 @@ impl TargetCheck<'_> {
         if file.trim().is_empty() {
             return Err(err("file", "is empty: name the curve's CSV file".into()));
         }
+        // The curve file's own errors (its line) under the config's key that names it.
         let path = self.dir.join(file);
-        let curve = Curve::read(&path).map_err(|mut e| {
-            e.message = format!("{} (targets[{i}].file of {})", e.message, self.source);
-            e
-        })?;
-        let reference = curve.resample(t0, t1, ISO_DT_S).map_err(|mut e| {
-            e.message = format!("{} (targets[{i}].window_s of {})", e.message, self.source);
-            e
-        })?;
+        let curve = Curve::read(&path).map_err(|e| err("file", e.to_string()))?;
+        let reference = curve
+            .resample(t0, t1, ISO_DT_S)
+            .map_err(|e| err("window_s", e.to_string()))?;
         if rating == CurveRating::Iso18571 && reference.iter().all(|v| *v == 0.0) {
             return Err(err(
                 "file",
