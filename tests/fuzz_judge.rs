@@ -19,7 +19,7 @@ fn key_parts(msg: &str) -> Option<Vec<String>> {
     let mut key = rest[..rest.find("`: ")?].to_string();
     // List indices outside quotes (`targets[3].metric`); inside, brackets are the name's own
     // (`parameters."rails.upper.force_kn[2]"`).
-    let unquoted = |key: &str, i: usize| key[..i].matches('"').count() % 2 == 0;
+    let unquoted = |key: &str, i: usize| key[..i].matches('"').count().is_multiple_of(2);
     while let Some((i, j)) = key.find('[').zip(key.find(']')) {
         if i > j || !key[i + 1..j].chars().all(|c| c.is_ascii_digit()) || !unquoted(&key, i) {
             break;
