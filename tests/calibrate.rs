@@ -305,3 +305,32 @@ fn bad_configs_and_curve_files_are_refused_before_anything_runs() {
     assert_eq!(code, Some(0), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn two_parameters_seen_only_as_a_ratio_show_up_as_traded() {
+    // A deceleration pulse sees the rails' force and the mass only as their ratio (the body's
+    // equation of motion is m ẍ = −F): the fit must say so, not pick one pair as "the" answer.
+    let dir = scratch_dir("calibrate-ratio");
+    short_base(&dir);
+    let config = dir.join("c.toml");
+    std::fs::write(
+        &config,
+        "[calibration]\nbase = \"base.toml\"\nseed = 3\nbudget = 300\nglobal = 32\n\
+         restarts = 0\nprofile_points = 5\nbackend = \"cpu\"\n\n\
+         [parameters.\"rails.force_scale\"]\nlo = 0.8\nhi = 1.3\n\n\
+         [parameters.mass_kg]\nlo = 1000.0\nhi = 1500.0\n\n\
+         [[targets]]\nkind = \"scalar\"\nmetric = \"peak_decel_g\"\ncase = 1\nvalue = 33.0\n\
+         rel_tol = 0.002\n",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let (code, err) = calibrate(&config, &out, &[]);
+    assert_eq!(code, Some(0), "{err}");
+    for r in rows(&out.join("identifiability.csv")) {
+        let corr: f64 = r["correlation"].parse().unwrap();
+        println!("{}: {} r = {corr}", r["parameter"], r["verdict"]);
+        assert_eq!(r["verdict"], "traded", "{r:?}");
+        assert!(corr > 0.9, "{r:?}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -346,7 +346,7 @@ impl TargetCheck<'_> {
                 self.source,
                 key,
                 format!(
-                    "unknown metric `{}`: not an output of {} (docs/OUTPUTS.md lists them)",
+                    "unknown metric `{}`: not an output of {} (the columns of summary.csv)",
                     crate::error::excerpt(name, 60),
                     self.base.source
                 ),
