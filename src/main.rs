@@ -79,15 +79,8 @@ enum Command {
         /// Override a config value, e.g. --set options.abs_model=ideal (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
-        /// Output directory (written whole, or not at all).
-        #[arg(long)]
-        out: PathBuf,
         #[command(flatten)]
-        out_args: OutArgs,
-        #[command(flatten)]
-        backend: BackendArgs,
-        #[command(flatten)]
-        plot: PlotArgs,
+        job: JobArgs,
     },
     /// List the GPU adapters wgpu sees, with the limits that matter here.
     Devices,
@@ -139,15 +132,8 @@ enum Command {
     Calibrate {
         /// The calibration config (TOML), e.g. configs/calibrate_paper.toml.
         config: PathBuf,
-        /// Output directory (written whole, or not at all).
-        #[arg(long)]
-        out: PathBuf,
         #[command(flatten)]
-        out_args: OutArgs,
-        #[command(flatten)]
-        backend: BackendArgs,
-        #[command(flatten)]
-        plot: PlotArgs,
+        job: JobArgs,
     },
     /// Combine shard directories into the files of a single run (statistics, scenarios.csv,
     /// a manifest of every shard's backend and timing).
@@ -262,17 +248,14 @@ fn main_inner() -> Result<bool, AppError> {
             config,
             case,
             sets,
-            out,
-            out_args,
-            backend,
-            plot,
+            job,
         } => {
             let cfg = load_config(&config, &sets)?;
             cfg.case(case)?;
-            backend.spec()?;
-            let dir = OutputDir::prepare(&out, out_args.force, OutputCommand::Run)?;
-            let worked = outcome(paper::run_job(&cfg, case, &mut backend.open()?, dir)?)?;
-            plot.after(&out, worked)
+            job.backend.spec()?;
+            let dir = OutputDir::prepare(&job.out, job.out_args.force, OutputCommand::Run)?;
+            let worked = outcome(paper::run_job(&cfg, case, &mut job.backend.open()?, dir)?)?;
+            job.plot.after(&job.out, worked)
         }
         Command::Devices => {
             print!("{}", crashsweep::jobs::devices::devices_report());
@@ -333,19 +316,13 @@ fn main_inner() -> Result<bool, AppError> {
             )?)?;
             job.plot.after(&job.out, worked)
         }
-        Command::Calibrate {
-            config,
-            out,
-            out_args,
-            backend,
-            plot,
-        } => {
+        Command::Calibrate { config, job } => {
             let cal = crashsweep::calibrate::load_calibration(&config)?;
-            let backend = backend.or_default(cal.file.calibration.backend);
+            let backend = job.backend.or_default(cal.file.calibration.backend);
             backend.spec()?;
-            let dir = OutputDir::prepare(&out, out_args.force, OutputCommand::Calibrate)?;
+            let dir = OutputDir::prepare(&job.out, job.out_args.force, OutputCommand::Calibrate)?;
             let worked = outcome(calibrate::calibrate_job(&cal, &mut backend.open()?, dir)?)?;
-            plot.after(&out, worked)
+            job.plot.after(&job.out, worked)
         }
         Command::Merge {
             out,

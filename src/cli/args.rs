@@ -34,7 +34,8 @@ pub fn precision_parser() -> impl clap::builder::TypedValueParser<Value = Precis
 #[derive(Args, Clone)]
 pub struct BackendArgs {
     /// auto (a working GPU adapter, else the CPU with a notice), cpu (the reference path) or
-    /// gpu. Default: cpu for paper and run, gpu for verify, the sweep file's for sweep.
+    /// gpu. Default: cpu for paper and run, gpu for verify, the config's for sweep, sensitivity
+    /// and calibrate.
     #[arg(long)]
     pub backend: Option<BackendChoice>,
     /// Use the first adapter whose name contains this (case-insensitive); see `devices`.
@@ -161,6 +162,21 @@ impl ProgressArgs {
             interval: std::time::Duration::from_secs_f64(self.progress_interval.min(86_400.0)),
         })
     }
+}
+
+/// What `run` and `calibrate` share: an output directory they must be given, where scenarios
+/// run, and the figures at the end.
+#[derive(Args, Clone)]
+pub struct JobArgs {
+    /// Output directory (written whole, or not at all).
+    #[arg(long)]
+    pub out: PathBuf,
+    #[command(flatten)]
+    pub out_args: OutArgs,
+    #[command(flatten)]
+    pub backend: BackendArgs,
+    #[command(flatten)]
+    pub plot: PlotArgs,
 }
 
 /// What a sweep and a sensitivity run share: where, which shard, how shown, on what.
