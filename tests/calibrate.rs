@@ -83,6 +83,10 @@ fn recovery_config(dir: &Path) -> PathBuf {
     ] {
         text.push_str(&target(metric, id, num(o, metric)));
     }
+    // A late peak of a case without a curve, weighed as nearly nothing: fit.csv must still hold
+    // what `paper` gives for it (a recorded run samples peaks at the output ticks too).
+    text.push_str(&target("max_pitch_deg", 4, num(&c4, "max_pitch_deg")));
+    text.push_str("weight = 0.0001\n\n");
     text.push_str(
         "[[targets]]\nkind = \"curve\"\nname = \"pulse\"\nfile = \"pulse.csv\"\n\
          channel = \"decel_g\"\ncase = 1\nwindow_s = [0.0, 0.12]\nrating = \"iso18571\"\n",
@@ -244,6 +248,8 @@ fn bad_configs_and_curve_files_are_refused_before_anything_runs() {
         ("an element past the list", "\"rails.force_scale\"]", "\"rails.upper.force_kn[5]\"]", "parameters.\"rails.upper.force_kn[5]\""),
         ("a factor out of the elements' range", "\"rails.force_scale\"]\nlo = 0.8\nhi = 1.2", "\"rails.upper.force_kn\"]\nlo = 0.8\nhi = 5000.0", "parameters.\"rails.upper.force_kn\""),
         ("one key twice", "[[targets]]\nkind = \"scalar\"", "[parameters.\"vehicle.mass_kg\"]\nlo = 1000.0\nhi = 1400.0\n\n[parameters.mass_kg]\nlo = 1000.0\nhi = 1400.0\n\n[[targets]]\nkind = \"scalar\"", "parameters.\"vehicle.mass_kg\""),
+        ("the mass with the inertia it scales", "[[targets]]\nkind = \"scalar\"", "[parameters.\"vehicle.iyy_kgm2\"]\nlo = 1200.0\nhi = 1800.0\n\n[parameters.mass_kg]\nlo = 1000.0\nhi = 1400.0\n\n[[targets]]\nkind = \"scalar\"", "parameters.\"vehicle.iyy_kgm2\""),
+        ("an element by a second name", "\"rails.force_scale\"]", "\"rails.upper.force_kn[02]\"]", "parameters.\"rails.upper.force_kn[02]\""),
         ("budget below one generation", "budget = 40", "budget = 9", "calibration.budget"),
         ("unknown metric", "metric = \"peak_decel_g\"", "metric = \"peak_decel\"", "targets[0].metric"),
         ("unknown case", "case = 1\nvalue", "case = 9\nvalue", "targets[0].case"),
@@ -253,6 +259,7 @@ fn bad_configs_and_curve_files_are_refused_before_anything_runs() {
         ("a zero weight", "rel_tol = 0.02", "rel_tol = 0.02\nweight = 0.0", "targets[0].weight"),
         ("unknown channel", "channel = \"decel_g\"", "channel = \"decel\"", "targets[1].channel"),
         ("window outside the run", "window_s = [0.0, 0.1]", "window_s = [0.0, 0.5]", "targets[1].window_s"),
+        ("a window to the run's last instant", "window_s = [0.0, 0.1]", "window_s = [0.0, 0.3]", "targets[1].window_s"),
         ("a missing curve file", "file = \"pulse.csv\"", "file = \"nothing.csv\"", "nothing.csv"),
         ("a curve too short for its window", "window_s = [0.0, 0.1]", "window_s = [0.0, 0.2]", "pulse.csv"),
         ("a duplicate name", "kind = \"curve\"", "kind = \"curve\"\nname = \"peak_decel_g_case1\"", "targets[1].name"),

@@ -89,9 +89,9 @@ fn default_backend() -> BackendChoice {
 }
 
 /// The global stage's size when not given: 10 candidates per parameter, at least 32, at most a
-/// fifth of the budget.
+/// fifth of the budget (and never none: CMA-ES starts from its best).
 pub fn default_global(parameters: usize, budget: u64) -> u64 {
-    (10 * parameters as u64).max(32).min(budget / 5)
+    (10 * parameters as u64).max(32).min(budget / 5).max(1)
 }
 
 /// How a parameter's range is searched.

@@ -116,12 +116,14 @@ fn changed(old: &toml::Table, new: &toml::Table) -> toml::Table {
 }
 
 /// calibrated.toml: `base = ` the base model config (its absolute path) and only the keys the
-/// fit changed, so that `crashsweep paper --config calibrated.toml` runs exactly the fit.
+/// fit changed, so that `crashsweep paper --config calibrated.toml` on `backend` (the
+/// `--backend`/`--precision` the fit ran on, written into its header) runs exactly the fit.
 pub fn calibrated_toml(
     cal: &LoadedCalibration,
     fitted: &Config,
     best: &Candidate,
     base_objective: f64,
+    backend: &str,
 ) -> Result<String, InputError> {
     let table = |c: &Config| {
         toml::Table::try_from(c).map_err(|e| InputError::new(&cal.source, "", e.to_string()))
@@ -138,8 +140,8 @@ pub fn calibrated_toml(
     let mut s = String::new();
     s.push_str(&format!(
         "# Calibrated by `crashsweep calibrate {}`: candidate {} ({}), objective {} (the base's \
-         {}).\n# The base model config and only the keys the fit changed; run it with `crashsweep \
-         paper --config calibrated.toml`.\n",
+         {}).\n# The base model config and only the keys the fit changed; run it on the backend \
+         it was fitted on:\n#   crashsweep paper --config calibrated.toml {backend}\n",
         cal.source,
         best.index,
         best.stage.name(),
@@ -249,7 +251,9 @@ pub fn identifiability(cal: &LoadedCalibration, s: &Searched) -> Vec<Identifiabi
                 .filter(|(_, r)| r.is_finite())
                 .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()));
             let traded = partner.is_some_and(|(_, r)| r.abs() >= TRADED_CORRELATION);
-            let verdict = if width >= 0.9 {
+            let verdict = if width.is_nan() && !traded {
+                "unprofiled"
+            } else if width >= 0.9 {
                 "free"
             } else if traded {
                 "traded"

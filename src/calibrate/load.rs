@@ -341,14 +341,24 @@ pub fn parameter_key(name: &str) -> String {
     }
 }
 
-/// No two parameters set one value: a first-class input and its key, or a list's factor and
-/// one of its elements (which would apply in an order the config does not show).
+/// No two parameters set one value: a first-class input and its key (or a key its propagation
+/// rule changes: the mass scales I_yy), or a list's factor and one of its elements (which
+/// would apply in an order the config does not show).
 fn check_overlaps(source: &str, parameters: &[Parameter]) -> Result<(), InputError> {
+    // The keys a first-class input changes besides its own (its propagation rule).
+    let feeds = |p: &Parameter| -> &[&str] {
+        match p.name.as_str() {
+            "mass_kg" => &["vehicle.iyy_kgm2"],
+            _ => &[],
+        }
+    };
     for (i, a) in parameters.iter().enumerate() {
         for b in &parameters[..i] {
             let same = a.name == b.name
                 || (a.key == b.key && (a.factor || b.factor))
-                || (a.key == b.key && !a.name.contains('[') && !b.name.contains('['));
+                || (a.key == b.key && !a.name.contains('[') && !b.name.contains('['))
+                || feeds(a).contains(&b.key.as_str())
+                || feeds(b).contains(&a.key.as_str());
             if same {
                 return Err(InputError::new(
                     source,

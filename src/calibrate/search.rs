@@ -206,13 +206,19 @@ impl<'a> Evaluator<'a> {
             .collect();
         let mut done = Vec::with_capacity(out.len());
         for (k, ((values, status, runs), targets)) in out.into_iter().zip(targets).enumerate() {
-            let objective = if status == CandidateStatus::Ok {
+            let objective: f64 = if status == CandidateStatus::Ok {
                 self.cal
                     .targets
                     .iter()
                     .zip(&targets)
                     .map(|(t, v)| v.cost(t.weight))
                     .sum()
+            } else {
+                FAILED_OBJECTIVE
+            };
+            // Never a NaN into CMA-ES's ranking (a residual is finite by construction).
+            let objective = if objective.is_finite() {
+                objective
             } else {
                 FAILED_OBJECTIVE
             };
@@ -295,7 +301,15 @@ impl Record {
             .parameters
             .iter()
             .zip(&self.all[self.best].values)
-            .map(|(p, v)| p.unit(*v).clamp(0.0, 1.0))
+            .map(|(p, v)| {
+                // A base outside a log scale's domain has no coordinate: the box's centre.
+                let u = p.unit(*v);
+                if u.is_finite() {
+                    u.clamp(0.0, 1.0)
+                } else {
+                    0.5
+                }
+            })
             .collect()
     }
 }

@@ -49,7 +49,8 @@ impl CurveTarget {
             CurveRating::Iso18571 => Iso18571::default()
                 .rate(&self.reference, model, ISO_DT_S)
                 .ok()
-                .map(|r| r.overall),
+                .map(|r| r.overall)
+                .filter(|r| r.is_finite()),
             CurveRating::L2 => {
                 let n = self.reference.len() as f64;
                 let ss: f64 = self
@@ -381,13 +382,15 @@ impl TargetCheck<'_> {
         };
         let [t0, t1] = window_s;
         let s = &self.base.config.schedule;
-        if !(t0.is_finite() && t1.is_finite() && t0 < t1) || t0 < s.t0_s || t1 > s.t_end_s {
+        // The history's last sample is at t_end_s only to rounding: one sample's margin.
+        let last = s.t_end_s - s.output_period_s;
+        if !(t0.is_finite() && t1.is_finite() && t0 < t1) || t0 < s.t0_s || t1 > last {
             return Err(err(
                 "window_s",
                 format!(
-                    "[{t0}, {t1}] must be increasing and inside the model's run, {} s to {} s \
-                     from contact",
-                    s.t0_s, s.t_end_s
+                    "[{t0}, {t1}] must be increasing and inside the model's histories, {} s to \
+                     {last} s from contact (the run's end less one output period)",
+                    s.t0_s
                 ),
             ));
         }

@@ -63,6 +63,13 @@ impl KeyPath<'_> {
 fn element_of(name: &str) -> Option<(&str, usize)> {
     let inner = name.strip_suffix(']')?;
     let (list, index) = inner.rsplit_once('[')?;
+    // Plain digits only, no leading zero: `force_kn[02]` or `[+2]` would be a second name of
+    // element 2.
+    let plain =
+        index.chars().all(|c| c.is_ascii_digit()) && (index == "0" || !index.starts_with('0'));
+    if !plain {
+        return None;
+    }
     let index = index.parse().ok()?;
     Some((list, index))
 }

@@ -62,8 +62,10 @@ pub fn calibrate_job(
     let search_s = started.elapsed().as_secs_f64();
     let base = &searched.candidates[0];
     let best = &searched.candidates[searched.best];
-    // The base and the fit again, with their histories, for curves.csv (the same rows: the
-    // same outputs, bit for bit).
+    // The base and the fit again, every case's history recorded as `paper` records them: for
+    // curves.csv and for fit.csv, which so holds what `paper --config calibrated.toml` gives
+    // (a recorded run also samples its peaks at the output ticks, so a peak may differ from
+    // the search's unrecorded run of the same candidate in its last digits).
     let again = ev.evaluate(runner, 0, &[base.values.clone(), best.values.clone()], true)?;
     let curve_of = |runs: &crate::calibrate::search::CaseRuns| -> Vec<Option<Vec<f64>>> {
         cal.targets
@@ -82,10 +84,17 @@ pub fn calibrate_job(
         values: best.values.clone(),
     })?;
     dir.write("candidates.csv", &candidates_csv(cal, &searched))?;
-    dir.write("fit.csv", &fit_csv(cal, base, best))?;
+    let (base_run, fit_run) = (&again[0].0, &again[1].0);
+    dir.write("fit.csv", &fit_csv(cal, base_run, fit_run))?;
+    // The command that reproduces the fit: the backend and float type it ran on.
+    let command = if runner.is_gpu() {
+        "--backend gpu".to_string()
+    } else {
+        format!("--backend cpu --precision {}", runner.precision().name())
+    };
     dir.write(
         "calibrated.toml",
-        &calibrated_toml(cal, &fitted, best, base.objective)?,
+        &calibrated_toml(cal, &fitted, best, base.objective, &command)?,
     )?;
     dir.write("profiles.csv", &profiles_csv(cal, &searched))?;
     dir.write("correlations.csv", &correlations_csv(cal, &searched))?;
