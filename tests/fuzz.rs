@@ -25,7 +25,8 @@
 //! partial.json: ...`) name the rule broken, not a field; a missing or doubled shard is the
 //! set's fault, not a field's.
 //!
-//! Size: `CRASHSWEEP_FUZZ_CASES` (default 12,500, shared by the seven tests; at least 11,350
+//! Size: `CRASHSWEEP_FUZZ_CASES` (default 12,500; each test takes its share, 114 % in all, and
+//! at least 11,350
 //! distinct inputs) and `CRASHSWEEP_FUZZ_SEED` (default 23: fixed, so CI is reproducible).
 //! `--nocapture` shows each test's census: inputs, distinct, accepted, refused, the slowest
 //! call, refusals by kind (the message with numbers, paths and quoted names blanked: the
