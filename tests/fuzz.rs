@@ -26,8 +26,7 @@
 //! set's fault, not a field's.
 //!
 //! Size: `CRASHSWEEP_FUZZ_CASES` (default 12,500; each test takes its share, 114 % in all, and
-//! at least 11,350
-//! distinct inputs) and `CRASHSWEEP_FUZZ_SEED` (default 23: fixed, so CI is reproducible).
+//! at least 11,350 distinct inputs) and `CRASHSWEEP_FUZZ_SEED` (default 23: fixed, so CI is reproducible).
 //! `--nocapture` shows each test's census: inputs, distinct, accepted, refused, the slowest
 //! call, refusals by kind (the message with numbers, paths and quoted names blanked: the
 //! validation branches the corpus reaches).
