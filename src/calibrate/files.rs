@@ -148,18 +148,11 @@ pub fn calibrated_toml(
         fmt_f64(best.objective),
         fmt_f64(base_objective)
     ));
-    for p in &cal.space.parameters {
+    for (p, v) in cal.space.parameters.iter().zip(&best.values) {
         s.push_str(&format!(
             "# {} = {} (fitted in [{}, {}]{})\n",
             p.name,
-            fmt_f64(
-                best.values[cal
-                    .space
-                    .names()
-                    .iter()
-                    .position(|n| *n == p.name)
-                    .unwrap_or(0)]
-            ),
+            fmt_f64(*v),
             fmt_f64(p.lo),
             fmt_f64(p.hi),
             if p.factor {

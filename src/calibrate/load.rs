@@ -10,7 +10,10 @@ use super::targets::{Target, TargetCheck};
 use crate::catalogue::Kind;
 use crate::config::LoadedConfig;
 use crate::error::InputError;
-use crate::eval::inputs::{first_class_key, input_range, key_path, KeyPath, FIRST_CLASS};
+use crate::eval::inputs::{
+    base_value, check_input_name, first_class_key, input_range, key_path, list_values, KeyPath,
+    FIRST_CLASS,
+};
 use std::path::Path;
 
 /// A checked calibration config with its base model config and curve files.
@@ -203,21 +206,12 @@ fn check_parameter(
             "the case is not a parameter: targets name the cases they read".into(),
         ));
     }
-    let path = if FIRST_CLASS.contains(&name) {
-        None
-    } else {
-        match key_path(table, name) {
-            Some(p) => Some(p),
-            None => {
-                crate::eval::inputs::check_input_name(source, &base.source, Some(table), name)
-                    .map_err(|mut e| {
-                        e.key = key.clone();
-                        e
-                    })?;
-                unreachable!("check_input_name refuses what key_path does not know")
-            }
-        }
-    };
+    check_input_name(source, &base.source, Some(table), name).map_err(|mut e| {
+        e.key = key.clone();
+        e
+    })?;
+    // None: a first-class input (checked above, so no key of the table).
+    let path = key_path(table, name).filter(|_| !FIRST_CLASS.contains(&name));
     if !(spec.lo.is_finite() && spec.hi.is_finite()) || spec.lo >= spec.hi {
         return Err(err(
             "",
@@ -233,15 +227,6 @@ fn check_parameter(
             format!("a log scale needs lo > 0 (got lo = {})", spec.lo),
         ));
     }
-    let number = |v: &toml::Value| v.as_float().or(v.as_integer().map(|i| i as f64));
-    let lookup = |k: &str| -> Option<&toml::Value> {
-        let mut node = table;
-        let parts: Vec<&str> = k.split('.').collect();
-        for p in &parts[..parts.len() - 1] {
-            node = node.get(*p)?.as_table()?;
-        }
-        node.get(parts[parts.len() - 1])
-    };
     let (base_value, range_key) = match path {
         None => {
             let k = first_class_key(name).expect("a first-class input other than the case");
@@ -250,14 +235,7 @@ fn check_parameter(
                 k,
             )
         }
-        Some(KeyPath::Scalar(k)) => (lookup(k).and_then(number), k),
-        Some(KeyPath::Element(k, i)) => (
-            lookup(k)
-                .and_then(|v| v.as_array())
-                .and_then(|a| number(&a[i])),
-            k,
-        ),
-        Some(KeyPath::Factor(k)) => (Some(1.0), k),
+        Some(p) => (base_value(table, name), p.key()),
     };
     let base_value = base_value.unwrap_or(f64::NAN);
     let range = match path {
@@ -285,10 +263,7 @@ fn check_parameter(
                 format!("a scale factor on every element of `{k}` must be positive"),
             ));
         }
-        let values: Vec<f64> = lookup(k)
-            .and_then(|v| v.as_array())
-            .map(|a| a.iter().filter_map(number).collect())
-            .unwrap_or_default();
+        let values = list_values(table, k).unwrap_or_default();
         for factor in [spec.lo, spec.hi] {
             if let Some(v) = values.iter().find(|v| !range.contains(*v * factor)) {
                 return Err(err(

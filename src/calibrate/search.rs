@@ -281,10 +281,13 @@ pub struct SearchProgress<'a> {
 struct Record {
     all: Vec<Candidate>,
     best: usize,
+    /// Candidates of the search proper (global stage and CMA-ES: what the budget counts).
+    evaluations: u64,
 }
 
 impl Record {
     fn push(&mut self, cand: Candidate) {
+        self.evaluations += matches!(cand.stage, Stage::Global | Stage::CmaEs) as u64;
         self.all.push(cand);
         let i = self.all.len() - 1;
         let (new, old) = (&self.all[i], &self.all[self.best]);
@@ -333,13 +336,8 @@ fn batch(
         objectives.push(cand.objective);
         rec.push(cand);
     }
-    let evaluations = rec
-        .all
-        .iter()
-        .filter(|c| matches!(c.stage, Stage::Global | Stage::CmaEs))
-        .count();
     progress(&SearchProgress {
-        evaluations: evaluations as u64,
+        evaluations: rec.evaluations,
         budget: cal.file.calibration.budget,
         stage: rec.all[rec.all.len() - 1].stage,
         best: &rec.all[rec.best],
@@ -360,6 +358,7 @@ pub fn run_search(
     let mut rec = Record {
         all: Vec::new(),
         best: 0,
+        evaluations: 0,
     };
     // The base, as given (its unit coordinates may lie outside the box: values are set as is).
     let base = ev.evaluate(runner, 0, &[space.base_values()], false)?;

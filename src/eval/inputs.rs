@@ -50,9 +50,9 @@ pub enum KeyPath<'a> {
     Factor(&'a str),
 }
 
-impl KeyPath<'_> {
+impl<'a> KeyPath<'a> {
     /// The dotted key of the table value it changes (the list, for an element).
-    pub fn key(&self) -> &str {
+    pub fn key(&self) -> &'a str {
         match self {
             KeyPath::Scalar(k) | KeyPath::Element(k, _) | KeyPath::Factor(k) => k,
         }
@@ -74,32 +74,55 @@ fn element_of(name: &str) -> Option<(&str, usize)> {
     Some((list, index))
 }
 
+/// The value at the dotted `key` of `t` (through its tables).
+fn value_at<'t>(t: &'t toml::Table, key: &str) -> Option<&'t toml::Value> {
+    let mut parts = key.split('.');
+    let leaf = parts.next_back()?;
+    let mut node = t;
+    for p in parts {
+        node = node.get(p)?.as_table()?;
+    }
+    node.get(leaf)
+}
+
+/// A TOML number (float or integer) as f64.
+fn number(v: &toml::Value) -> Option<f64> {
+    v.as_float().or(v.as_integer().map(|i| i as f64))
+}
+
 /// What `name` is in the table `t`: a number, an element of a list of numbers within its
 /// length, or a list of numbers named whole; `None` for anything else.
 pub fn key_path<'a>(t: &toml::Table, name: &'a str) -> Option<KeyPath<'a>> {
-    let numeric = |v: &toml::Value| matches!(v, toml::Value::Float(_) | toml::Value::Integer(_));
     let (key, index) = match element_of(name) {
         Some((list, i)) => (list, Some(i)),
         None => (name, None),
     };
-    let mut node = t;
-    let parts: Vec<&str> = key.split('.').collect();
-    for (i, p) in parts.iter().enumerate() {
-        let last = i + 1 == parts.len();
-        match (node.get(*p), last) {
-            (Some(toml::Value::Table(sub)), false) => node = sub,
-            (Some(v), true) if numeric(v) && index.is_none() => return Some(KeyPath::Scalar(key)),
-            (Some(toml::Value::Array(a)), true) if !a.is_empty() && a.iter().all(numeric) => {
-                return match index {
-                    Some(i) if i < a.len() => Some(KeyPath::Element(key, i)),
-                    Some(_) => None,
-                    None => Some(KeyPath::Factor(key)),
-                };
+    match (value_at(t, key)?, index) {
+        (v, None) if number(v).is_some() => Some(KeyPath::Scalar(key)),
+        (toml::Value::Array(a), _) if !a.is_empty() && a.iter().all(|x| number(x).is_some()) => {
+            match index {
+                Some(i) if i < a.len() => Some(KeyPath::Element(key, i)),
+                Some(_) => None,
+                None => Some(KeyPath::Factor(key)),
             }
-            _ => return None,
         }
+        _ => None,
     }
-    None
+}
+
+/// The value `name` (a `key_path` of `t`) has in `t`: the number, the element, or 1 for a
+/// list's factor (the list as given).
+pub fn base_value(t: &toml::Table, name: &str) -> Option<f64> {
+    match key_path(t, name)? {
+        KeyPath::Scalar(k) => number(value_at(t, k)?),
+        KeyPath::Element(k, i) => number(value_at(t, k)?.as_array()?.get(i)?),
+        KeyPath::Factor(_) => Some(1.0),
+    }
+}
+
+/// The numbers of the list at `key` of `t`.
+pub fn list_values(t: &toml::Table, key: &str) -> Option<Vec<f64>> {
+    value_at(t, key)?.as_array()?.iter().map(number).collect()
 }
 
 /// Set the input `name` (a `key_path` of `t`, checked before) to `v` in `t`.
@@ -114,7 +137,6 @@ pub fn set_key(t: &mut toml::Table, name: &str, v: f64) {
             .expect("key checked at load");
     }
     let leaf = parts[parts.len() - 1];
-    let number = |x: &toml::Value| x.as_float().or(x.as_integer().map(|i| i as f64));
     match path {
         KeyPath::Scalar(_) => {
             node.insert(leaf.to_string(), toml::Value::Float(v));
@@ -206,7 +228,7 @@ pub fn check_input_name(
     base_table: Option<&toml::Table>,
     name: &str,
 ) -> Result<(), InputError> {
-    if FIRST_CLASS.contains(&name) || base_table.is_some_and(|t| is_scalar_key(t, name)) {
+    if FIRST_CLASS.contains(&name) || base_table.is_some_and(|t| is_input_key(t, name)) {
         return Ok(());
     }
     Err(InputError::new(
@@ -222,6 +244,6 @@ pub fn check_input_name(
 
 /// `key` names an input of the table `t`: a number (float or integer), an element of a list
 /// of numbers (`key[i]`) or such a list whole (a scale factor), as `key_path` reads it.
-pub fn is_scalar_key(t: &toml::Table, key: &str) -> bool {
+pub fn is_input_key(t: &toml::Table, key: &str) -> bool {
     key_path(t, key).is_some()
 }

@@ -10,7 +10,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use crate::eval::inputs::check_input_name;
-pub use crate::eval::inputs::{first_class_key, input_range, is_scalar_key, FIRST_CLASS};
+pub use crate::eval::inputs::{first_class_key, input_range, is_input_key, FIRST_CLASS};
 
 /// Largest sizes a sweep config may ask for, checked before anything runs.
 pub const MAX_N: u64 = 1_000_000_000;
