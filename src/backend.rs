@@ -40,6 +40,10 @@ impl Default for BackendSpec {
     }
 }
 
+/// A request to stop a run, shared with whoever may make it (the Python package's Ctrl-C):
+/// checked between scenarios on the CPU path and after every dispatch on the GPU path.
+pub type StopFlag = std::sync::Arc<std::sync::atomic::AtomicBool>;
+
 /// How often a CPU run reports its progress.
 pub const PROGRESS_PERIOD: std::time::Duration = std::time::Duration::from_millis(200);
 
@@ -130,6 +134,19 @@ impl Runner {
         record: usize,
         progress: &mut dyn FnMut(f64),
     ) -> Result<RunResult, GpuError> {
+        self.run_until(params, record, progress, None)
+    }
+
+    /// `run`, ending with `GpuError::Stopped` once `stop` is set (by `progress`, which runs on
+    /// this thread, or by another thread): no scenario starts after it on the CPU path, no
+    /// dispatch on the GPU path. What was integrated is dropped.
+    pub fn run_until(
+        &mut self,
+        params: &[Params],
+        record: usize,
+        progress: &mut dyn FnMut(f64),
+        stop: Option<&StopFlag>,
+    ) -> Result<RunResult, GpuError> {
         match self {
             Runner::Cpu(precision) => {
                 let precision = *precision;
@@ -139,12 +156,16 @@ impl Runner {
                     .map(|p| cpu::run_with_history(p, precision))
                     .collect();
                 let mut outputs: Vec<Outputs> = recorded.iter().map(|r| r.0).collect();
-                outputs.extend(cpu::run_batch_observed(
-                    &params[record..],
-                    precision,
-                    PROGRESS_PERIOD,
-                    &mut |done| progress((record + done) as f64),
-                ));
+                outputs.extend(
+                    cpu::run_batch_observed(
+                        &params[record..],
+                        precision,
+                        PROGRESS_PERIOD,
+                        &mut |done| progress((record + done) as f64),
+                        stop.map(|s| &**s),
+                    )
+                    .ok_or(GpuError::Stopped)?,
+                );
                 Ok(RunResult {
                     outputs,
                     histories: recorded.into_iter().map(|r| r.1).collect(),
@@ -153,6 +174,7 @@ impl Runner {
             Runner::Gpu(engine, opts) => {
                 let opts = RunOptions {
                     record,
+                    stop: stop.cloned(),
                     ..opts.clone()
                 };
                 // Lay the scenarios out for the lanes and threads (see gpu::order), then restore

@@ -155,3 +155,42 @@ fn analytic_models_evaluate_rows_of_the_unit_cube() {
         .evaluate(None, &rows, &Histories::NONE, &mut |_| {})
         .is_err());
 }
+
+#[test]
+fn a_stop_flag_ends_an_evaluation_and_an_unset_one_changes_nothing() {
+    use crashsweep::backend::StopFlag;
+    use crashsweep::eval::model::EvalError;
+    use crashsweep::gpu::GpuError;
+    use std::sync::atomic::Ordering;
+    let dir = scratch_dir("eval-stop");
+    let sweep = load_sweep(&short_sweep(&dir, 24, "random", "")).unwrap();
+    let rows: Vec<Row> = (0..24).map(|i| draw(&sweep, i)).collect();
+    let mut runner = Runner::Cpu(Precision::F64);
+    let plain = sweep
+        .model()
+        .evaluate(Some(&mut runner), &rows, &Histories::NONE, &mut |_| {})
+        .unwrap();
+    let flag = StopFlag::default();
+    let unset = sweep
+        .model()
+        .with_stop(flag.clone())
+        .evaluate(Some(&mut runner), &rows, &Histories::NONE, &mut |_| {})
+        .unwrap();
+    for (a, b) in outputs(&plain).iter().zip(&outputs(&unset)) {
+        assert_eq!(bits(a), bits(b));
+    }
+    flag.store(true, Ordering::Relaxed);
+    let mut reported = Vec::new();
+    let stopped = sweep.model().with_stop(flag).evaluate(
+        Some(&mut runner),
+        &rows,
+        &Histories::NONE,
+        &mut |d| reported.push(d),
+    );
+    assert!(matches!(
+        stopped,
+        Err(EvalError::Backend(GpuError::Stopped))
+    ));
+    // No scenario ran: nothing was reported done.
+    assert!(reported.iter().all(|&d| d == 0.0), "{reported:?}");
+}

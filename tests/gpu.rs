@@ -523,3 +523,28 @@ fn verify_passes_on_a_ci_sized_share_of_its_matrix() {
         }
     });
 }
+
+#[test]
+fn gpu_runs_end_at_the_stop_flag() {
+    use crashsweep::backend::StopFlag;
+    use crashsweep::gpu::GpuError;
+    use std::sync::atomic::Ordering;
+    with_engine("stop flag", |slot| {
+        let params = random_params(8, 41);
+        let flag = StopFlag::default();
+        let opts = RunOptions {
+            stop: Some(flag.clone()),
+            ..Default::default()
+        };
+        let engine = slot.as_mut().expect("engine");
+        let mut dispatches = 0;
+        let r = engine.run(&params, &opts, &mut |_| {
+            dispatches += 1;
+            flag.store(true, Ordering::Relaxed);
+        });
+        assert!(matches!(r, Err(GpuError::Stopped)), "{:?}", r.err());
+        assert_eq!(dispatches, 1, "stopped after the dispatch that set it");
+        flag.store(false, Ordering::Relaxed);
+        assert!(engine.run(&params, &opts, &mut |_| {}).is_ok());
+    });
+}

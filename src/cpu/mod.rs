@@ -8,6 +8,7 @@ use crate::model::integrate::simulate;
 use crate::model::{NoRecord, Outputs, Params};
 use rayon::prelude::*;
 use recorder::SiRecorder;
+use std::sync::atomic::AtomicBool;
 
 pub use crate::model::real::Precision;
 
@@ -42,14 +43,17 @@ pub fn run_batch(params: &[Params], precision: Precision) -> Vec<Outputs> {
 
 /// `run_batch`, calling `progress(done)` from this thread every `period` (and at the end) while
 /// the rayon workers integrate: scenarios take milliseconds to seconds each, so a batch of
-/// thousands would otherwise show nothing for minutes.
+/// thousands would otherwise show nothing for minutes. Once `stop` is set (by `progress`, or
+/// another thread) no further scenario starts and the batch gives `None`.
 pub fn run_batch_observed(
     params: &[Params],
     precision: Precision,
     period: std::time::Duration,
     progress: &mut dyn FnMut(usize),
-) -> Vec<Outputs> {
+    stop: Option<&AtomicBool>,
+) -> Option<Vec<Outputs>> {
     use std::sync::atomic::{AtomicUsize, Ordering};
+    let stopped = || stop.is_some_and(|s| s.load(Ordering::Relaxed));
     let done = AtomicUsize::new(0);
     // The worker wakes this thread when it is done: waiting out the period instead cost up to
     // 200 ms a batch (a third of a 100-scenario sweep's time).
@@ -59,6 +63,9 @@ pub fn run_batch_observed(
             let outputs = params
                 .par_iter()
                 .map(|p| {
+                    if stopped() {
+                        return bytemuck::Zeroable::zeroed();
+                    }
                     let o = run_scenario(p, precision);
                     done.fetch_add(1, Ordering::Relaxed);
                     o
@@ -73,6 +80,9 @@ pub fn run_batch_observed(
         }
         worker.join().expect("CPU worker panicked")
     });
+    if stopped() {
+        return None;
+    }
     progress(params.len());
-    outputs
+    Some(outputs)
 }

@@ -6,7 +6,7 @@
 
 use super::inputs::{apply_first_class, check_input_name, input_range, set_key, FIRST_CLASS};
 use super::model::*;
-use crate::backend::Runner;
+use crate::backend::{Runner, StopFlag};
 use crate::catalogue::history::History;
 use crate::catalogue::Column;
 use crate::config::{validate_scenario, Config, LoadedConfig};
@@ -27,6 +27,8 @@ pub struct CrashModel<'a> {
     pub names: Vec<&'a str>,
     /// The output columns, computed on first use.
     pub columns: std::sync::OnceLock<Vec<Column>>,
+    /// Once set, an evaluation ends with `GpuError::Stopped` (`with_stop`).
+    pub stop: Option<StopFlag>,
 }
 
 impl<'a> CrashModel<'a> {
@@ -47,6 +49,7 @@ impl<'a> CrashModel<'a> {
             base_table,
             names,
             columns: std::sync::OnceLock::new(),
+            stop: None,
         })
     }
 
@@ -59,6 +62,16 @@ impl<'a> CrashModel<'a> {
             base_table: None,
             names: Vec::new(),
             columns: std::sync::OnceLock::new(),
+            stop: None,
+        }
+    }
+
+    /// The same model, its evaluations stopped once `stop` is set (between scenarios on the
+    /// CPU, between dispatches on the GPU): the Python package's Ctrl-C.
+    pub fn with_stop(self, stop: StopFlag) -> Self {
+        CrashModel {
+            stop: Some(stop),
+            ..self
         }
     }
 
@@ -224,7 +237,12 @@ impl Model for CrashModel<'_> {
                 .iter()
                 .map(|&i| *resolved[i].as_ref().expect("resolved"))
                 .collect();
-            let run = runner.run(&params, params.len(), &mut |d| progress(done + d))?;
+            let run = runner.run_until(
+                &params,
+                params.len(),
+                &mut |d| progress(done + d),
+                self.stop.as_ref(),
+            )?;
             for ((&i, o), h) in group.iter().zip(run.outputs).zip(run.histories) {
                 outputs[i] = Some(o);
                 recorded.push((i, h));
@@ -241,7 +259,8 @@ impl Model for CrashModel<'_> {
             .map(|&i| *resolved[i].as_ref().expect("resolved"))
             .collect();
         if !params.is_empty() || order.is_empty() {
-            let run = runner.run(&params, 0, &mut |d| progress(done + d))?;
+            let run =
+                runner.run_until(&params, 0, &mut |d| progress(done + d), self.stop.as_ref())?;
             for (&i, o) in rest.iter().zip(run.outputs) {
                 outputs[i] = Some(o);
             }

@@ -12,6 +12,7 @@ use crate::model::method::Method;
 use crate::model::schedule::solve_iterations;
 use crate::model::{Outputs, Params};
 use std::collections::HashMap;
+use std::sync::atomic::Ordering;
 
 /// See `RunOptions::steps_per_dispatch`.
 pub const DEFAULT_STEPS_PER_DISPATCH: u32 = 250;
@@ -42,6 +43,9 @@ pub struct RunOptions {
     /// contact) rather than one kernel for all of it (PASS_ALL). The results are bit-identical;
     /// `false` exists to prove that.
     pub passes: bool,
+    /// Checked after every dispatch: once set, the run ends with `GpuError::Stopped` (the
+    /// Python package's Ctrl-C).
+    pub stop: Option<crate::backend::StopFlag>,
 }
 
 impl Default for RunOptions {
@@ -53,6 +57,7 @@ impl Default for RunOptions {
             record: 0,
             record_every: 1,
             passes: true,
+            stop: None,
         }
     }
 }
@@ -326,6 +331,13 @@ impl GpuEngine {
                 report(left);
                 if left == 0 {
                     return Ok(());
+                }
+                if opts
+                    .stop
+                    .as_ref()
+                    .is_some_and(|s| s.load(Ordering::Relaxed))
+                {
+                    return Err(GpuError::Stopped);
                 }
             }
             Err(GpuError::Unfinished(format!(

@@ -23,6 +23,10 @@ pub enum GpuError {
     Validation(String),
     #[error("GPU batch did not finish: {0}")]
     Unfinished(String),
+    /// The run was stopped on request (`RunOptions::stop`, or the CPU path's flag through
+    /// `Runner::run_until`): not a failure of the device. The backend's one error type.
+    #[error("stopped on request")]
+    Stopped,
 }
 
 impl From<GpuError> for crate::error::AppError {

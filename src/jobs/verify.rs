@@ -55,6 +55,28 @@ pub fn verify_job(
     gpu: &mut Runner,
     reference: Precision,
 ) -> Result<bool, AppError> {
+    let report = verify_report(n, seed, cfg, gpu, reference)?;
+    print!("{}", report.text);
+    Ok(report.passed)
+}
+
+/// What `verify` found: the table, the speeds and the verdict as it prints them.
+#[derive(Debug, Clone)]
+pub struct VerifyReport {
+    pub text: String,
+    pub passed: bool,
+}
+
+/// `verify_job`'s comparison, its report returned rather than printed (the Python package's
+/// `crashsweep.verify`).
+pub fn verify_report(
+    n: usize,
+    seed: u64,
+    cfg: &LoadedConfig,
+    gpu: &mut Runner,
+    reference: Precision,
+) -> Result<VerifyReport, AppError> {
+    use std::fmt::Write as _;
     if !gpu.is_gpu() {
         return Err(AppError::Runtime(
             "verify needs a GPU adapter and --backend auto found none that works (see \
@@ -90,8 +112,9 @@ pub fn verify_job(
         &mut cpu,
     )?;
     let report = compare_with(&columns, &c, &g, tolerance, &histories);
-    print!("{}", report.table());
-    println!(
+    let mut text = report.table();
+    let _ = writeln!(
+        text,
         "reference {}: {:.1} s ({:.1} scenarios/s); {}: {:.1} s ({:.1} scenarios/s)",
         cpu.describe(),
         cpu_s,
@@ -101,7 +124,7 @@ pub fn verify_job(
         n as f64 / gpu_s
     );
     if report.ok() {
-        println!("verify: PASS");
+        let _ = writeln!(text, "verify: PASS");
     } else {
         let describe = |i: usize| {
             let s = &inputs[i];
@@ -110,12 +133,15 @@ pub fn verify_job(
                 s.case, s.impact_speed_kmh, s.mass_kg, s.cg_height_m, s.belt_total_stiffness_npm
             )
         };
-        println!("verify: FAIL");
+        let _ = writeln!(text, "verify: FAIL");
         for line in report.failures(&describe) {
-            println!("  {line}");
+            let _ = writeln!(text, "  {line}");
         }
     }
-    Ok(report.ok())
+    Ok(VerifyReport {
+        text,
+        passed: report.ok(),
+    })
 }
 
 /// `cfg` recording its histories at the finest period its schedule allows (one of the RK4

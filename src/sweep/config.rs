@@ -276,6 +276,7 @@ impl LoadedSweep {
             base_table: Some(&self.base_table),
             names: self.file.inputs.keys().map(String::as_str).collect(),
             columns: std::sync::OnceLock::new(),
+            stop: None,
         }
     }
 
