@@ -28,7 +28,8 @@
 //!     then CMA-ES), its targets' residuals and the files it writes.
 //! 12. `jobs`: paper, run, sweep, sensitivity, merge, verify, plot, devices, calibrate.
 //!
-//! The `crashsweep` binary (src/main.rs) parses arguments and calls a job.
+//! The `crashsweep` binary (src/main.rs) parses arguments and calls a job; the Python package
+//! (python/, PyO3) calls the seam and the jobs beside it.
 
 pub mod analysis;
 pub mod backend;

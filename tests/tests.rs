@@ -27,6 +27,7 @@ mod output_ownership;
 mod paper_cases;
 mod plot;
 mod progress;
+mod python_package;
 mod resume;
 mod sensitivity;
 mod sensitivity_refusals;

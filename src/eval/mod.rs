@@ -4,7 +4,7 @@
 //! backend, with the time histories of any rows on request within a stated memory budget
 //! (`model`). One driver overlaps producing a chunk (drawing and evaluating it) with folding
 //! the previous one on its own thread, for every job (`pipeline`). Sweeps, sensitivity
-//! designs and `verify` go through it; so will calibration and the Python package.
+//! designs, `verify`, calibration and the Python package (python/) go through it.
 //!
 //! The shape is ripgrep's Searcher/Sink split and diffrax's one `diffeqsolve`: the analyses
 //! decide which rows, the seam evaluates them, a sink folds what comes back.
