@@ -26,6 +26,11 @@ def test_ctrl_c_stops_a_long_evaluate_within_a_second_and_leaves_no_thread_worki
             f = open("/proc/self/stat").read().rsplit(")", 1)[1].split()
             return (int(f[11]) + int(f[12])) / os.sysconf("SC_CLK_TCK")
 
+        # As in a terminal or Jupyter: a process started in the background of a shell (CI's)
+        # inherits SIGINT ignored, and Python then installs no handler of its own.
+        import signal
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+
         model = crashsweep.Model(backend="cpu")
         model.evaluate(np.full((8, 1), 50.0), ["impact_speed_kmh"], cases=1, progress=False)
         warm = threads()
@@ -50,11 +55,16 @@ def test_ctrl_c_stops_a_long_evaluate_within_a_second_and_leaves_no_thread_worki
         """
     )
     p = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True)
-    assert p.stdout.readline().strip() == "started"
-    time.sleep(0.5)
-    sent = time.monotonic()
-    p.send_signal(signal.SIGINT)
-    out, _ = p.communicate(timeout=30)
+    try:
+        assert p.stdout.readline().strip() == "started"
+        time.sleep(0.5)
+        sent = time.monotonic()
+        p.send_signal(signal.SIGINT)
+        out, _ = p.communicate(timeout=30)
+    finally:
+        # Never leave the 20-minute evaluation running when the test fails.
+        p.kill()
+        p.wait()
     assert p.returncode == 0
     m = json.loads(out.strip().splitlines()[-1])
     assert m["stopped"] - sent < 1.0, m

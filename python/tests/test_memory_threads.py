@@ -12,9 +12,9 @@ import pandas as pd
 
 import crashsweep
 
-#: Short runs (20 ms of pre-crash braking, 0.12 s in all) so that 10^5 rows take seconds: the
+#: Short runs (10 ms of pre-crash braking, 60 ms in all) so that 10^5 rows take seconds: the
 #: memory is the table's whatever a row costs to integrate.
-SHORT = {"schedule.t0_s": -0.02, "schedule.t_end_s": 0.12, "criteria.occupant_window_s": 0.1}
+SHORT = {"schedule.t0_s": -0.01, "schedule.t_end_s": 0.05, "criteria.occupant_window_s": 0.04}
 
 
 def test_a_hundred_thousand_rows_take_memory_bounded_by_the_output_table():

@@ -44,8 +44,8 @@ pub struct RunOptions {
     /// `false` exists to prove that.
     pub passes: bool,
     /// Checked after every dispatch: once set, the run ends with `GpuError::Stopped` (the
-    /// Python package's Ctrl-C).
-    pub stop: Option<crate::backend::StopFlag>,
+    /// Python package's Ctrl-C; `backend::StopFlag` is this type).
+    pub stop: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
 }
 
 impl Default for RunOptions {
