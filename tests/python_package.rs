@@ -36,6 +36,8 @@ fn the_python_package_passes_its_pytest_suite() {
     let Some(py) = python() else {
         return;
     };
+    // Not beside the resume test whose kill moments are timed against a reference run.
+    let _alone = crate::common::timed();
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     // The installed package's Python files are this checkout's (a wheel of an older checkout
     // would test other code).

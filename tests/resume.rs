@@ -145,6 +145,7 @@ fn checkpointed(job: &str, config: &Path, out: &Path, chunk: u32) -> Vec<String>
 
 #[test]
 fn a_sweep_killed_at_random_moments_resumes_to_the_uninterrupted_files() {
+    let _alone = crate::common::timed();
     let dir = scratch_dir("resume-sweep");
     // Rejected draws: failures.csv and the refused-input count are part of the state.
     let config = sweep_with_rejected_draws(&dir, 1200);

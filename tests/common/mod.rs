@@ -234,3 +234,14 @@ pub fn assert_same_csv(a: &Path, b: &Path, what: &str) {
         assert!(*text == fb[name], "{what}: {name} differs");
     }
 }
+
+/// Held by the tests that must not overlap: the resume test that kills a sweep at moments
+/// measured against a reference run of it (a load that comes and goes between the reference
+/// and the killed runs moves those moments), and the Python package's pytest suite, which keeps
+/// both cores busy for minutes.
+pub static TIMED: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+/// Take `TIMED` (a test that panicked while holding it leaves it usable).
+pub fn timed() -> std::sync::MutexGuard<'static, ()> {
+    TIMED.lock().unwrap_or_else(|e| e.into_inner())
+}
