@@ -6,7 +6,6 @@ from typing import Callable, List, Optional, Tuple, Union
 
 __version__: str
 PAPER_TOML: str
-STATUS_INPUT_REJECTED: int
 
 class ConfigError(ValueError):
     """Bad input: `str(e)` names the file, the key and what is wrong."""

@@ -47,7 +47,6 @@ fn _native_impl(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("BackendError", py.get_type::<errors::BackendError>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("PAPER_TOML", model::PAPER_TOML)?;
-    m.add("STATUS_INPUT_REJECTED", model::INPUT_REJECTED)?;
     m.add_class::<model::NativeModel>()?;
     m.add_function(wrap_pyfunction!(model::status_name, m)?)?;
     m.add_function(wrap_pyfunction!(jobs::run_sweep, m)?)?;

@@ -10,11 +10,10 @@ use crashsweep::catalogue::history::HISTORY_COLUMNS;
 use crashsweep::catalogue::Kind;
 use crashsweep::config::{load_config, parse_config, LoadedConfig};
 use crashsweep::error::{AppError, InputError};
-use crashsweep::eval::inputs::{base_value, input_range, key_path, KeyPath, FIRST_CLASS};
+use crashsweep::eval::inputs::{base_value, input_range, key_path, number, KeyPath, FIRST_CLASS};
 use crashsweep::eval::model::EvalError;
 use crashsweep::eval::{CrashModel, Histories, Model, Row, RowResult};
 use crashsweep::gpu::GpuError;
-use crashsweep::model::outputs::STATUS_INPUT_REJECTED;
 use pyo3::prelude::*;
 use pyo3::types::PyBytes;
 use std::path::PathBuf;
@@ -165,45 +164,42 @@ impl NativeModel {
     /// `first_class`, `key` (a number), `factor` (a list of numbers named whole, scaled by the
     /// value) or `element` (`key[i]`).
     fn inputs(&self) -> Vec<(String, &'static str, f64, f64, &'static str, f64)> {
-        let mut out = Vec::new();
-        let described = |name: &str| {
-            let r = input_range(name);
-            let (lo, hi) = r.map_or((f64::NEG_INFINITY, f64::INFINITY), |r| r.bounds());
-            (lo, hi, r.map_or("-", |r| r.unit))
-        };
-        let v = crashsweep::eval::inputs::ScenarioInputs::nominal(&self.base.loaded, 0);
-        for name in FIRST_CLASS.iter().filter(|n| **n != "case") {
-            let (lo, hi, unit) = described(name);
-            let value = match *name {
-                "impact_speed_kmh" => v.impact_speed_kmh,
-                "mass_kg" => v.mass_kg,
-                "cg_height_m" => v.cg_height_m,
-                _ => v.belt_total_stiffness_npm,
-            };
-            out.push((name.to_string(), "first_class", lo, hi, unit, value));
-        }
+        let t = &self.base.table;
         let mut keys = Vec::new();
-        numeric_keys(&self.base.table, "", &mut keys);
-        for name in keys {
-            // Whole-number keys (step limits, counts) are settings, not inputs of a row.
-            if input_range(&name).is_some_and(|r| r.integer) {
-                continue;
-            }
-            let kind = match key_path(&self.base.table, &name) {
-                Some(KeyPath::Scalar(_)) => "key",
-                Some(KeyPath::Factor(_)) => "factor",
-                Some(KeyPath::Element(..)) => "element",
-                None => continue,
-            };
-            let (lo, hi, unit) = if kind == "factor" {
-                (0.0, f64::INFINITY, "-")
-            } else {
-                described(&name)
-            };
-            let value = base_value(&self.base.table, &name).unwrap_or(f64::NAN);
-            out.push((name, kind, lo, hi, unit, value));
-        }
-        out
+        numeric_keys(t, "", &mut keys);
+        // Whole-number keys (step limits, counts) are settings, not inputs of a row.
+        keys.retain(|k| !input_range(k).is_some_and(|r| r.integer));
+        let first_class = FIRST_CLASS.iter().copied().filter(|n| *n != "case");
+        let names: Vec<&str> = first_class.chain(keys.iter().map(String::as_str)).collect();
+        // The seam's own declaration of each input's range and unit.
+        let specs = self
+            .base
+            .model(names)
+            .expect("every first-class input and numeric key of the table is an input")
+            .inputs();
+        let v = crashsweep::eval::inputs::ScenarioInputs::nominal(&self.base.loaded, 0);
+        specs
+            .into_iter()
+            .map(|s| {
+                let (kind, value) = match s.name.as_str() {
+                    "impact_speed_kmh" => ("first_class", v.impact_speed_kmh),
+                    "mass_kg" => ("first_class", v.mass_kg),
+                    "cg_height_m" => ("first_class", v.cg_height_m),
+                    "belt_total_stiffness_npm" => ("first_class", v.belt_total_stiffness_npm),
+                    key => {
+                        let kind = match key_path(t, key) {
+                            Some(KeyPath::Factor(_)) => "factor",
+                            Some(KeyPath::Element(..)) => "element",
+                            _ => "key",
+                        };
+                        (kind, base_value(t, key).unwrap_or(f64::NAN))
+                    }
+                };
+                // A factor scales a list whose elements have their own ranges: any positive one.
+                let lo = if kind == "factor" { 0.0 } else { s.lo };
+                (s.name, kind, lo, s.hi, s.unit, value)
+            })
+            .collect()
     }
 
     /// Every output column: (name, unit, kind); kind is `continuous` or `flag`.
@@ -432,7 +428,7 @@ fn numeric_keys(t: &toml::Table, prefix: &str, out: &mut Vec<String>) {
         match v {
             toml::Value::Table(inner) => numeric_keys(inner, &name, out),
             toml::Value::Float(_) | toml::Value::Integer(_) => out.push(name),
-            toml::Value::Array(a) if !a.is_empty() && a.iter().all(is_number) => {
+            toml::Value::Array(a) if !a.is_empty() && a.iter().all(|x| number(x).is_some()) => {
                 out.push(name.clone());
                 out.extend((0..a.len()).map(|i| format!("{name}[{i}]")));
             }
@@ -441,15 +437,8 @@ fn numeric_keys(t: &toml::Table, prefix: &str, out: &mut Vec<String>) {
     }
 }
 
-fn is_number(v: &toml::Value) -> bool {
-    matches!(v, toml::Value::Float(_) | toml::Value::Integer(_))
-}
-
 /// The status word's name (`ok`, `step_cap`, `input_rejected`, ... joined by `+`).
 #[pyfunction]
 pub fn status_name(status: u32) -> String {
     crashsweep::catalogue::status_name(status)
 }
-
-/// The status bit of a row refused before it was integrated.
-pub const INPUT_REJECTED: u32 = STATUS_INPUT_REJECTED;

@@ -86,7 +86,7 @@ fn value_at<'t>(t: &'t toml::Table, key: &str) -> Option<&'t toml::Value> {
 }
 
 /// A TOML number (float or integer) as f64.
-fn number(v: &toml::Value) -> Option<f64> {
+pub fn number(v: &toml::Value) -> Option<f64> {
     v.as_float().or(v.as_integer().map(|i| i as f64))
 }
 
