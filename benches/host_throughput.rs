@@ -1,19 +1,30 @@
-//! Host-side sweep throughput, no integration (issue 12, point 7): how many scenarios per
-//! second the host can plan (draw), resolve into `Params`, aggregate and write (scenarios.csv
-//! into a sink), so that it never holds a fast GPU back. The outputs aggregated are the six
-//! paper cases' real outputs (one CPU run each, before timing), handed out by case.
+//! Host-side throughput, no integration (issue 12, point 7; issue 27, point 3): how many
+//! scenarios per second the host can plan (draw), resolve into `Params`, aggregate and write
+//! (scenarios.csv into a sink), and how many runs per second a sensitivity job can plan and
+//! fold into its estimators (every output's exact sums and the 1,000-resample Poisson
+//! bootstrap), so that it never holds a fast GPU back. The outputs are the six paper cases'
+//! real outputs (one CPU run each, before timing), handed out by case (a sensitivity run's
+//! values scaled by 1 + 1 % noise, so that no difference between a row's runs is zero).
 //!
 //! Stages are timed separately and together, on the default sweep at N = 100,000
-//! (CRASHSWEEP_BENCH_SIZES overrides).
+//! (CRASHSWEEP_BENCH_SIZES overrides) and the default sensitivity study at its N = 1,024 base
+//! rows, 7,168 runs (CRASHSWEEP_BENCH_SENSITIVITY_ROWS overrides).
 
 mod common;
 use common::env_list;
 use crashsweep::cpu::{run_batch, Precision};
+use crashsweep::eval::{Model, RowResult};
 use crashsweep::io::sweep_files::ScenarioCsv;
 use crashsweep::model::{Outputs, Params};
+use crashsweep::sensitivity::config::{load_sensitivity, LoadedSensitivity, Settings};
+use crashsweep::sensitivity::runs::{output_names, sobol_runs, DesignRun, Evaluated};
 use crashsweep::stats::aggregate::chunk_aggregate;
+use crashsweep::stats::design_failures::RunValues;
+use crashsweep::stats::sobol_analysis::SobolGroup;
+use crashsweep::stats::sobol_indices::TermLayout;
 use crashsweep::stats::SweepAgg;
 use crashsweep::sweep::config::{load_sweep, LoadedSweep};
+use crashsweep::sweep::rng::uniform01;
 use crashsweep::sweep::run::{draw, resolve_chunk, Draw, CHUNK};
 use criterion::{
     criterion_group, criterion_main, BenchmarkId, Criterion, SamplingMode, Throughput,
@@ -105,5 +116,90 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench);
+/// Each run's values: its case's outputs, each scaled by its own 1 + 1 % noise.
+fn run_values(
+    study: &LoadedSensitivity,
+    runs: &[DesignRun],
+    outs: &[Outputs; 6],
+) -> Vec<Evaluated> {
+    let sweep = study.sweep.as_ref().expect("the crash model");
+    let model = sweep.model();
+    let by_case: Vec<Vec<f64>> = outs
+        .iter()
+        .map(|o| model.values(&RowResult::Outputs(*o)))
+        .collect();
+    runs.par_iter()
+        .enumerate()
+        .map(|(i, r)| Evaluated {
+            status: 0,
+            values: by_case[(r.case - 1) as usize]
+                .iter()
+                .enumerate()
+                .map(|(k, v)| v * (1.0 + 0.01 * uniform01(7, i as u64, k as u64)))
+                .collect(),
+        })
+        .collect()
+}
+
+/// As the sensitivity job folds: every base row's runs into the group, in row order, then
+/// the group finished (the bootstrap's last block flushed).
+fn estimate(study: &LoadedSensitivity, evals: &[Evaluated], rows: u64) -> SobolGroup {
+    let Settings::Sobol {
+        second_order,
+        resamples,
+        ..
+    } = study.settings
+    else {
+        panic!("the default config is a Sobol design")
+    };
+    let mut g = SobolGroup::new(
+        "all",
+        TermLayout::new(study.factors.len(), second_order),
+        output_names(study).len(),
+        study.seed,
+        resamples as usize,
+    );
+    let per = study.runs_per_unit() as usize;
+    for i in 0..rows as usize {
+        let values: Vec<RunValues> = evals[i * per..(i + 1) * per]
+            .iter()
+            .map(|e| RunValues {
+                status: e.status,
+                values: &e.values,
+            })
+            .collect();
+        g.add_row(i as u64, &values);
+    }
+    g.finish();
+    g
+}
+
+fn bench_sensitivity(c: &mut Criterion) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/sensitivity_default.toml");
+    let study = load_sensitivity(&path).expect("the default sensitivity config loads");
+    let base = &study.sweep.as_ref().expect("the crash model").base;
+    let params: Vec<Params> = (1..=6).map(|k| base.resolve(k).unwrap()).collect();
+    let outs: [Outputs; 6] = run_batch(&params, Precision::F64).try_into().unwrap();
+    let mut g = c.benchmark_group("host sensitivity");
+    g.sample_size(10)
+        .sampling_mode(SamplingMode::Flat)
+        .warm_up_time(Duration::from_millis(100))
+        .measurement_time(Duration::from_secs(3));
+    for rows in env_list("CRASHSWEEP_BENCH_SENSITIVITY_ROWS", "1024") {
+        let rows: u64 = rows.parse().expect("base rows");
+        let runs = sobol_runs(&study, 0..rows);
+        let n = runs.len() as u64;
+        g.throughput(Throughput::Elements(n));
+        let evals = run_values(&study, &runs, &outs);
+        g.bench_function(BenchmarkId::new("plan", n), |b| {
+            b.iter(|| sobol_runs(&study, 0..rows))
+        });
+        g.bench_function(BenchmarkId::new("estimators", n), |b| {
+            b.iter(|| estimate(&study, &evals, rows))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench, bench_sensitivity);
 criterion_main!(benches);

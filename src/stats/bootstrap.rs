@@ -15,6 +15,16 @@ use serde::{Deserialize, Serialize};
 /// Base rows per f64 block (a power of two: Sobol designs have N = 2^k rows).
 pub const BLOCK_ROWS: u64 = 64;
 
+/// Complete blocks folded together: a resample's exact sums are read and written once per
+/// group rather than once per block (they are resamples × width × 32 bytes, far beyond cache).
+const GROUP_BLOCKS: usize = 8;
+
+/// Columns folded at a time: one resample's f64 sums of a tile stay in registers.
+const TILE: usize = 32;
+
+/// Resamples one task folds: its exact sums stay in cache across a group's blocks.
+const RESAMPLE_CHUNK: usize = 25;
+
 /// Stream of the weights' uniforms (apart from every design draw).
 const WEIGHT_STREAM: u64 = 0xb007_57a9;
 
@@ -52,19 +62,81 @@ pub fn block_range(n: u64, index: u64, count: u64) -> std::ops::Range<u64> {
 }
 
 /// Weighted sums of `width` terms per base row, for each of `resamples` resamples.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+///
+/// The rows of the open block wait in `pending` and are folded resample by resample when the
+/// block closes (or its sums are read): each resample's `width` sums then stay in cache while
+/// the block's rows stream past, instead of every row passing over all `resamples × width`
+/// sums. The f64 additions into each sum are the same, in the same (row) order, so the bits
+/// are those of a row-by-row fold.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(into = "SumsRepr", from = "SumsRepr")]
 pub struct BootstrapSums {
     pub seed: u64,
     pub resamples: usize,
     pub width: usize,
     /// The block the f64 sums hold: flushed before a shard's partial.json is written, open
     /// (and kept, bit for bit) in a checkpoint taken in the middle of a block.
+    block: Option<u64>,
+    acc: Vec<f64>,
+    /// resamples × width, resample-major.
+    sums: Vec<CompactSum>,
+    /// The open block's rows not yet in `acc`: their numbers, and their terms row-major.
+    pending_rows: Vec<u64>,
+    pending: Vec<f64>,
+}
+
+/// What a checkpoint holds: the sums with the open block's rows folded in (the layout of the
+/// files written before rows were deferred, so those checkpoints still resume).
+#[derive(Serialize, Deserialize)]
+struct SumsRepr {
+    seed: u64,
+    resamples: usize,
+    width: usize,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     block: Option<u64>,
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     acc: Vec<f64>,
-    /// resamples × width, resample-major.
     sums: Vec<CompactSum>,
+}
+
+impl From<BootstrapSums> for SumsRepr {
+    fn from(mut b: BootstrapSums) -> Self {
+        b.settle(false);
+        SumsRepr {
+            seed: b.seed,
+            resamples: b.resamples,
+            width: b.width,
+            block: b.block,
+            acc: b.acc,
+            sums: b.sums,
+        }
+    }
+}
+
+impl From<SumsRepr> for BootstrapSums {
+    fn from(r: SumsRepr) -> Self {
+        BootstrapSums {
+            seed: r.seed,
+            resamples: r.resamples,
+            width: r.width,
+            block: r.block,
+            acc: r.acc,
+            sums: r.sums,
+            pending_rows: Vec::new(),
+            pending: Vec::new(),
+        }
+    }
+}
+
+/// Equal sums: compared as a checkpoint would hold them (rows still pending folded in).
+impl PartialEq for BootstrapSums {
+    fn eq(&self, o: &Self) -> bool {
+        let (mut a, mut b) = (self.clone(), o.clone());
+        a.settle(false);
+        b.settle(false);
+        (a.seed, a.resamples, a.width, a.block, &a.acc, &a.sums)
+            == (b.seed, b.resamples, b.width, b.block, &b.acc, &b.sums)
+    }
 }
 
 impl BootstrapSums {
@@ -76,6 +148,8 @@ impl BootstrapSums {
             block: None,
             acc: Vec::new(),
             sums: vec![CompactSum::default(); resamples * width],
+            pending_rows: Vec::new(),
+            pending: Vec::new(),
         }
     }
 
@@ -83,43 +157,136 @@ impl BootstrapSums {
     pub fn add_row(&mut self, row: u64, terms: &[f64]) {
         assert_eq!(terms.len(), self.width, "one term per column");
         let block = row / BLOCK_ROWS;
-        if self.block != Some(block) {
-            self.flush();
-            self.block = Some(block);
-            self.acc = vec![0.0; self.resamples * self.width];
+        let last = self
+            .pending_rows
+            .last()
+            .map(|r| r / BLOCK_ROWS)
+            .or(self.block);
+        if last.is_some_and(|b| b != block) && self.pending_blocks() >= GROUP_BLOCKS {
+            self.settle(true);
         }
+        self.pending_rows.push(row);
+        self.pending.extend_from_slice(terms);
+    }
+
+    /// Blocks the open block and the pending rows span.
+    fn pending_blocks(&self) -> usize {
+        let mut blocks: Vec<u64> = self.block.into_iter().collect();
+        for r in &self.pending_rows {
+            if blocks.last() != Some(&(r / BLOCK_ROWS)) {
+                blocks.push(r / BLOCK_ROWS);
+            }
+        }
+        blocks.len()
+    }
+
+    /// Fold the pending rows: each block's f64 sums (`acc[r] += w · terms`, rows in order,
+    /// from the open block's sums where the rows continue it), then every block but the last
+    /// (the last too with `close_last`) into the exact sums; an unclosed last block stays
+    /// open in `acc`. The work is cut into chunks of resamples × tiles of columns: a tile's
+    /// f64 sums stay in registers, a chunk's exact sums in cache across the blocks of a group.
+    fn settle(&mut self, close_last: bool) {
+        // (block, pending rows, whether it continues the open block's sums)
+        let mut segments: Vec<(u64, std::ops::Range<usize>, bool)> = Vec::new();
+        if let Some(b) = self.block {
+            segments.push((b, 0..0, true));
+        }
+        for (i, r) in self.pending_rows.iter().enumerate() {
+            match segments.last_mut() {
+                Some((b, rows, _)) if *b == r / BLOCK_ROWS => rows.end = i + 1,
+                _ => segments.push((r / BLOCK_ROWS, i..i + 1, false)),
+            }
+        }
+        let Some(&(last_block, ..)) = segments.last() else {
+            return;
+        };
+        let (resamples, width, seed) = (self.resamples, self.width, self.seed);
+        let n = self.pending_rows.len();
         let cdf = poisson1_cdf();
-        let seed = self.seed;
-        self.acc
-            .par_chunks_mut(self.width)
+        let rows = &self.pending_rows;
+        // Resample r's pending rows of nonzero weight, in order, with their weights (a row of
+        // weight 0 adds nothing: 37 % of them, skipped without a branch per tile).
+        let weighted: Vec<Vec<(usize, f64)>> = (0..resamples)
+            .into_par_iter()
+            .map(|r| {
+                rows.iter()
+                    .enumerate()
+                    .filter_map(|(i, &row)| {
+                        let w = poisson1_weight_in(&cdf, seed, row, r as u64);
+                        (w > 0).then_some((i, w as f64))
+                    })
+                    .collect()
+            })
+            .collect();
+        // The pending terms tile-major, each tile zero-padded to TILE columns: a tile's rows
+        // are then one contiguous run (row-major, they lie a whole row apart: a page each).
+        let tiles = width.div_ceil(TILE);
+        let mut tiled = vec![0.0; tiles * n * TILE];
+        tiled
+            .par_chunks_mut(n.max(1) * TILE)
             .enumerate()
-            .for_each(|(r, acc)| {
-                let w = poisson1_weight_in(&cdf, seed, row, r as u64);
-                if w == 0 {
-                    return;
-                }
-                let w = w as f64;
-                for (a, t) in acc.iter_mut().zip(terms) {
-                    *a += w * t;
+            .for_each(|(c, tile)| {
+                let c0 = c * TILE;
+                let cols = TILE.min(width - c0);
+                for (i, row) in tile.chunks_exact_mut(TILE).enumerate() {
+                    row[..cols].copy_from_slice(&self.pending[i * width + c0..][..cols]);
                 }
             });
+        let acc_in = std::mem::take(&mut self.acc);
+        let mut acc_out = vec![0.0; resamples * width];
+        let chunk = RESAMPLE_CHUNK * width;
+        self.sums
+            .par_chunks_mut(chunk)
+            .zip(acc_out.par_chunks_mut(chunk))
+            .enumerate()
+            .for_each(|(k, (sums, out))| {
+                let closed = segments.len() - usize::from(!close_last);
+                let mut values = [[0.0f64; TILE]; GROUP_BLOCKS + 1];
+                for c0 in (0..width).step_by(TILE) {
+                    let cols = TILE.min(width - c0);
+                    let tile = &tiled[(c0 / TILE) * n * TILE..][..n * TILE];
+                    for j in 0..sums.len() / width {
+                        let r = k * RESAMPLE_CHUNK + j;
+                        let list = &weighted[r];
+                        let at = j * width + c0;
+                        for (s, (_, seg, continues)) in segments.iter().enumerate() {
+                            let a = &mut values[s.min(closed)];
+                            *a = [0.0; TILE];
+                            if *continues {
+                                a[..cols].copy_from_slice(&acc_in[r * width + c0..][..cols]);
+                            }
+                            let from = list.partition_point(|&(i, _)| i < seg.start);
+                            let to = list.partition_point(|&(i, _)| i < seg.end);
+                            fold_tile(a, &list[from..to], tile);
+                            if s >= closed {
+                                out[at..at + cols].copy_from_slice(&a[..cols]);
+                            }
+                        }
+                        // The closed blocks' sums into the exact sums, in block order.
+                        for (c, sum) in sums[at..at + cols].iter_mut().enumerate() {
+                            let mut column = [0.0f64; GROUP_BLOCKS + 1];
+                            for (v, block) in column.iter_mut().zip(&values[..closed]) {
+                                *v = block[c];
+                            }
+                            sum.add_all(&column[..closed]);
+                        }
+                    }
+                }
+            });
+        self.acc = if close_last { Vec::new() } else { acc_out };
+        self.block = (!close_last).then_some(last_block);
+        self.pending_rows.clear();
+        self.pending.clear();
     }
 
     /// Whether no block is open (what a shard's sums must be to merge).
     pub fn is_flushed(&self) -> bool {
-        self.block.is_none() && self.acc.is_empty()
+        self.block.is_none() && self.acc.is_empty() && self.pending_rows.is_empty()
     }
 
-    /// Move the current block's f64 sums into the exact sums.
+    /// Move every block's f64 sums into the exact sums.
     pub fn flush(&mut self) {
-        if self.block.take().is_none() {
-            return;
-        }
-        let acc = std::mem::take(&mut self.acc);
-        self.sums
-            .par_iter_mut()
-            .zip(acc.par_iter())
-            .for_each(|(s, a)| s.add(*a));
+        self.settle(true);
     }
 
     /// Fold in another shard's sums (both flushed) of the same design.
@@ -154,6 +321,21 @@ impl BootstrapSums {
             .map(CompactSum::value)
             .collect()
     }
+}
+
+/// `a += w · t_i` over the rows (i, w) of a tile, in row order.
+/// Apart from its caller, so that the compiler keeps `a` in vector registers (inlined into
+/// the parallel loop it spilled every sum to the stack, scalar).
+#[inline(never)]
+fn fold_tile(a: &mut [f64; TILE], rows: &[(usize, f64)], tile: &[f64]) {
+    let mut acc = *a;
+    for &(i, w) in rows {
+        let t: &[f64; TILE] = tile[i * TILE..][..TILE].try_into().expect("a whole tile");
+        for k in 0..TILE {
+            acc[k] += w * t[k];
+        }
+    }
+    *a = acc;
 }
 
 /// The normal quantile z with P(|Z| < z) = `level`: a bootstrap interval's half-width is z
@@ -202,6 +384,63 @@ mod tests {
                 next = r.end;
             }
             assert_eq!(next, n);
+        }
+    }
+
+    /// The fold as it was written first: every row over every resample's sums, each block's
+    /// f64 sums added to the exact sums when the next block starts.
+    fn row_by_row(seed: u64, resamples: usize, rows: &[(u64, Vec<f64>)]) -> Vec<CompactSum> {
+        let width = rows[0].1.len();
+        let mut sums = vec![CompactSum::default(); resamples * width];
+        let mut acc = vec![0.0; resamples * width];
+        let mut block = None;
+        for (row, terms) in rows {
+            if block != Some(row / BLOCK_ROWS) {
+                sums.iter_mut().zip(&acc).for_each(|(s, a)| s.add(*a));
+                acc.iter_mut().for_each(|a| *a = 0.0);
+                block = Some(row / BLOCK_ROWS);
+            }
+            for r in 0..resamples {
+                let w = poisson1_weight(seed, *row, r as u64) as f64;
+                if w == 0.0 {
+                    continue;
+                }
+                for (a, t) in acc[r * width..(r + 1) * width].iter_mut().zip(terms) {
+                    *a += w * t;
+                }
+            }
+        }
+        sums.iter_mut().zip(&acc).for_each(|(s, a)| s.add(*a));
+        sums
+    }
+
+    #[test]
+    fn grouped_fold_is_the_row_by_row_fold_to_the_bit() {
+        // Widths around the tile, designs of part of a block up to several groups, rows from a
+        // shard's start, and a checkpoint (serialised and read back) in the middle of a block.
+        for (width, n, start, at) in [(3, 40, 0, 17), (70, 1500, 128, 700), (32, 700, 64, 64)] {
+            let rows: Vec<(u64, Vec<f64>)> = (start..start + n)
+                .map(|i| {
+                    let t = (0..width)
+                        .map(|k| (uniform01(5, i, k as u64) - 0.3) * 10f64.powi(k as i32 % 7 - 3))
+                        .collect();
+                    (i, t)
+                })
+                .collect();
+            let expected = row_by_row(4, 30, &rows);
+            let mut whole = BootstrapSums::new(4, 30, width);
+            for (i, (row, t)) in rows.iter().enumerate() {
+                whole.add_row(*row, t);
+                if i as u64 == at {
+                    let json = serde_json::to_string(&whole).unwrap();
+                    let back: BootstrapSums = serde_json::from_str(&json).unwrap();
+                    assert_eq!(back, whole);
+                    whole = back;
+                }
+            }
+            whole.flush();
+            assert!(whole.is_flushed());
+            assert_eq!(whole.sums, expected, "width {width}, {n} rows");
         }
     }
 

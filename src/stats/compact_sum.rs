@@ -98,6 +98,59 @@ fn add_small(m1: i128, l1: i32, m2: i128, l2: i32) -> Option<(i128, i32)> {
     (hi_m << sh).checked_add(lo_m).map(|m| (m, lo_l))
 }
 
+/// `m` × 2^`lsb` plus the finite nonzero `xs` as `add_small` in sequence would leave it, where
+/// that is one exact sum on the scale of the smallest lsb: every shifted part below 2^120
+/// (so no partial sum can reach i128's range, and no step of the sequence would have promoted)
+/// and no partial sum but the last exactly zero (a zero sum takes the next value's lsb in the
+/// sequence). `None` where those do not hold. Two passes over the bits (the smallest and
+/// largest exponent, then the shifted mantissas), no per-value decision but the zero test.
+fn fixed_point_sum(m: i128, lsb: i32, xs: &[f64]) -> Option<(i128, i32)> {
+    const ROOM: i32 = 120;
+    // (exponent of the lsb, whether the value counts) of a double's bits.
+    let part = |x: f64| {
+        let bits = x.to_bits();
+        let exp = ((bits >> 52) & 0x7ff) as i32;
+        let counts = exp != 0x7ff && (bits << 1) != 0;
+        (if exp == 0 { -1074 } else { exp - 1075 }, counts)
+    };
+    let (mut low, mut high) = (i32::MAX, i32::MIN);
+    for &x in xs {
+        let (e, counts) = part(x);
+        low = if counts { low.min(e) } else { low };
+        high = if counts { high.max(e) } else { high };
+    }
+    if high == i32::MIN {
+        return Some((m, lsb));
+    }
+    let mut sum = 0i128;
+    if m != 0 {
+        low = low.min(lsb);
+        let bits = 128 - m.unsigned_abs().leading_zeros() as i32;
+        if bits + (lsb - low) > ROOM {
+            return None;
+        }
+        sum = m << (lsb - low);
+    }
+    if high - low + 53 > ROOM {
+        return None;
+    }
+    let mut first = true;
+    for &x in xs {
+        let (e, counts) = part(x);
+        if !counts {
+            continue;
+        }
+        // A zero sum before this part: the sequence would restart its lsb here.
+        if !first && sum == 0 {
+            return None;
+        }
+        first = false;
+        let (pm, _) = decompose(x);
+        sum += pm << (e - low);
+    }
+    Some((sum, low))
+}
+
 impl CompactSum {
     pub fn add(&mut self, x: f64) {
         if x == 0.0 || !x.is_finite() {
@@ -122,6 +175,23 @@ impl CompactSum {
             },
             CompactSum::Big(b) => b.add_scaled_int(m2, l2),
         }
+    }
+
+    /// Add `xs` in order: the same value and the same form, to the bit, as `add` on each in
+    /// turn. While the sum is small and the values' bits span few places (a group of the
+    /// bootstrap's block sums of one output), they are summed on one fixed-point scale
+    /// without `add`'s per-value decisions (its exponent comparisons are unpredictable
+    /// branches: half the bootstrap's time).
+    pub fn add_all(&mut self, xs: &[f64]) {
+        debug_assert!(xs.len() <= 64, "a group of block sums");
+        if let CompactSum::Small { m, lsb } = self {
+            if let Some((m2, l2)) = fixed_point_sum(*m, *lsb, xs) {
+                *m = m2;
+                *lsb = l2;
+                return;
+            }
+        }
+        xs.iter().for_each(|x| self.add(*x));
     }
 
     pub fn merge(&mut self, other: &CompactSum) {
@@ -161,6 +231,45 @@ mod tests {
     use super::*;
     fn u(i: u64) -> f64 {
         crate::sweep::rng::uniform01(11, i, 0)
+    }
+
+    #[test]
+    fn add_all_is_add_in_sequence_to_the_bit() {
+        // Sums that start empty, small or promoted; runs of similar magnitudes (the fixed-point
+        // path), of wildly different ones (the fallback), zeros, non-finite values, and runs
+        // that cancel to exactly zero in the middle (where the sequence restarts its lsb).
+        let mut checked = 0;
+        for case in 0..4000u64 {
+            let len = (case % 12) as usize;
+            let scale = [1.0, 1e-3, 1e30, 1e-300][(case / 12 % 4) as usize];
+            let mut xs: Vec<f64> = (0..len)
+                .map(|k| match (case + k as u64) % 23 {
+                    0 => 0.0,
+                    1 => f64::INFINITY,
+                    2 => 1e200,
+                    _ => (u(case * 31 + k as u64) - 0.5) * scale,
+                })
+                .collect();
+            if case % 5 == 0 && len >= 3 {
+                xs[1] = -xs[0];
+            }
+            let mut start = CompactSum::default();
+            match case % 3 {
+                0 => {}
+                1 => start.add((u(case) - 0.5) * 100.0),
+                _ => {
+                    start.add(1e300);
+                    start.add(1e-300);
+                }
+            }
+            let mut one_by_one = start.clone();
+            xs.iter().for_each(|x| one_by_one.add(*x));
+            let mut all = start;
+            all.add_all(&xs);
+            assert_eq!(all, one_by_one, "case {case}: {xs:?}");
+            checked += 1;
+        }
+        assert_eq!(checked, 4000);
     }
 
     #[test]
