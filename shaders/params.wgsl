@@ -61,6 +61,8 @@ struct Params {
     impact_speed_mps: f32,
     v0_guess_decel_mps2: f32,
     v0_tolerance_mps: f32,
+    v0_slope: f32,
+    v0_slope_deviation: f32,
     v0_upper_mps: f32,
     energy_residual_tolerance: f32,
     gravity_mps2: f32,

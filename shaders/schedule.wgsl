@@ -90,9 +90,11 @@ fn final_run_next(sim: ptr<function, Sim>) -> bool {
     if (p.method == METHOD_RK4) {
         return fixed;
     }
+    let fixed_point = abs((*sim).err_prev_mps) * p.v0_slope_deviation;
+    let after_one = (*sim).iteration == 1u && fixed_point <= p.v0_tolerance_mps;
     let predicted = (*sim).err_prev_mps * (*sim).err_prev_mps / abs((*sim).err_before_mps);
     let close = (*sim).iteration >= 2u && predicted <= p.v0_tolerance_mps;
-    return fixed || close || (*sim).final_run != 0u;
+    return fixed || after_one || close || (*sim).final_run != 0u;
 }
 
 fn v0_next(sim: ptr<function, Sim>, err: f32) -> f32 {
@@ -102,7 +104,8 @@ fn v0_next(sim: ptr<function, Sim>, err: f32) -> f32 {
     let denom = err - (*sim).err_prev_mps;
     let secant = (*sim).v0_mps - err * ((*sim).v0_mps - (*sim).v0_prev_mps) / denom;
     let use_secant = (*sim).iteration > 1u && denom != 0.0;
-    let step = select((*sim).v0_mps - err, secant, use_secant);
+    let newton = (*sim).v0_mps - err / p.v0_slope;
+    let step = select(newton, secant, use_secant);
     let inside = step >= (*sim).v0_lo_mps && step <= (*sim).v0_hi_mps;
     let mid = ((*sim).v0_lo_mps + (*sim).v0_hi_mps) * 0.5;
     return select(mid, step, inside);

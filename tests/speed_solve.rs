@@ -89,6 +89,7 @@ fn the_bracket_from_physics_holds_the_root() {
                     &format!("vehicle.mass_kg={mass_kg}"),
                     "schedule.v0_solve_iterations=1",
                     "schedule.v0_max_iterations=1",
+                    "schedule.v0_guess=\"fixed\"",
                     &format!("schedule.v0_guess_decel_mps2={decel}"),
                 ])
             };

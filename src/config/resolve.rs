@@ -8,6 +8,7 @@ use crate::error::InputError;
 use crate::model::derive::*;
 use crate::model::params::*;
 use crate::model::suspension::static_loads;
+use crate::model::tyre::burckhardt_mu_f64;
 
 fn pad_curve(c: &RailCurve, scale: f64) -> (f32, [f32; CURVE_POINTS], [f32; CURVE_POINTS]) {
     let n = c.deflection_m.len();
@@ -231,8 +232,32 @@ pub fn resolve_config(source: &str, c: &Config, case_id: u32) -> Result<Params, 
         t0_s: c.schedule.t0_s as f32,
         controller_period_s: c.schedule.controller_period_s as f32,
         impact_speed_mps: (c.scenario.impact_speed_kmh / 3.6) as f32,
-        v0_guess_decel_mps2: c.schedule.v0_guess_decel_mps2 as f32,
+        v0_guess_decel_mps2: match c.schedule.v0_guess {
+            V0Guess::Fixed => c.schedule.v0_guess_decel_mps2,
+            V0Guess::AxleLimits => match c.options.abs_model {
+                AbsModel::Ideal => c.abs.ideal_mu * v.gravity_mps2,
+                AbsModel::Slip => braking_decel_mps2(&Braking {
+                    mass_kg: v.mass_kg,
+                    gravity_mps2: v.gravity_mps2,
+                    l_f_m: v.l_f_m,
+                    l_r_m: v.l_r_m,
+                    cg_height_m: v.cg_height_m,
+                    mu: burckhardt_mu_f64(
+                        ty.burckhardt_c1,
+                        ty.burckhardt_c2,
+                        ty.burckhardt_c3,
+                        c.abs.target_slip,
+                    ),
+                    torque_front_nm: c.abs.torque_max_front_nm,
+                    torque_rear_nm: c.abs.torque_max_rear_nm,
+                    radius_m: ty.radius_m,
+                    wheel_inertia_kgm2: ty.wheel_inertia_kgm2,
+                }),
+            },
+        } as f32,
         v0_tolerance_mps: c.schedule.v0_tolerance_mps as f32,
+        v0_slope: c.schedule.v0_slope as f32,
+        v0_slope_deviation: c.schedule.v0_slope_deviation as f32,
         v0_upper_mps: v0_upper_mps(
             c.scenario.impact_speed_kmh / 3.6,
             &[

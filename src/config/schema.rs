@@ -260,8 +260,11 @@ pub struct Schedule in schedule {
     pub output_period_s: f64 [gt 0.0, le 0.1, "s"],
     pub v0_solve_iterations: u32 [int ge 1.0, le 20.0, "-"],
     pub v0_max_iterations: u32 [int ge 1.0, le 64.0, "-"],
+    pub v0_guess: V0Guess,
     pub v0_guess_decel_mps2: f64 [ge 0.0, le 30.0, "m/s^2"],
     pub v0_tolerance_mps: f64 [gt 0.0, le 1.0, "m/s"],
+    pub v0_slope: f64 [ge 0.5, le 2.0, "-"],
+    pub v0_slope_deviation: f64 [ge 0.0, le 1.0, "-"],
     pub energy_residual_tolerance: f64 [gt 0.0, le 1.0, "-"],
     pub method: Method,
     pub precrash_pair: PrecrashPair,
@@ -323,6 +326,19 @@ pub enum Method {
     Rk4,
     /// Dormand–Prince 5(4), error-controlled, with exact events.
     Dp5,
+}
+
+/// The braking deceleration behind the speed solve's first initial-speed guess:
+/// `schedule.v0_guess`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum V0Guess {
+    /// What each axle's tyre and brake can give (`derive::braking_decel_mps2`): within
+    /// 0.4 m/s² of what the integration reaches on the default sweep, so that one trial
+    /// usually leaves the fixed-point step within the tolerance.
+    AxleLimits,
+    /// `schedule.v0_guess_decel_mps2`.
+    Fixed,
 }
 
 /// The adaptive solver's embedded pair before contact: `schedule.precrash_pair` (after contact

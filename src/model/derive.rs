@@ -68,6 +68,48 @@ pub fn v0_upper_mps(impact_mps: f64, mus: &[f64], gravity_mps2: f64, precrash_s:
     impact_mps + V0_BRACKET_HEADROOM * mu * gravity_mps2 * precrash_s.max(0.0)
 }
 
+/// What `braking_decel_mps2` reads: the body, its axles' geometry, the tyre's μ at the ABS's
+/// target slip, the brakes' torque limits per axle, the wheels.
+pub struct Braking {
+    pub mass_kg: f64,
+    pub gravity_mps2: f64,
+    pub l_f_m: f64,
+    pub l_r_m: f64,
+    pub cg_height_m: f64,
+    pub mu: f64,
+    pub torque_front_nm: f64,
+    pub torque_rear_nm: f64,
+    pub radius_m: f64,
+    pub wheel_inertia_kgm2: f64,
+}
+
+/// Iterations of `braking_decel_mps2`'s fixed point: the load transfer moves the deceleration
+/// by h μ / L (about a fifth) of its own change, so this settles to rounding.
+const BRAKING_DECEL_ITERATIONS: usize = 40;
+
+/// The steady braking deceleration the ABS holds, behind the speed solve's first guess
+/// (`schedule.v0_guess = "axle_limits"`): each axle's tyre force at μ(λ*) on its static load
+/// plus the load transfer m a h / L, capped by its brake torque, less what spins its wheels
+/// down with the car (J a / r), over the rolling radius; their sum over the body mass, as a
+/// fixed point in a. On the default sweep's braking scenarios it is 0.14 m/s² above what the
+/// integration reaches on average (the ABS cycles below the peak; sd 0.06, at most 0.38),
+/// where a fixed 10 m/s² misses by 0.68 (sd): the first trial then misses by 0.2 m/s rather
+/// than 1 to 2.
+pub fn braking_decel_mps2(b: &Braking) -> f64 {
+    let (nf0, nr0) = super::suspension::static_loads(b.mass_kg, b.gravity_mps2, b.l_f_m, b.l_r_m);
+    let wheelbase = b.l_f_m + b.l_r_m;
+    let mut a = b.mu * b.gravity_mps2;
+    for _ in 0..BRAKING_DECEL_ITERATIONS {
+        let transfer = b.mass_kg * a * b.cg_height_m / wheelbase;
+        let spin_down = b.wheel_inertia_kgm2 * a / b.radius_m;
+        let front = (b.mu * (nf0 + transfer)).min((b.torque_front_nm - spin_down) / b.radius_m);
+        let rear =
+            (b.mu * (nr0 - transfer).max(0.0)).min((b.torque_rear_nm - spin_down) / b.radius_m);
+        a = (front.max(0.0) + rear.max(0.0)) / b.mass_kg;
+    }
+    a
+}
+
 /// Sliding friction of a locked wheel: the Burckhardt curve at slip 1.
 pub fn sliding_mu(c1: f64, c2: f64, c3: f64) -> f64 {
     super::tyre::burckhardt_mu_f64(c1, c2, c3, 1.0)

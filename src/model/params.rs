@@ -83,6 +83,11 @@ flat_struct! {
         pub impact_speed_mps: f32,
         pub v0_guess_decel_mps2: f32,
         pub v0_tolerance_mps: f32,
+        /// d(contact speed)/d(v0) the speed solve's first step assumes (`schedule::v0_next`).
+        pub v0_slope: f32,
+        /// |v0_slope − d(contact speed)/d(v0)| the speed solve expects at most: one trial's
+        /// error times it bounds what the first step leaves (`schedule::final_run_next`).
+        pub v0_slope_deviation: f32,
         /// Top of the speed solve's bracket: an initial speed above the root whatever the
         /// braking (see `derive::v0_upper_mps`); the impact speed is its bottom.
         pub v0_upper_mps: f32,

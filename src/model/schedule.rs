@@ -115,36 +115,41 @@ pub fn adaptive_restart<T: Real>(sim: &mut Sim<T>, p: &Params) {
 }
 
 /// Whether the integration about to start is the speed solve's last. RK4: the fixed count.
-/// DP5: a rolling car needs one; a braking one runs vehicle-only trials until the secant's
-/// next error, estimated as |e_k|² / |e_(k−1)| (what both a linear and a superlinear
-/// convergence give; on the paper cases it overestimates 10–100×), is within the tolerance, at
-/// most `v0_iterations` in all; a final run that misses the tolerance after all is followed by
-/// another (see `precrash_end`).
+/// DP5: a rolling car needs one; a braking one runs vehicle-only trials until the next step's
+/// error is predicted within the tolerance, at most `v0_iterations` in all: after the first
+/// trial, the Newton step's, |e_1| · `v0_slope_deviation` (the contact speed moves with v0 at
+/// a slope within that of `v0_slope`); after more, the secant's, |e_k|² / |e_(k−1)| (what both a
+/// linear and a superlinear convergence give; on the paper cases it overestimates 10–100×).
+/// A final run that misses the tolerance after all is followed by another (see
+/// `precrash_end`).
 pub fn final_run_next<T: Real>(sim: &Sim<T>, p: &Params) -> bool {
     let fixed = sim.iteration + 1 >= solve_iterations(p);
     if !Method::of(p).adaptive() {
         return fixed;
     }
+    let tolerance = to_real::<T>(p.v0_tolerance_mps);
+    let fixed_point = abs(sim.err_prev_mps) * to_real::<T>(p.v0_slope_deviation);
+    let after_one = sim.iteration == 1 && fixed_point <= tolerance;
     let predicted = sim.err_prev_mps * sim.err_prev_mps / abs(sim.err_before_mps);
-    let close = sim.iteration >= 2 && predicted <= to_real::<T>(p.v0_tolerance_mps);
-    fixed || close || sim.final_run
+    let close = sim.iteration >= 2 && predicted <= tolerance;
+    fixed || after_one || close || sim.final_run
 }
 
 /// The speed solve's next initial speed after an integration from `sim.v0_mps` that reached
 /// the barrier `err` too fast: the bracket narrowed by the sign of `err` (the speed at contact
-/// rises with v0), then the secant step (a fixed-point step first: ẋ(0) depends on v0 with a
-/// slope near 1), or the bracket's midpoint where that step leaves the bracket (its ends
-/// included). A safeguarded
-/// secant: superlinear where the secant behaves, never outside the bracket, so it converges
-/// on any continuous speed curve.
-pub fn v0_next<T: Real>(sim: &mut Sim<T>, err: T) -> T {
+/// rises with v0), then the secant step (first a Newton step on the slope `v0_slope`: ẋ(0)
+/// depends on v0 with a slope just above 1), or the bracket's midpoint where that step leaves
+/// the bracket (its ends included). A safeguarded secant: superlinear where the secant
+/// behaves, never outside the bracket, so it converges on any continuous speed curve.
+pub fn v0_next<T: Real>(sim: &mut Sim<T>, p: &Params, err: T) -> T {
     let below = err < T::zero();
     sim.v0_lo_mps = select(sim.v0_lo_mps, max(sim.v0_lo_mps, sim.v0_mps), below);
     sim.v0_hi_mps = select(min(sim.v0_hi_mps, sim.v0_mps), sim.v0_hi_mps, below);
     let denom = err - sim.err_prev_mps;
     let secant = sim.v0_mps - err * (sim.v0_mps - sim.v0_prev_mps) / denom;
     let use_secant = sim.iteration > 1 && denom != T::zero();
-    let step = select(sim.v0_mps - err, secant, use_secant);
+    let newton = sim.v0_mps - err / to_real::<T>(p.v0_slope);
+    let step = select(newton, secant, use_secant);
     // Closed: a secant step that has converged to within rounding lands on the end it came
     // from (in f32 often), and must not be sent to the midpoint.
     let inside = step >= sim.v0_lo_mps && step <= sim.v0_hi_mps;
@@ -166,7 +171,7 @@ pub fn precrash_end<T: Real>(sim: &mut Sim<T>, p: &Params) {
         !sim.final_run || missed
     };
     if again {
-        let next = v0_next(sim, err);
+        let next = v0_next(sim, p, err);
         sim.v0_prev_mps = sim.v0_mps;
         sim.err_before_mps = sim.err_prev_mps;
         sim.err_prev_mps = err;
