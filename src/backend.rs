@@ -27,6 +27,9 @@ pub struct BackendSpec {
     /// Float type of the CPU path (the GPU path is f32).
     pub precision: Precision,
     pub gpu: RunOptions,
+    /// A calibration of this machine (`crashsweep devices --calibrate`): lets `auto` take a CPU
+    /// device (lavapipe) where it measured faster than the CPU path.
+    pub measured: Option<Measured>,
 }
 
 impl Default for BackendSpec {
@@ -36,7 +39,29 @@ impl Default for BackendSpec {
             adapter: None,
             precision: Precision::F64,
             gpu: RunOptions::default(),
+            measured: None,
         }
+    }
+}
+
+/// Both paths timed on one machine over the same scenarios.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Measured {
+    /// The adapter measured (its name as wgpu reports it).
+    pub adapter: String,
+    pub cpu_scenarios_per_s: f64,
+    pub gpu_scenarios_per_s: f64,
+}
+
+/// Why `auto` took the path it took: the run's first line says it.
+fn auto_reason(summary: &crate::gpu::AdapterSummary, measured: Option<&Measured>) -> String {
+    match measured {
+        Some(m) => format!(
+            "auto: {} ({:?} device) measured {:.0} scenarios/s here against {:.0} on the CPU path \
+             (`crashsweep devices --calibrate`)",
+            summary.name, summary.device_type, m.gpu_scenarios_per_s, m.cpu_scenarios_per_s
+        ),
+        None => format!("auto: {} is a {:?} GPU", summary.name, summary.device_type),
     }
 }
 
@@ -71,15 +96,56 @@ impl Runner {
         match spec.choice {
             BackendChoice::Cpu => Ok((Runner::Cpu(spec.precision), None)),
             BackendChoice::Gpu => Ok((gpu()?, None)),
-            BackendChoice::Auto => match gpu() {
-                Ok(r) => Ok((r, None)),
-                Err(e) => Ok((
-                    Runner::Cpu(spec.precision),
-                    Some(format!(
-                        "notice: GPU path unavailable ({e}); using the CPU path"
+            BackendChoice::Auto => {
+                let unavailable = |e: GpuError| {
+                    Ok((
+                        Runner::Cpu(spec.precision),
+                        Some(format!(
+                            "notice: GPU path unavailable ({e}); using the CPU path"
+                        )),
+                    ))
+                };
+                let ctx = match GpuContext::open(spec.adapter.as_deref()) {
+                    Ok(ctx) => ctx,
+                    Err(e) => return unavailable(e),
+                };
+                // A CPU device (a software rasteriser such as lavapipe) runs the kernel on the
+                // cores the CPU path would use: slower than it on some machines (AMD EPYC of
+                // this project: 167 against 231 scenarios/s), faster on others (Intel Xeon). It
+                // is taken only where a calibration of this machine measured it faster, or
+                // where --adapter names it.
+                let summary = ctx.summary.clone();
+                let measured = spec.measured.as_ref().filter(|m| m.adapter == summary.name);
+                if summary.device_type == wgpu::DeviceType::Cpu && spec.adapter.is_none() {
+                    let faster = measured.filter(|m| m.gpu_scenarios_per_s > m.cpu_scenarios_per_s);
+                    if faster.is_none() {
+                        let why = match measured {
+                            Some(m) => format!(
+                                "measured {:.0} scenarios/s here against {:.0} on the CPU path",
+                                m.gpu_scenarios_per_s, m.cpu_scenarios_per_s
+                            ),
+                            None => "not measured faster than the CPU path on this machine \
+                                     (`crashsweep devices --calibrate` times both)"
+                                .into(),
+                        };
+                        return Ok((
+                            Runner::Cpu(spec.precision),
+                            Some(format!(
+                                "auto: the CPU path, as the best adapter, {} ({}), is a CPU \
+                                 device {why}; --backend gpu takes it",
+                                summary.name, summary.backend
+                            )),
+                        ));
+                    }
+                }
+                match GpuEngine::new(ctx) {
+                    Ok(engine) => Ok((
+                        Runner::Gpu(Box::new(engine), spec.gpu.clone()),
+                        Some(auto_reason(&summary, measured)),
                     )),
-                )),
-            },
+                    Err(e) => unavailable(e),
+                }
+            }
         }
     }
 

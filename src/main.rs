@@ -83,7 +83,16 @@ enum Command {
         job: JobArgs,
     },
     /// List the GPU adapters wgpu sees, with the limits that matter here.
-    Devices,
+    Devices {
+        /// Time the CPU path and the best adapter (or --adapter's) on the same 600 scenarios and
+        /// keep the figures for this machine, so that `--backend auto` takes a CPU device
+        /// (lavapipe) only where it measured faster than the CPU path.
+        #[arg(long)]
+        calibrate: bool,
+        /// With --calibrate: the adapter to time (first whose name contains this).
+        #[arg(long, value_name = "NAME", requires = "calibrate")]
+        adapter: Option<String>,
+    },
     /// Run a Monte Carlo sweep (or one shard of it) into statistics and CSV files.
     Sweep {
         /// The sweep config (TOML), e.g. configs/sweep_default.toml.
@@ -257,8 +266,15 @@ fn main_inner() -> Result<bool, AppError> {
             let worked = outcome(paper::run_job(&cfg, case, &mut job.backend.open()?, dir)?)?;
             job.plot.after(&job.out, worked)
         }
-        Command::Devices => {
-            print!("{}", crashsweep::jobs::devices::devices_report());
+        Command::Devices { calibrate, adapter } => {
+            if calibrate {
+                print!(
+                    "{}",
+                    crashsweep::jobs::auto_backend::calibrate(adapter.as_deref())?
+                );
+            } else {
+                print!("{}", crashsweep::jobs::devices::devices_report());
+            }
             Ok(true)
         }
         Command::Sweep { config, job } => {

@@ -14,6 +14,7 @@ mod config_keys;
 mod cpu_features;
 mod csv_readers;
 mod deploy;
+mod device_script;
 mod edges;
 mod eval;
 mod fuzz;

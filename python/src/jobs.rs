@@ -54,6 +54,7 @@ fn job_spec(
             batch_size: (batch_size > 0).then_some(batch_size as usize),
             ..Default::default()
         },
+        measured: None,
     })
 }
 
@@ -67,7 +68,7 @@ fn quiet_progress() -> ProgressOptions {
 
 fn open(py: Python<'_>, spec: &BackendSpec) -> PyResult<Runner> {
     let (runner, notice) = py
-        .detach(|| Runner::open(spec))
+        .detach(|| Runner::open(&crashsweep::jobs::auto_backend::with_calibration(spec)))
         .map_err(|e| py_err(py)(AppError::from(e)))?;
     if let Some(n) = notice {
         eprintln!("{n}");

@@ -131,7 +131,7 @@ impl NativeModel {
         let origin = config.map_or(Origin::Paper, Origin::File);
         let base = Base::load(&origin, &sets).map_err(|e| input_error(py, &e))?;
         let (runner, notice) = py
-            .detach(|| Runner::open(&spec))
+            .detach(|| Runner::open(&crashsweep::jobs::auto_backend::with_calibration(&spec)))
             .map_err(|e| py_err(py)(AppError::from(e)))?;
         Ok(NativeModel {
             origin,

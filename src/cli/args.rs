@@ -100,6 +100,7 @@ impl BackendArgs {
                     << 20,
                 ..Default::default()
             },
+            measured: None,
         })
     }
 }

@@ -9,4 +9,4 @@ pub mod shader;
 pub mod vocabulary;
 
 pub use batch::{GpuEngine, GpuRun, RunOptions};
-pub use context::{list_adapters, GpuContext, GpuError};
+pub use context::{list_adapters, AdapterSummary, GpuContext, GpuError};

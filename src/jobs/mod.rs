@@ -3,6 +3,7 @@
 //! opens its backend, runs and writes; `main.rs` only parses arguments and calls one.
 
 pub mod accuracy;
+pub mod auto_backend;
 pub mod calibrate;
 pub mod devices;
 pub mod manifest;
@@ -22,7 +23,7 @@ use crate::error::AppError;
 
 /// Open the backend the spec asks for, printing the fallback notice and what it runs on.
 pub fn open_runner(spec: &BackendSpec, precision_given: bool) -> Result<Runner, AppError> {
-    let (runner, notice) = Runner::open(spec)?;
+    let (runner, notice) = Runner::open(&auto_backend::with_calibration(spec))?;
     if let Some(n) = notice {
         eprintln!("{n}");
     }
