@@ -11,17 +11,14 @@
 //! rows, 7,168 runs (CRASHSWEEP_BENCH_SENSITIVITY_ROWS overrides).
 
 mod common;
-use common::env_list;
+use common::{env_list, estimate};
 use crashsweep::cpu::{run_batch, Precision};
 use crashsweep::eval::{Model, RowResult};
 use crashsweep::io::sweep_files::ScenarioCsv;
 use crashsweep::model::{Outputs, Params};
-use crashsweep::sensitivity::config::{load_sensitivity, LoadedSensitivity, Settings};
-use crashsweep::sensitivity::runs::{output_names, sobol_runs, DesignRun, Evaluated};
+use crashsweep::sensitivity::config::{load_sensitivity, LoadedSensitivity};
+use crashsweep::sensitivity::runs::{sobol_runs, DesignRun, Evaluated};
 use crashsweep::stats::aggregate::chunk_aggregate;
-use crashsweep::stats::design_failures::RunValues;
-use crashsweep::stats::sobol_analysis::SobolGroup;
-use crashsweep::stats::sobol_indices::TermLayout;
 use crashsweep::stats::SweepAgg;
 use crashsweep::sweep::config::{load_sweep, LoadedSweep};
 use crashsweep::sweep::rng::uniform01;
@@ -139,39 +136,6 @@ fn run_values(
                 .collect(),
         })
         .collect()
-}
-
-/// As the sensitivity job folds: every base row's runs into the group, in row order, then
-/// the group finished (the bootstrap's last block flushed).
-fn estimate(study: &LoadedSensitivity, evals: &[Evaluated], rows: u64) -> SobolGroup {
-    let Settings::Sobol {
-        second_order,
-        resamples,
-        ..
-    } = study.settings
-    else {
-        panic!("the default config is a Sobol design")
-    };
-    let mut g = SobolGroup::new(
-        "all",
-        TermLayout::new(study.factors.len(), second_order),
-        output_names(study).len(),
-        study.seed,
-        resamples as usize,
-    );
-    let per = study.runs_per_unit() as usize;
-    for i in 0..rows as usize {
-        let values: Vec<RunValues> = evals[i * per..(i + 1) * per]
-            .iter()
-            .map(|e| RunValues {
-                status: e.status,
-                values: &e.values,
-            })
-            .collect();
-        g.add_row(i as u64, &values);
-    }
-    g.finish();
-    g
 }
 
 fn bench_sensitivity(c: &mut Criterion) {

@@ -8,55 +8,16 @@
 //! CRASHSWEEP_BENCH_BACKENDS (cpu, gpu) pick the grid.
 
 mod common;
-use common::{env_list, open_runner};
+use common::{env_list, estimate, open_runner};
 use crashsweep::backend::{BackendSpec, Runner};
-use crashsweep::sensitivity::config::{load_sensitivity, LoadedSensitivity, Settings};
-use crashsweep::sensitivity::runs::{evaluate, output_names, sobol_runs, Evaluated};
-use crashsweep::stats::design_failures::RunValues;
-use crashsweep::stats::sobol_analysis::SobolGroup;
-use crashsweep::stats::sobol_indices::TermLayout;
+use crashsweep::sensitivity::config::load_sensitivity;
+use crashsweep::sensitivity::runs::{evaluate, sobol_runs, Evaluated};
 use crashsweep::sweep::run::RunReport;
 use criterion::{
     criterion_group, criterion_main, BenchmarkId, Criterion, SamplingMode, Throughput,
 };
 use std::path::Path;
 use std::time::{Duration, Instant};
-
-fn group_for(study: &LoadedSensitivity) -> SobolGroup {
-    let Settings::Sobol {
-        second_order,
-        resamples,
-        ..
-    } = study.settings
-    else {
-        panic!("the default config is a Sobol design")
-    };
-    SobolGroup::new(
-        "all",
-        TermLayout::new(study.factors.len(), second_order),
-        output_names(study).len(),
-        study.seed,
-        resamples as usize,
-    )
-}
-
-/// Fold `rows` base rows of evaluated runs into a fresh group, as the job does.
-fn estimate(study: &LoadedSensitivity, evals: &[Evaluated], rows: u64) -> SobolGroup {
-    let per = study.runs_per_unit() as usize;
-    let values: Vec<RunValues> = evals
-        .iter()
-        .map(|e| RunValues {
-            status: e.status,
-            values: &e.values,
-        })
-        .collect();
-    let mut g = group_for(study);
-    for i in 0..rows as usize {
-        g.add_row(i as u64, &values[i * per..(i + 1) * per]);
-    }
-    g.finish();
-    g
-}
 
 fn bench(c: &mut Criterion) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/sensitivity_default.toml");

@@ -36,3 +36,45 @@ pub fn open_runner(bench: &str, backend: &str) -> Option<crashsweep::backend::Ru
         }
     }
 }
+
+/// Fold `rows` base rows of evaluated runs into a fresh group of the study's Sobol design, in
+/// row order, then finish it (the bootstrap's last block flushed): what the sensitivity job
+/// does with every chunk of runs.
+pub fn estimate(
+    study: &crashsweep::sensitivity::config::LoadedSensitivity,
+    evals: &[crashsweep::sensitivity::runs::Evaluated],
+    rows: u64,
+) -> crashsweep::stats::sobol_analysis::SobolGroup {
+    use crashsweep::sensitivity::config::Settings;
+    use crashsweep::stats::design_failures::RunValues;
+    use crashsweep::stats::sobol_analysis::SobolGroup;
+    use crashsweep::stats::sobol_indices::TermLayout;
+    let Settings::Sobol {
+        second_order,
+        resamples,
+        ..
+    } = study.settings
+    else {
+        panic!("the default config is a Sobol design")
+    };
+    let mut g = SobolGroup::new(
+        "all",
+        TermLayout::new(study.factors.len(), second_order),
+        crashsweep::sensitivity::runs::output_names(study).len(),
+        study.seed,
+        resamples as usize,
+    );
+    let per = study.runs_per_unit() as usize;
+    for i in 0..rows as usize {
+        let values: Vec<RunValues> = evals[i * per..(i + 1) * per]
+            .iter()
+            .map(|e| RunValues {
+                status: e.status,
+                values: &e.values,
+            })
+            .collect();
+        g.add_row(i as u64, &values);
+    }
+    g.finish();
+    g
+}

@@ -250,7 +250,9 @@ pub fn verify(
         ),
     }
     .map_err(|e| err(e.into()))?;
-    let spec = job_spec(py, BackendChoice::Auto, None, 0, "f32")?;
+    // The GPU path by definition (`auto` would take the CPU path on a machine whose only
+    // adapter is an uncalibrated CPU device): no adapter is a BackendError.
+    let spec = job_spec(py, BackendChoice::Gpu, None, 0, "f32")?;
     let reference = job_spec(py, BackendChoice::Cpu, None, 0, reference)?.precision;
     let mut gpu = open(py, &spec)?;
     let report = py
