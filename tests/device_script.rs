@@ -89,9 +89,19 @@ fn auto_takes_a_cpu_device_only_where_it_was_measured_faster() {
         if let Some(j) = cache_json {
             std::fs::write(cache.join("auto-backend.json"), j).unwrap();
         }
-        let out = cache.join("paper");
+        // One rolling case (the backend's choice is all this looks at).
+        let out = cache.join("run");
         let o = cli()
-            .args(["paper", "--backend", "auto", "--out", out.to_str().unwrap()])
+            .args([
+                "run",
+                "--config",
+                "configs/paper.toml",
+                "--case",
+                "1",
+                "--backend",
+                "auto",
+            ])
+            .args(["--out", out.to_str().unwrap()])
             .env("CRASHSWEEP_CACHE_DIR", &cache)
             .output()
             .unwrap();
