@@ -53,15 +53,13 @@ pub struct Measured {
     pub gpu_scenarios_per_s: f64,
 }
 
-/// Why `auto` took the path it took: the run's first line says it.
-fn auto_reason(summary: &crate::gpu::AdapterSummary, measured: Option<&Measured>) -> String {
-    match measured {
-        Some(m) => format!(
-            "auto: {} ({:?} device) measured {:.0} scenarios/s here against {:.0} on the CPU path \
-             (`crashsweep devices --calibrate`)",
-            summary.name, summary.device_type, m.gpu_scenarios_per_s, m.cpu_scenarios_per_s
-        ),
-        None => format!("auto: {} is a {:?} GPU", summary.name, summary.device_type),
+impl Measured {
+    /// What a calibration found, as `auto`'s reason lines give it.
+    fn figures(&self) -> String {
+        format!(
+            "measured {:.0} scenarios/s here against {:.0} on the CPU path",
+            self.gpu_scenarios_per_s, self.cpu_scenarios_per_s
+        )
     }
 }
 
@@ -116,33 +114,35 @@ impl Runner {
                 // where --adapter names it.
                 let summary = ctx.summary.clone();
                 let measured = spec.measured.as_ref().filter(|m| m.adapter == summary.name);
-                if summary.device_type == wgpu::DeviceType::Cpu && spec.adapter.is_none() {
-                    let faster = measured.filter(|m| m.gpu_scenarios_per_s > m.cpu_scenarios_per_s);
-                    if faster.is_none() {
-                        let why = match measured {
-                            Some(m) => format!(
-                                "measured {:.0} scenarios/s here against {:.0} on the CPU path",
-                                m.gpu_scenarios_per_s, m.cpu_scenarios_per_s
-                            ),
-                            None => "not measured faster than the CPU path on this machine \
-                                     (`crashsweep devices --calibrate` times both)"
-                                .into(),
-                        };
-                        return Ok((
-                            Runner::Cpu(spec.precision),
-                            Some(format!(
-                                "auto: the CPU path, as the best adapter, {} ({}), is a CPU \
-                                 device {why}; --backend gpu takes it",
-                                summary.name, summary.backend
-                            )),
-                        ));
-                    }
+                let cpu_device = summary.device_type == wgpu::DeviceType::Cpu;
+                let measured_faster =
+                    measured.is_some_and(|m| m.gpu_scenarios_per_s > m.cpu_scenarios_per_s);
+                if cpu_device && spec.adapter.is_none() && !measured_faster {
+                    let why = measured.map(Measured::figures).unwrap_or_else(|| {
+                        "not measured faster than the CPU path on this machine (`crashsweep \
+                         devices --calibrate` times both)"
+                            .into()
+                    });
+                    return Ok((
+                        Runner::Cpu(spec.precision),
+                        Some(format!(
+                            "auto: the CPU path, as the best adapter, {} ({}), is a CPU device \
+                             {why}; --backend gpu takes it",
+                            summary.name, summary.backend
+                        )),
+                    ));
                 }
+                let why = match measured {
+                    Some(m) => format!(
+                        "auto: {} ({:?} device) {} (`crashsweep devices --calibrate`)",
+                        summary.name,
+                        summary.device_type,
+                        m.figures()
+                    ),
+                    None => format!("auto: {} is a {:?} GPU", summary.name, summary.device_type),
+                };
                 match GpuEngine::new(ctx) {
-                    Ok(engine) => Ok((
-                        Runner::Gpu(Box::new(engine), spec.gpu.clone()),
-                        Some(auto_reason(&summary, measured)),
-                    )),
+                    Ok(engine) => Ok((Runner::Gpu(Box::new(engine), spec.gpu.clone()), Some(why))),
                     Err(e) => unavailable(e),
                 }
             }

@@ -22,7 +22,7 @@ use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 /// The paper's model config, shipped inside the package (`Model(config=None)`).
-pub const PAPER_TOML: &str = include_str!("../../configs/paper.toml");
+pub use crashsweep::config::PAPER_TOML;
 /// How `Model(config=None)` names the shipped config in errors.
 pub const PAPER_SOURCE: &str = "crashsweep/paper.toml (shipped)";
 

@@ -8,7 +8,7 @@
 
 use super::verify::{verify_model, verify_rows};
 use crate::backend::{BackendChoice, BackendSpec, Measured, Runner};
-use crate::config::load::parse_config;
+use crate::config::{parse_config, PAPER_TOML};
 use crate::cpu::Precision;
 use crate::error::AppError;
 use crate::eval::{CrashModel, Histories, Model};
@@ -17,9 +17,6 @@ use crate::sweep::verify_inputs;
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 use std::time::Instant;
-
-/// The configuration the calibration runs: the paper's, as shipped.
-const PAPER_TOML: &str = include_str!("../../configs/paper.toml");
 
 /// Scenarios each path is timed on (after a warm-up that builds the GPU kernels).
 pub const CALIBRATION_SCENARIOS: usize = 600;
