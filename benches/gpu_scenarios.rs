@@ -4,6 +4,11 @@
 //!
 //! One sample is one batch of N, so N = 100,000 on a small CPU takes a while: pick the grid
 //! with CRASHSWEEP_BENCH_SIZES=1000,10000 and CRASHSWEEP_BENCH_BACKENDS=cpu-f64,cpu-f32,gpu.
+//!
+//! `gpu-unordered` runs the same engine with the batch laid out as drawn instead of by
+//! `gpu::order::lane_order` (`RunOptions::lane_order = false`): name it beside `gpu`
+//! (CRASHSWEEP_BENCH_BACKENDS=gpu,gpu-unordered,gpu,gpu-unordered) to see what the ordering
+//! gains, the two alternated in one run.
 
 mod common;
 use common::{env_list, open_runner};
@@ -35,7 +40,7 @@ fn bench(c: &mut Criterion) {
         .map(|s| s.parse().expect("size"))
         .collect();
     let backends = env_list("CRASHSWEEP_BENCH_BACKENDS", "cpu-f64,cpu-f32,gpu");
-    let mut engine = if backends.iter().any(|b| b == "gpu") {
+    let mut engine = if backends.iter().any(|b| b.starts_with("gpu")) {
         open_runner("gpu", "gpu")
     } else {
         None
@@ -67,9 +72,15 @@ fn bench(c: &mut Criterion) {
                         })
                     });
                 }
-                "gpu" => {
+                "gpu" | "gpu-unordered" => {
                     if let Some(e) = engine.as_mut() {
-                        let name = e.describe();
+                        let ordered = b == "gpu";
+                        e.gpu_options_mut().expect("a gpu runner").lane_order = ordered;
+                        let name = if ordered {
+                            e.describe()
+                        } else {
+                            format!("{} unordered", e.describe())
+                        };
                         g.bench_with_input(BenchmarkId::new(name, n), &params, |bch, ps| {
                             bch.iter_custom(|iters| {
                                 let t = Instant::now();

@@ -191,6 +191,15 @@ impl Runner {
         matches!(self, Runner::Gpu(..))
     }
 
+    /// The GPU path's run options (`None` on the CPU path), for a benchmark or a test that
+    /// compares two settings on one engine without building its kernels twice.
+    pub fn gpu_options_mut(&mut self) -> Option<&mut RunOptions> {
+        match self {
+            Runner::Gpu(_, opts) => Some(opts),
+            Runner::Cpu(_) => None,
+        }
+    }
+
     /// Integrate every scenario; histories of the first `record`. `progress(done)` at least
     /// every `PROGRESS_PERIOD` while it runs, `done` in scenarios (fractional on the GPU, whose
     /// scenarios advance together).
@@ -246,7 +255,7 @@ impl Runner {
                 // Lay the scenarios out for the lanes and threads (see gpu::order), then restore
                 // the input order. Recorded runs keep their order, since the recorded scenarios
                 // must come first.
-                let order: Vec<usize> = if record == 0 {
+                let order: Vec<usize> = if record == 0 && opts.lane_order {
                     lane_order(params, engine.workgroup_size())
                 } else {
                     (0..params.len()).collect()

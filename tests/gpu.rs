@@ -292,6 +292,33 @@ fn the_specialised_passes_change_no_result() {
     });
 }
 
+/// The lane ordering (gpu::order::lane_order, which the Runner applies before a dispatch) changes
+/// no bit of any result and returns each in its scenario's place; on this mix of classes it
+/// really does reorder the batch.
+#[test]
+fn the_lane_order_changes_no_result_and_keeps_each_in_place() {
+    with_engine("lane order", |slot| {
+        let params = random_params(96, 13);
+        let wg = slot.as_ref().expect("engine").workgroup_size();
+        let order = crashsweep::gpu::order::lane_order(&params, wg);
+        assert!(
+            order.iter().enumerate().any(|(k, &i)| k != i),
+            "the batch is reordered"
+        );
+        let (ordered, unordered) = as_runner(slot, RunOptions::default(), |r| {
+            let a = r.run(&params, 0, &mut |_| {}).unwrap().outputs;
+            r.gpu_options_mut().unwrap().lane_order = false;
+            let b = r.run(&params, 0, &mut |_| {}).unwrap().outputs;
+            (a, b)
+        });
+        assert_eq!(ordered, unordered, "bit-identical ordered and as given");
+        let alone = as_runner(slot, RunOptions::default(), |r| {
+            r.run(&params[40..41], 0, &mut |_| {}).unwrap().outputs
+        });
+        assert_eq!(alone[0], ordered[40], "scenario 40 in its own place");
+    });
+}
+
 #[test]
 fn a_broken_shader_is_a_clear_error_not_a_panic() {
     with_engine("broken shader", |_| {

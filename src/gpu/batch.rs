@@ -43,6 +43,12 @@ pub struct RunOptions {
     /// contact) rather than one kernel for all of it (PASS_ALL). The results are bit-identical;
     /// `false` exists to prove that.
     pub passes: bool,
+    /// Lay the batch out by `gpu::order::lane_order` before it is dispatched (in
+    /// `backend::Runner`), so that a workgroup's lanes hold scenarios of one control class and of
+    /// similar length. Every result is tied to its scenario's index, so the outputs are
+    /// bit-identical either way; `false` exists to prove that and to measure the gain
+    /// (benches/gpu_scenarios.rs, backend `gpu-unordered`).
+    pub lane_order: bool,
     /// Checked after every dispatch: once set, the run ends with `GpuError::Stopped` (the
     /// Python package's Ctrl-C; `backend::StopFlag` is this type).
     pub stop: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
@@ -57,6 +63,7 @@ impl Default for RunOptions {
             record: 0,
             record_every: 1,
             passes: true,
+            lane_order: true,
             stop: None,
         }
     }
