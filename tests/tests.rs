@@ -19,6 +19,7 @@ mod edges;
 mod eval;
 mod fuzz;
 mod gpu;
+mod index_flags;
 mod iso18571;
 mod layers;
 mod merge_integrity;

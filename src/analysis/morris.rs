@@ -140,7 +140,7 @@ impl Estimates for Vec<MorrisGroup> {
             .collect();
         vec![(
             "morris.csv",
-            morris_csv(&stats, &meta.outputs, &meta.parameters),
+            morris_csv(&stats, &meta.outputs, &meta.parameters, &meta.flags),
         )]
     }
 

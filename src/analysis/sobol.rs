@@ -133,7 +133,10 @@ impl Estimates for Vec<SobolGroup> {
             .iter()
             .map(|g| (g.name.clone(), g.results(meta.confidence_level)))
             .collect();
-        let mut files = vec![("sobol.csv", sobol_csv(&results, outputs, params))];
+        let mut files = vec![(
+            "sobol.csv",
+            sobol_csv(&results, outputs, params, &meta.flags),
+        )];
         if self.first().is_some_and(|g| g.layout.second_order) {
             files.push(("sobol2.csv", sobol2_csv(&results, outputs, params)));
         }

@@ -9,6 +9,7 @@ use crate::io::sensitivity_files::DesignFailuresCsv;
 use crate::sensitivity::config::{AnalysedModel, LoadedSensitivity, Method, Settings};
 use crate::sensitivity::runs::{output_names, varied_names};
 use crate::stats::design_failures::DesignFailures;
+use crate::stats::index_flags::FlagRules;
 use crate::stats::morris_effects::MorrisGroup;
 use crate::stats::sobol_analysis::SobolGroup;
 use serde::{Deserialize, Serialize};
@@ -35,6 +36,10 @@ pub struct DesignMeta {
     pub confidence_level: f64,
     /// Grids: the cases each point runs.
     pub cases: usize,
+    /// The rules of sobol.csv's and morris.csv's `flag` column (`[sensitivity.flags]`); a
+    /// shard from before the column reads as the defaults.
+    #[serde(default)]
+    pub flags: FlagRules,
 }
 
 impl DesignMeta {
@@ -67,6 +72,7 @@ impl DesignMeta {
                 Settings::Grid { cases, .. } => cases.len(),
                 _ => 1,
             },
+            flags: study.flags,
         }
     }
 

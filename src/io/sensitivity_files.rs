@@ -5,16 +5,19 @@
 use super::csv::{fmt_f64, CsvDoc};
 use crate::catalogue::{Column, Kind, Unit};
 use crate::sensitivity::runs::{DesignRun, Evaluated};
+use crate::stats::index_flags::FlagRules;
 use crate::stats::morris_effects::MorrisStat;
 use crate::stats::sobol_analysis::SobolResult;
 use crate::stats::sobol_indices::SobolIndices;
 use std::io::Write;
 
-/// sobol.csv: `group, output, parameter, S1, S1_conf, ST, ST_conf, n_effective`.
+/// sobol.csv: `group, output, parameter, S1, S1_conf, ST, ST_conf, n_effective, flag`, the
+/// flag by `rules` (`stats::index_flags`): ok, rare_output or unreliable.
 pub fn sobol_csv(
     groups: &[(String, Vec<SobolResult>)],
     outputs: &[String],
     params: &[String],
+    rules: &FlagRules,
 ) -> String {
     let mut doc = CsvDoc::new(&[
         "group",
@@ -25,10 +28,16 @@ pub fn sobol_csv(
         "ST",
         "ST_conf",
         "n_effective",
+        "flag",
     ]);
     for (g, results) in groups {
         for (o, r) in outputs.iter().zip(results) {
             for (j, p) in params.iter().enumerate() {
+                let ix = &r.indices;
+                let flag = rules.sobol(
+                    &r.spread,
+                    &[(ix.s1[j], r.s1_conf[j]), (ix.st[j], r.st_conf[j])],
+                );
                 doc.row([
                     g.clone(),
                     o.clone(),
@@ -38,6 +47,7 @@ pub fn sobol_csv(
                     fmt_f64(r.indices.st[j]),
                     fmt_f64(r.st_conf[j]),
                     r.n_effective.to_string(),
+                    flag.name().to_string(),
                 ]);
             }
         }
@@ -124,11 +134,14 @@ pub fn convergence_csv(
     doc.finish()
 }
 
-/// morris.csv: `group, output, parameter, mu, mu_star, sigma, mu_star_conf, n_effective`.
+/// morris.csv: `group, output, parameter, mu, mu_star, sigma, mu_star_conf, n_effective,
+/// flag`, the flag by `rules` (`stats::index_flags`), μ*'s interval judged against the largest
+/// μ* of the output in the group.
 pub fn morris_csv(
     groups: &[(String, Vec<Vec<MorrisStat>>)],
     outputs: &[String],
     params: &[String],
+    rules: &FlagRules,
 ) -> String {
     let mut doc = CsvDoc::new(&[
         "group",
@@ -139,10 +152,17 @@ pub fn morris_csv(
         "sigma",
         "mu_star_conf",
         "n_effective",
+        "flag",
     ]);
     for (g, stats) in groups {
         for (o, per_param) in outputs.iter().zip(stats) {
+            let largest = per_param
+                .iter()
+                .map(|s| s.mu_star)
+                .filter(|m| m.is_finite())
+                .fold(0.0, f64::max);
             for (p, s) in params.iter().zip(per_param) {
+                let flag = rules.morris(&s.spread, s.mu_star, s.mu_star_conf, largest);
                 doc.row([
                     g.clone(),
                     o.clone(),
@@ -152,6 +172,7 @@ pub fn morris_csv(
                     fmt_f64(s.sigma),
                     fmt_f64(s.mu_star_conf),
                     s.n_effective.to_string(),
+                    flag.name().to_string(),
                 ]);
             }
         }

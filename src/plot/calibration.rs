@@ -121,6 +121,7 @@ fn residuals(t: &Table) -> Result<Figure, AppError> {
                 t.num(r, col).map(|v| Bar {
                     value: v,
                     interval: None,
+                    muted: false,
                 })
             })
             .collect(),

@@ -55,6 +55,8 @@ pub struct Bar {
     pub value: f64,
     /// The interval's ends, when there is one.
     pub interval: Option<(f64, f64)>,
+    /// Drawn grey: a value not to be read as an effect (sobol.csv's `flag` is not `ok`).
+    pub muted: bool,
 }
 
 /// Bars of one kind (a case, an index) across the categories.

@@ -5,6 +5,7 @@
 use super::chart::{
     padded, BarGroup, Figure, LineStyle, Mark, Panel, Plot, Rgb, Series, Stroke, TITLE_HEIGHT_PX,
 };
+use super::style::MUTED;
 use crate::error::AppError;
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
@@ -368,10 +369,12 @@ fn draw_bars<DB: DrawingBackend>(
             .filter_map(|(i, b)| b.as_ref().map(|b| (i, b)));
         chart
             .draw_series(bars.clone().map(|(i, b)| {
-                Rectangle::new(
-                    [(left(i), 0.0), (left(i) + 0.9 * width, b.value)],
-                    color.mix(0.8).filled(),
-                )
+                let fill = if b.muted {
+                    rgb(MUTED).filled()
+                } else {
+                    color.mix(0.8).filled()
+                };
+                Rectangle::new([(left(i), 0.0), (left(i) + 0.9 * width, b.value)], fill)
             }))?
             .label(group.label.as_str())
             .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], color.filled()));

@@ -62,8 +62,15 @@ fn table_html(t: &HtmlTable) -> String {
         h.push_str(&format!("<th>{}</th>", escape(c)));
     }
     h.push_str("</tr></thead>\n<tbody>\n");
+    // sobol.csv's and morris.csv's flagged rows are greyed, as in the figures.
+    let flag = t.header.iter().position(|c| c == "flag");
     for r in &t.rows {
-        h.push_str("<tr>");
+        let flagged = flag.and_then(|i| r.get(i)).is_some_and(|f| f != "ok");
+        h.push_str(if flagged {
+            "<tr class=\"flagged\">"
+        } else {
+            "<tr>"
+        });
         for (i, c) in r.iter().enumerate() {
             if i == 0 {
                 h.push_str(&format!("<th>{}</th>", escape(c)));
@@ -110,6 +117,7 @@ pub fn report_html(text: &ReportText, figures: &[(&Figure, String)], images: &[&
          caption { text-align: left; font-weight: bold; padding: 4px 0; }\n\
          th, td { border: 1px solid #ccc; padding: 3px 7px; text-align: right; }\n\
          thead th { background: #f0f0f0; } tbody th { text-align: left; font-weight: normal; }\n\
+         tr.flagged td, tr.flagged th { color: #999; }\n\
          figure { margin: 18px 0 30px; } figcaption { max-width: 1100px; font-size: 14px; }\n\
          svg { max-width: 100%; height: auto; border: 1px solid #eee; }\n\
          pre { background: #f7f7f7; padding: 10px; font-size: 12px; max-height: 480px; overflow: auto; }\n\

@@ -6,7 +6,7 @@
 use super::chart::*;
 use super::labels::column_label;
 use super::render::short;
-use super::style::{case_line, palette};
+use super::style::{case_line, palette, MUTED};
 use super::{chosen, file_stem, Outputs};
 use crate::error::AppError;
 use crate::io::tables::Table;
@@ -69,6 +69,12 @@ fn group_title(group: &str) -> String {
     }
 }
 
+/// What a grey bar or point means, in a caption.
+const FLAGGED_CAPTION: &str = " Grey: flagged in the file's `flag` column, not to be read as an \
+     effect: `rare_output`, the output varies in too few runs for this N (a rare exceedance \
+     needs a larger N); `unreliable`, an interval too wide or an index outside what an index \
+     can be.";
+
 fn indices(t: &Table, which: Outputs) -> Result<Vec<Figure>, AppError> {
     let (p, s1, s1c) = (
         t.require("parameter")?,
@@ -79,12 +85,16 @@ fn indices(t: &Table, which: Outputs) -> Result<Vec<Figure>, AppError> {
     let rows = by_group_output(t)?;
     let groups = t.distinct(t.require("group")?);
     let outputs = t.distinct(t.require("output")?);
+    // Files written before the flag column have none: nothing is greyed there.
+    let flag = t.column("flag");
+    let flagged = |r: usize| flag.is_some_and(|c| t.text(r, c) != "ok");
     let bar = |r: usize, v: usize, c: usize| {
         let value = t.num(r, v)?;
         let half = t.num(r, c).unwrap_or(0.0);
         Some(Bar {
             value,
             interval: Some((value - half, value + half)),
+            muted: flagged(r),
         })
     };
     let mut out = Vec::new();
@@ -113,13 +123,19 @@ fn indices(t: &Table, which: Outputs) -> Result<Vec<Figure>, AppError> {
                 },
             })
             .collect::<Vec<_>>();
+        let any_flagged = groups
+            .iter()
+            .filter_map(|g| rows.get(&(g.clone(), output.to_string())))
+            .flatten()
+            .any(|&r| flagged(r));
         out.push(Figure {
             name: format!("sobol_{}", file_stem(output)),
             title: format!("Sobol indices of {output}"),
             caption: format!(
                 "First-order (S1) and total (ST) Sobol indices of {output} per input, with the \
                  bootstrap confidence intervals of sobol.csv (S1_conf, ST_conf). ST − S1 is the \
-                 share through interactions."
+                 share through interactions.{}",
+                if any_flagged { FLAGGED_CAPTION } else { "" }
             ),
             columns: panels.len().min(2),
             panels,
@@ -254,8 +270,11 @@ fn morris(t: &Table, which: Outputs) -> Result<Vec<Figure>, AppError> {
     let rows = by_group_output(t)?;
     let groups = t.distinct(t.require("group")?);
     let outputs = t.distinct(t.require("output")?);
+    let flag = t.column("flag");
+    let flag_of = |r: usize| flag.map(|c| t.text(r, c)).filter(|f| *f != "ok");
     let mut out = Vec::new();
     for output in chosen(&outputs, which) {
+        let mut any_flagged = false;
         let panels: Vec<Panel> = groups
             .iter()
             .filter_map(|g| rows.get(&(g.clone(), output.to_string())).map(|rs| (g, rs)))
@@ -279,9 +298,19 @@ fn morris(t: &Table, which: Outputs) -> Result<Vec<Figure>, AppError> {
                             .iter()
                             .enumerate()
                             .map(|(k, &r)| Series {
-                                label: t.text(r, p).to_string(),
+                                label: match flag_of(r) {
+                                    Some(f) => {
+                                        any_flagged = true;
+                                        format!("{} ({f})", t.text(r, p))
+                                    }
+                                    None => t.text(r, p).to_string(),
+                                },
                                 style: LineStyle {
-                                    color: palette(k),
+                                    color: if flag_of(r).is_some() {
+                                        MUTED
+                                    } else {
+                                        palette(k)
+                                    },
                                     stroke: Stroke::Solid,
                                     width: 1,
                                 },
@@ -302,7 +331,8 @@ fn morris(t: &Table, which: Outputs) -> Result<Vec<Figure>, AppError> {
             caption: format!(
                 "Each input's mean absolute elementary effect μ* against their spread σ for \
                  {output} (morris.csv): far right matters, high σ means non-linear or \
-                 interacting."
+                 interacting.{}",
+                if any_flagged { FLAGGED_CAPTION } else { "" }
             ),
             columns: panels.len().min(3),
             panels,

@@ -7,6 +7,9 @@ use super::chart::{LineStyle, Rgb, Stroke, BLACK};
 /// Free rolling, ABS, ABS + UPC.
 const VDCS_COLOURS: [Rgb; 3] = [Rgb(31, 90, 180), Rgb(214, 39, 40), Rgb(30, 150, 60)];
 
+/// A value not to be read (a flagged index): light grey, apart from every palette colour.
+pub const MUTED: Rgb = Rgb(190, 190, 190);
+
 /// Beyond the six cases: more colours for other groups (parameters, indices).
 pub const PALETTE: [Rgb; 8] = [
     Rgb(31, 90, 180),

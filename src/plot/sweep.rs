@@ -257,7 +257,14 @@ fn risk_bars(
             if !categories.contains(&cat) {
                 categories.push(cat.clone());
             }
-            cells.insert((risk.text(r, g).to_string(), cat), Bar { value, interval });
+            cells.insert(
+                (risk.text(r, g).to_string(), cat),
+                Bar {
+                    value,
+                    interval,
+                    muted: false,
+                },
+            );
         }
     }
     let groups = risk

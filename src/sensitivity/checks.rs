@@ -7,6 +7,7 @@ use super::config::*;
 use super::grid::axis_values;
 use crate::backend::BackendChoice;
 use crate::error::InputError;
+use crate::stats::index_flags::FlagRules;
 use crate::sweep::config::{check_sweep, LoadedSweep, SweepFile, SweepSection, MAX_INPUTS, MAX_N};
 use crate::sweep::dist::Dist;
 use crate::sweep::plan::Plan;
@@ -319,6 +320,7 @@ pub(super) fn refuse_other_methods_settings(
     only("trajectories", s.trajectories.is_some(), &[Morris])?;
     only("levels", s.levels.is_some(), &[Morris])?;
     only("optimal_from", s.optimal_from.is_some(), &[Morris])?;
+    only("flags", s.flags.is_some(), &[Sobol, Morris])?;
     if method != Grid && !file.grid.is_empty() {
         return Err(err(
             "grid",
@@ -371,6 +373,44 @@ pub(super) fn common_settings(
         ));
     }
     Ok((resamples, confidence_level, batch_size))
+}
+
+/// `[sensitivity.flags]`, defaults applied, each key in its range.
+pub(super) fn flag_rules(source: &str, s: &SensitivitySection) -> Result<FlagRules, InputError> {
+    let mut rules = FlagRules::default();
+    let Some(f) = &s.flags else {
+        return Ok(rules);
+    };
+    let err =
+        |key: &str, msg: String| InputError::new(source, format!("sensitivity.flags.{key}"), msg);
+    if let Some(x) = f.rare_fraction {
+        if !(0.0..=1.0).contains(&x) {
+            return Err(err(
+                "rare_fraction",
+                format!("must be between 0 and 1 (got {x})"),
+            ));
+        }
+        rules.rare_fraction = x;
+    }
+    if let Some(n) = f.rare_runs {
+        rules.rare_runs = n;
+    }
+    if let Some(x) = f.half_width {
+        if !(x > 0.0 && x.is_finite()) {
+            return Err(err(
+                "half_width",
+                format!("must be a positive number (got {x})"),
+            ));
+        }
+        rules.half_width = x;
+    }
+    if let Some(x) = f.index_margin {
+        if !(x >= 0.0 && x.is_finite()) {
+            return Err(err("index_margin", format!("must be 0 or more (got {x})")));
+        }
+        rules.index_margin = x;
+    }
+    Ok(rules)
 }
 
 /// The analytic models bring their own inputs and run no integration: the crash model's keys

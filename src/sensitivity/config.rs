@@ -6,6 +6,7 @@
 use super::checks::*;
 use crate::backend::BackendChoice;
 use crate::error::InputError;
+use crate::stats::index_flags::FlagRules;
 use crate::sweep::config::LoadedSweep;
 use crate::sweep::dist::Dist;
 use serde::{Deserialize, Serialize};
@@ -99,6 +100,24 @@ pub struct SensitivitySection {
     /// Optimal trajectory selection: draw this many candidates, keep the `trajectories` most
     /// spread (0 or absent: no selection).
     pub optimal_from: Option<u64>,
+    /// Sobol and Morris: the rules of the `flag` column (`stats::index_flags`).
+    pub flags: Option<FlagsSection>,
+}
+
+/// `[sensitivity.flags]`: when sobol.csv and morris.csv call an index `rare_output` or
+/// `unreliable` (every key optional; defaults in `stats::index_flags`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FlagsSection {
+    /// Fraction of the runs an output must vary in, in [0, 1] (default 0.01).
+    pub rare_fraction: Option<f64>,
+    /// Runs an output must vary in (default 30).
+    pub rare_runs: Option<u64>,
+    /// Widest interval half-width of a readable index, > 0 (default 0.1; Morris: of the
+    /// output's largest μ*).
+    pub half_width: Option<f64>,
+    /// How far outside [0, 1] a Sobol index may lie, ≥ 0 (default 0.1).
+    pub index_margin: Option<f64>,
 }
 
 /// One grid axis: `values`, or `lo`, `hi` and `points` (evenly spaced, both ends included).
@@ -176,6 +195,8 @@ pub struct LoadedSensitivity {
     pub design_csv: bool,
     pub backend: BackendChoice,
     pub batch_size: u64,
+    /// `[sensitivity.flags]`, defaults applied.
+    pub flags: FlagRules,
     text: String,
 }
 
@@ -233,6 +254,7 @@ pub fn load_sensitivity(path: &Path) -> Result<LoadedSensitivity, InputError> {
     };
     refuse_other_methods_settings(&source, &file, method)?;
     let (resamples, confidence_level, batch_size) = common_settings(&source, s)?;
+    let flags = flag_rules(&source, s)?;
     if model != AnalysedModel::Crash {
         refuse_analytic_keys(&source, &file, model, method)?;
     }
@@ -269,6 +291,7 @@ pub fn load_sensitivity(path: &Path) -> Result<LoadedSensitivity, InputError> {
         design_csv: file.sensitivity.design_csv.unwrap_or(false),
         backend: s.backend.unwrap_or(BackendChoice::Auto),
         batch_size,
+        flags,
         sweep,
         file,
         text,

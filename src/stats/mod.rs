@@ -7,6 +7,7 @@ pub mod bootstrap;
 pub mod compact_sum;
 pub mod design_failures;
 pub mod exact_sum;
+pub mod index_flags;
 pub mod interval;
 pub mod iso18571;
 pub mod morris_effects;

@@ -7,6 +7,7 @@
 
 use super::bootstrap::{sample_sd, z_for};
 use super::design_failures::{DesignFailures, RunValues};
+use super::index_flags::Spread;
 use crate::sweep::rng::uniform01;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -25,12 +26,18 @@ pub struct MorrisGroup {
     /// Per kept trajectory: the effect of factor j on output o at `[o * d + j]` (None where
     /// the output had no finite value).
     effects: BTreeMap<u64, Vec<Option<f64>>>,
+    /// Per output, how many of the kept trajectories' runs it varies in (the `rare_output`
+    /// flag). A shard written before there was one reads as empty, which `check` refuses.
+    #[serde(default)]
+    spread: Vec<Spread>,
 }
 
 /// One output's statistics for one factor.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MorrisStat {
     pub n_effective: u64,
+    /// How many of the kept trajectories' runs the output varies in.
+    pub spread: Spread,
     pub mu: f64,
     pub mu_star: f64,
     pub sigma: f64,
@@ -46,6 +53,7 @@ impl MorrisGroup {
             trajectories: 0,
             dropped: DesignFailures::default(),
             effects: BTreeMap::new(),
+            spread: vec![Spread::default(); outputs],
         }
     }
 
@@ -56,6 +64,11 @@ impl MorrisGroup {
         self.trajectories += 1;
         if self.dropped.check(runs) {
             return;
+        }
+        for r in runs {
+            for (s, &v) in self.spread.iter_mut().zip(r.values) {
+                s.add(v);
+            }
         }
         let mut ee = vec![None; self.outputs * self.d];
         for (s, &(j, delta)) in steps.iter().enumerate() {
@@ -93,6 +106,12 @@ impl MorrisGroup {
                 self.dropped.units
             ));
         }
+        if self.spread.len() != outputs {
+            return Err(format!(
+                "group `{name}` has no tally of how many runs each output varies in (a shard \
+                 written by a crashsweep before the flag column: rerun it)"
+            ));
+        }
         if let Some((t, _)) = self
             .effects
             .iter()
@@ -114,12 +133,20 @@ impl MorrisGroup {
         );
         self.trajectories += o.trajectories;
         self.dropped.merge(&o.dropped);
+        for (a, b) in self.spread.iter_mut().zip(&o.spread) {
+            a.merge(b);
+        }
         for (t, e) in &o.effects {
             assert!(
                 self.effects.insert(*t, e.clone()).is_none(),
                 "trajectory {t} in two shards"
             );
         }
+    }
+
+    /// How many of the kept trajectories' runs output `o` varies in.
+    pub fn spread(&self, o: usize) -> Spread {
+        self.spread[o]
     }
 
     /// `[output][factor]` statistics; the interval from `resamples` resamples at `level`.
@@ -134,7 +161,10 @@ impl MorrisGroup {
                             .values()
                             .filter_map(|e| e[o * self.d + j])
                             .collect();
-                        stat(&ee, resamples, z, seed)
+                        MorrisStat {
+                            spread: self.spread[o],
+                            ..stat(&ee, resamples, z, seed)
+                        }
                     })
                     .collect()
             })
@@ -147,6 +177,7 @@ fn stat(ee: &[f64], resamples: usize, z: f64, seed: u64) -> MorrisStat {
     if n == 0 {
         return MorrisStat {
             n_effective: 0,
+            spread: Spread::default(),
             mu: f64::NAN,
             mu_star: f64::NAN,
             sigma: f64::NAN,
@@ -162,6 +193,7 @@ fn stat(ee: &[f64], resamples: usize, z: f64, seed: u64) -> MorrisStat {
     });
     MorrisStat {
         n_effective: n as u64,
+        spread: Spread::default(),
         mu: mean(&mut ee.iter().copied()),
         mu_star: mean(&mut ee.iter().map(|x| x.abs())),
         sigma: sample_sd(ee.iter().copied()),

@@ -6,6 +6,7 @@
 
 use super::bootstrap::{sample_sd, z_for, BootstrapSums};
 use super::design_failures::{DesignFailures, RunValues};
+use super::index_flags::Spread;
 use super::sobol_indices::{SaltelliSums, SobolIndices, TermLayout};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -26,12 +27,18 @@ pub struct SobolGroup {
     /// `bands[output][k]`.
     bands: Vec<Vec<SaltelliSums>>,
     boot: BootstrapSums,
+    /// Per output, how many of the kept rows' runs it varies in (the `rare_output` flag). A
+    /// shard written before there was one reads as empty, which `check` refuses.
+    #[serde(default)]
+    spread: Vec<Spread>,
 }
 
 /// One output's indices with their intervals (half-widths, as SALib's `_conf`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SobolResult {
     pub n_effective: u64,
+    /// How many of the kept rows' runs the output varies in.
+    pub spread: Spread,
     pub indices: SobolIndices,
     pub s1_conf: Vec<f64>,
     pub st_conf: Vec<f64>,
@@ -54,6 +61,7 @@ impl SobolGroup {
             dropped: DesignFailures::default(),
             bands: vec![Vec::new(); outputs],
             boot: BootstrapSums::new(seed, resamples, outputs * layout.len()),
+            spread: vec![Spread::default(); outputs],
         }
     }
 
@@ -74,6 +82,7 @@ impl SobolGroup {
         let k = band(row);
         for o in 0..self.outputs {
             let f = |r: usize| runs[r].values[o];
+            (0..runs.len()).for_each(|r| self.spread[o].add(f(r)));
             if !(0..runs.len()).all(|r| f(r).is_finite()) {
                 continue;
             }
@@ -129,6 +138,12 @@ impl SobolGroup {
                 b.iter().all(|s| s.layout == self.layout)
                     && b.iter().map(|s| s.rows).sum::<u64>() <= kept
             });
+        if self.spread.len() != outputs {
+            return Err(format!(
+                "group `{name}` has no tally of how many runs each output varies in (a shard \
+                 written by a crashsweep before the flag column: rerun it)"
+            ));
+        }
         if !bands_ok {
             return Err(format!(
                 "group `{name}`: its sums do not fit its rows and outputs"
@@ -170,6 +185,9 @@ impl SobolGroup {
             }
         }
         self.boot.merge(&o.boot);
+        for (a, b) in self.spread.iter_mut().zip(&o.spread) {
+            a.merge(b);
+        }
     }
 
     /// Output `o`'s sums over the base rows below 2^k (all rows for `None`).
@@ -200,6 +218,7 @@ impl SobolGroup {
                 let d = self.layout.d;
                 SobolResult {
                     n_effective: point.rows,
+                    spread: self.spread[o],
                     indices: point.indices(),
                     s1_conf: (0..d).map(|j| conf(&|s| s.s1[j])).collect(),
                     st_conf: (0..d).map(|j| conf(&|s| s.st[j])).collect(),
