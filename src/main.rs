@@ -39,8 +39,9 @@ const MAX_VERIFY_N: usize = 1_000_000;
                   the run failed (a backend error, or every scenario failed: files still \
                   written and flagged); 2 bad input or a refusal (nothing written); 130/143 \
                   interrupted (nothing left behind).",
-    after_help = "Every command takes --help. Model config keys and their valid ranges: \
-                  docs/CONFIG_KEYS.md; the model: docs/MODEL.md."
+    after_help = "Every command takes --help; every command and flag: docs/CLI.md. Model config \
+                  keys and their valid ranges: docs/CONFIG_KEYS.md; the model: docs/MODEL.md.\n\n\
+                  Example:\n  crashsweep sweep configs/sweep_default.toml --out out/sweep --plot"
 )]
 struct Cli {
     #[command(subcommand)]
@@ -51,6 +52,9 @@ struct Cli {
 enum Command {
     /// Run the paper's six cases and print them beside the paper's figures; writes
     /// summary.csv and histories/caseN.csv.
+    #[command(
+        after_help = "Example:\n  crashsweep paper --set vehicle.mass_kg=1300 --out out/paper-1300"
+    )]
     Paper {
         /// The model config (TOML).
         #[arg(long, default_value = "configs/paper.toml")]
@@ -69,6 +73,9 @@ enum Command {
         plot: PlotArgs,
     },
     /// Run one case of a config (with overrides); writes summary.csv and its history.
+    #[command(
+        after_help = "Example:\n  crashsweep run --config configs/paper.toml --case 2 --set options.abs_model=ideal --out out/case2"
+    )]
     Run {
         /// The model config (TOML).
         #[arg(long)]
@@ -83,6 +90,7 @@ enum Command {
         job: JobArgs,
     },
     /// List the GPU adapters wgpu sees, with the limits that matter here.
+    #[command(after_help = "Example:\n  crashsweep devices --calibrate")]
     Devices {
         /// Time the CPU path and the best adapter (or --adapter's) on the same 600 scenarios and
         /// keep the figures for this machine, so that `--backend auto` takes a CPU device
@@ -94,6 +102,9 @@ enum Command {
         adapter: Option<String>,
     },
     /// Run a Monte Carlo sweep (or one shard of it) into statistics and CSV files.
+    #[command(
+        after_help = "Example:\n  crashsweep sweep configs/sweep_default.toml --out out/shard0 --shard 0/4"
+    )]
     Sweep {
         /// The sweep config (TOML), e.g. configs/sweep_default.toml.
         config: PathBuf,
@@ -111,9 +122,12 @@ enum Command {
                       [sensitivity] table: method = \"sobol\" (Saltelli design, S1 and ST, S2 \
                       with second_order = true, bootstrap intervals), \"morris\" (elementary \
                       effects mu, mu*, sigma) or \"grid\" ([grid.NAME] axes). Start with \
-                      configs/sensitivity_default.toml; the README explains every file and how \
-                      to read convergence.csv.\n\nShards (--shard I/N) merge with `crashsweep \
+                      configs/sensitivity_default.toml; docs/SENSITIVITY.md explains every file \
+                      and how to read convergence.csv and the flag column.\n\nShards (--shard I/N) merge with `crashsweep \
                       merge` into the same indices as one run, bit for bit."
+    )]
+    #[command(
+        after_help = "Example:\n  crashsweep sensitivity configs/sensitivity_default.toml --out out/sensitivity --plot"
     )]
     Sensitivity {
         /// The sensitivity config (TOML), e.g. configs/sensitivity_default.toml.
@@ -138,6 +152,9 @@ enum Command {
                       every key and file.\n\n`crashsweep paper --config OUT/calibrated.toml` \
                       runs the fit."
     )]
+    #[command(
+        after_help = "Example:\n  crashsweep calibrate configs/calibrate_paper.toml --out out/calibrate --plot"
+    )]
     Calibrate {
         /// The calibration config (TOML), e.g. configs/calibrate_paper.toml.
         config: PathBuf,
@@ -146,6 +163,9 @@ enum Command {
     },
     /// Combine shard directories into the files of a single run (statistics, scenarios.csv,
     /// a manifest of every shard's backend and timing).
+    #[command(
+        after_help = "Example:\n  crashsweep merge out/sweep out/shard0 out/shard1 out/shard2 out/shard3"
+    )]
     Merge {
         /// Output directory of the merged files.
         out: PathBuf,
@@ -160,6 +180,7 @@ enum Command {
     },
     /// Integrate N random scenarios on the GPU and on the CPU (f64 by default) and compare
     /// every metric; exits 1 when a tolerance breaks.
+    #[command(after_help = "Example:\n  crashsweep verify --n 1000 --seed 7")]
     Verify {
         /// Scenarios, 1 to 1,000,000 (all six cases over MODEL.md section 7's ranges).
         #[arg(long, default_value_t = 1000)]
@@ -203,6 +224,7 @@ enum Command {
                       every output. `paper`, `run`, `sweep` and `sensitivity` take --plot to \
                       do this when they finish."
     )]
+    #[command(after_help = "Example:\n  crashsweep plot out/sweep --format svg")]
     Plot {
         /// An output directory of paper, run, sweep, merge or sensitivity.
         dir: PathBuf,

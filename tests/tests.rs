@@ -8,6 +8,7 @@ mod accuracy;
 mod calibrate;
 mod cli;
 mod cli_input;
+mod cli_reference;
 mod cmaes;
 mod config_base;
 mod config_keys;
