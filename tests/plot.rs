@@ -74,6 +74,8 @@ fn check_plots(source: &Path, plots: &Path, expect: &[&str]) -> Vec<Figure> {
             .unwrap_or_else(|e| panic!("{}: not XML: {e}", svg_path.display()));
         assert_eq!(doc.root_element().tag_name().name(), "svg");
         assert!(report.contains(&format!("<figure id=\"fig-{}\">", f.name)));
+        assert_legends_clear(&doc, &f.name);
+        assert_figure_rules(f);
     }
     assert_eq!(report.matches("<svg").count(), figures.len());
     for (id, _, _) in SECTIONS {
@@ -85,6 +87,114 @@ fn check_plots(source: &Path, plots: &Path, expect: &[&str]) -> Vec<Figure> {
     // Self-contained: nothing to fetch (the SVG namespace is a name, not a fetch).
     assert!(!report.contains("<script") && !report.contains("<link") && !report.contains("src="));
     figures
+}
+
+/// No drawn data inside a legend box (the rectangles with the legend's border colour): no
+/// point of a curve, no dot, no bar. What may lie inside are the swatches: short horizontal
+/// strokes, dots of radius 4 and 20 × 10 blocks.
+fn assert_legends_clear(doc: &roxmltree::Document, name: &str) {
+    let border = {
+        let c = crashsweep::plot::legend::LEGEND_BORDER;
+        format!("#{:02X}{:02X}{:02X}", c.0, c.1, c.2)
+    };
+    let num = |n: &roxmltree::Node, a: &str| {
+        n.attribute(a)
+            .and_then(|v| v.parse::<f64>().ok())
+            .unwrap_or(0.0)
+    };
+    let boxes: Vec<[f64; 4]> = doc
+        .descendants()
+        .filter(|n| {
+            n.has_tag_name("rect")
+                && n.attribute("stroke") == Some(border.as_str())
+                && n.attribute("fill") == Some("none")
+        })
+        .map(|n| {
+            let (x, y) = (num(&n, "x"), num(&n, "y"));
+            [x, y, x + num(&n, "width"), y + num(&n, "height")]
+        })
+        .collect();
+    let inside = |x: f64, y: f64| {
+        boxes
+            .iter()
+            .any(|b| x > b[0] && x < b[2] && y > b[1] && y < b[3])
+    };
+    for n in doc.descendants() {
+        if n.has_tag_name("polyline") {
+            let pts: Vec<(f64, f64)> = n
+                .attribute("points")
+                .unwrap_or("")
+                .split_whitespace()
+                .filter_map(|p| {
+                    let (x, y) = p.split_once(',')?;
+                    Some((x.parse().ok()?, y.parse().ok()?))
+                })
+                .collect();
+            let swatch =
+                pts.len() == 2 && pts[0].1 == pts[1].1 && (pts[1].0 - pts[0].0).abs() <= 24.0;
+            if !swatch {
+                for &(x, y) in &pts {
+                    assert!(
+                        !inside(x, y),
+                        "{name}: a curve runs through the legend at ({x}, {y})"
+                    );
+                }
+            }
+        } else if n.has_tag_name("circle") && num(&n, "r") != 4.0 {
+            let (x, y) = (num(&n, "cx"), num(&n, "cy"));
+            assert!(
+                !inside(x, y),
+                "{name}: a point lies in the legend at ({x}, {y})"
+            );
+        } else if n.has_tag_name("rect")
+            && !matches!(n.attribute("fill"), None | Some("none") | Some("#FFFFFF"))
+            && !(num(&n, "width") == 20.0 && num(&n, "height") == 10.0)
+        {
+            let (x0, y0) = (num(&n, "x"), num(&n, "y"));
+            let (x1, y1) = (x0 + num(&n, "width"), y0 + num(&n, "height"));
+            for b in &boxes {
+                let overlap = x0 < b[2] && x1 > b[0] && y0 < b[3] && y1 > b[1];
+                assert!(
+                    !overlap,
+                    "{name}: a bar at ({x0}, {y0}) overlaps the legend"
+                );
+            }
+        }
+    }
+}
+
+/// The rules a figure's data must keep: a probability's axis within [0, 1] (a log axis above
+/// 0), and every case its own colour.
+fn assert_figure_rules(f: &Figure) {
+    for p in &f.panels {
+        let label = p.y.label.to_lowercase();
+        if label.starts_with("p(") || label.contains("probability") {
+            let (lo, hi) =
+                p.y.range
+                    .unwrap_or_else(|| panic!("{}: a probability axis without a range", f.name));
+            assert!(
+                hi <= 1.0 && lo >= 0.0 && (!p.y.log || lo > 0.0),
+                "{}: {label} on [{lo}, {hi}]",
+                f.name
+            );
+        }
+        let colours: Vec<_> = match &p.plot {
+            Plot::Bars { groups, .. } => groups.iter().map(|g| g.color).collect(),
+            Plot::Lines { series, .. } | Plot::Points { series, .. } => series
+                .iter()
+                .filter(|s| s.label.starts_with("case "))
+                .map(|s| s.style.color)
+                .collect(),
+            Plot::Heatmap { .. } => Vec::new(),
+        };
+        let distinct: BTreeSet<_> = colours.iter().map(|c| (c.0, c.1, c.2)).collect();
+        assert_eq!(
+            distinct.len(),
+            colours.len(),
+            "{}: two groups share a colour",
+            f.name
+        );
+    }
 }
 
 /// (t, value) rows of a history file, read with the csv crate on their own.

@@ -7,6 +7,14 @@
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Rgb(pub u8, pub u8, pub u8);
 
+impl Rgb {
+    /// Two thirds of the way to white: the same hue, dimmed (a convergence plot's noisy start).
+    pub fn lighter(self) -> Rgb {
+        let f = |c: u8| c + ((255 - c) as f64 * 2.0 / 3.0).round() as u8;
+        Rgb(f(self.0), f(self.1), f(self.2))
+    }
+}
+
 pub const BLACK: Rgb = Rgb(0, 0, 0);
 pub const GREY: Rgb = Rgb(110, 110, 110);
 
@@ -88,6 +96,11 @@ pub enum Plot {
         columns: Vec<String>,
         rows: Vec<String>,
         values: Vec<Vec<Option<f64>>>,
+        /// `Some(m)`: a diverging scale on [−m, m], centred on 0 and shared by the figure's
+        /// panels (S2); `None`: a sequential scale over the panel's own values.
+        diverging: Option<f64>,
+        /// Cells to grey out (an S2 whose interval includes 0); empty for none.
+        muted: Vec<Vec<bool>>,
     },
 }
 
@@ -96,6 +109,8 @@ pub enum Plot {
 pub struct Axis {
     pub label: String,
     pub range: Option<(f64, f64)>,
+    /// A log10 axis (bars: from the range's low end, which must be above 0).
+    pub log: bool,
 }
 
 impl Axis {
@@ -103,11 +118,30 @@ impl Axis {
         Self {
             label: label.into(),
             range: None,
+            log: false,
         }
     }
 
     pub fn range(mut self, lo: f64, hi: f64) -> Self {
         self.range = Some((lo, hi));
+        self
+    }
+
+    /// A probability: on [0, 1], or on a log axis from a decade below the smallest positive
+    /// value when any value or interval end lies below 1 % (an exceedance of 6 in 10,000 is
+    /// invisible beside 100 % on a linear axis).
+    pub fn probability(mut self, values: impl IntoIterator<Item = f64>) -> Self {
+        let smallest = values
+            .into_iter()
+            .filter(|v| v.is_finite() && *v > 0.0)
+            .fold(f64::INFINITY, f64::min);
+        if smallest < 0.01 {
+            let floor = 10f64.powf(smallest.log10().floor()).max(1e-6);
+            self.range = Some((floor, 1.0));
+            self.log = true;
+        } else {
+            self.range = Some((0.0, 1.0));
+        }
         self
     }
 }

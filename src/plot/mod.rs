@@ -8,7 +8,9 @@
 pub mod calibration;
 pub mod cases;
 pub mod chart;
+pub mod heatmap;
 pub mod labels;
+pub mod legend;
 pub mod render;
 pub mod report;
 pub mod sensitivity;

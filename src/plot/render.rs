@@ -5,6 +5,7 @@
 use super::chart::{
     padded, BarGroup, Figure, LineStyle, Mark, Panel, Plot, Rgb, Series, Stroke, TITLE_HEIGHT_PX,
 };
+use super::legend::{self, Entry, Swatch};
 use super::style::MUTED;
 use crate::error::AppError;
 use plotters::coord::types::RangedCoordf64;
@@ -25,13 +26,13 @@ fn register_font() {
     });
 }
 
-type DrawResult<E> = Result<(), DrawingAreaErrorKind<E>>;
+pub(super) type DrawResult<E> = Result<(), DrawingAreaErrorKind<E>>;
 
-fn rgb(c: Rgb) -> RGBColor {
+pub(super) fn rgb(c: Rgb) -> RGBColor {
     RGBColor(c.0, c.1, c.2)
 }
 
-fn font(size: u32) -> TextStyle<'static> {
+pub(super) fn font(size: u32) -> TextStyle<'static> {
     TextStyle::from((FAMILY, size).into_font())
 }
 
@@ -136,14 +137,17 @@ fn draw_panel<DB: DrawingBackend>(
             columns,
             rows,
             values,
-        } => draw_heatmap(area, panel, columns, rows, values),
+            diverging,
+            muted,
+        } => super::heatmap::draw_heatmap(area, panel, columns, rows, values, *diverging, muted),
     }
 }
 
-type PanelChart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+pub(super) type PanelChart<'a, DB> =
+    ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
 /// A panel's chart: its title above, room for the tick labels and the axes' names.
-fn panel_chart<'a, DB: DrawingBackend>(
+pub(super) fn panel_chart<'a, DB: DrawingBackend>(
     area: &'a DrawingArea<DB, Shift>,
     panel: &Panel,
     x: std::ops::Range<f64>,
@@ -158,17 +162,80 @@ fn panel_chart<'a, DB: DrawingBackend>(
         .build_cartesian_2d(x, y)
 }
 
-/// The legend, in the panel's upper right corner, over a veil of white.
-fn draw_legend<'a, DB: DrawingBackend + 'a>(
-    chart: &mut PanelChart<'a, DB>,
-) -> DrawResult<DB::ErrorType> {
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(RGBColor(180, 180, 180))
-        .label_font(font(12))
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
+/// The tick labels of an axis over [lo, hi]: one number of decimals for all of them, as
+/// many as the ticks' step needs (plotters puts about ten), so whole numbers read "50", not
+/// "50.0", and 0.45 beside 0.05, not 0.450 beside 0.0500. Very large or small values in
+/// scientific notation.
+pub(super) fn ticks(lo: f64, hi: f64) -> impl Fn(&f64) -> String {
+    let step = (hi - lo).abs() / 10.0;
+    let decimals = if step > 0.0 && step.is_finite() {
+        (-step.log10()).ceil().clamp(0.0, 12.0) as usize
+    } else {
+        0
+    };
+    let big = lo.abs().max(hi.abs());
+    move |v: &f64| {
+        if big >= 1e6 || (decimals > 6 && big > 0.0) {
+            format!("{v:.1e}")
+        } else if v.abs() < 0.5 * 10f64.powi(-(decimals as i32)) {
+            "0".into()
+        } else {
+            format!("{v:.decimals$}")
+        }
+    }
+}
+
+/// Where a line's label goes along x: of a few places from left to right, the one whose box
+/// (about 7 by 16 px a character, just above the line) covers the fewest drawn points, so the
+/// label sits where no curve runs.
+fn label_x(
+    series: &[Series],
+    label: &str,
+    (x0, x1): (f64, f64),
+    (y, y_span): (f64, f64),
+    (w_px, h_px): (u32, u32),
+) -> f64 {
+    let width = (label.chars().count() as f64 * 7.0 / w_px as f64).min(0.9) * (x1 - x0);
+    let height = 16.0 / h_px as f64 * y_span;
+    let covered = |at: f64| {
+        series
+            .iter()
+            .flat_map(|s| &s.points)
+            .filter(|p| p.0 >= at && p.0 <= at + width && p.1 >= y && p.1 <= y + height)
+            .count()
+    };
+    [0.01, 0.35, 0.68]
+        .into_iter()
+        .map(|f| x0 + f * (x1 - x0))
+        .filter(|at| at + width <= x1 || *at == x0 + 0.01 * (x1 - x0))
+        .min_by_key(|&at| covered(at))
+        .unwrap_or(x0)
+}
+
+/// The legend entries of a panel of series: one per labelled series, and the stated values'
+/// cross once.
+fn series_entries(series: &[Series], marks: &[Mark], how: Draw) -> Vec<Entry> {
+    let mut out = Vec::new();
+    if how != Draw::NamedPoints {
+        for s in series.iter().filter(|s| !s.label.is_empty()) {
+            let swatch = match how {
+                Draw::Points => Swatch::Dot(s.style.color),
+                _ => Swatch::Line(s.style),
+            };
+            out.push(Entry {
+                label: s.label.clone(),
+                swatch,
+            });
+        }
+    }
+    if let Some(Mark::Point { label, .. }) = marks.iter().find(|m| matches!(m, Mark::Point { .. }))
+    {
+        out.push(Entry {
+            label: label.clone(),
+            swatch: Swatch::Cross,
+        });
+    }
+    out
 }
 
 /// How a panel of series is drawn.
@@ -207,11 +274,23 @@ fn draw_lines<DB: DrawingBackend>(
         }
     }
     let ((x0, x1), (y0, y1)) = ranges(panel, &xs, &ys);
-    let mut chart = panel_chart(area, panel, x0..x1, y0..y1, 78)?;
+    let entries = series_entries(series, marks, how);
+    let (plot_area, strip) = legend::split(area, &entries);
+    // The plot's own pixels (less the tick labels' room and the margins), for placing labels.
+    let plot_px = {
+        let (w, h) = plot_area.dim_in_pixel();
+        (
+            w.saturating_sub(78 + 24).max(1),
+            h.saturating_sub(46 + 60).max(1),
+        )
+    };
+    let mut chart = panel_chart(&plot_area, panel, x0..x1, y0..y1, 78)?;
     chart
         .configure_mesh()
         .x_desc(panel.x.label.as_str())
         .y_desc(panel.y.label.as_str())
+        .x_label_formatter(&ticks(x0, x1))
+        .y_label_formatter(&ticks(y0, y1))
         .label_style(font(13))
         .axis_desc_style(font(15))
         .light_line_style(RGBColor(238, 238, 238))
@@ -245,10 +324,7 @@ fn draw_lines<DB: DrawingBackend>(
             .filter(|p| p.0.is_finite() && p.1.is_finite());
         if how == Draw::Points {
             let fill = rgb(s.style.color).mix(0.75).filled();
-            chart
-                .draw_series(pts.map(|p| Circle::new(p, 2, fill)))?
-                .label(s.label.as_str())
-                .legend(move |(x, y)| Circle::new((x + 10, y), 4, fill));
+            chart.draw_series(pts.map(|p| Circle::new(p, 2, fill)))?;
             continue;
         }
         if how == Draw::NamedPoints {
@@ -264,47 +340,31 @@ fn draw_lines<DB: DrawingBackend>(
             )?;
             continue;
         }
-        let drawn = match s.style.stroke {
+        match s.style.stroke {
             Stroke::Solid => chart.draw_series(LineSeries::new(pts, style))?,
             Stroke::Dashed => {
                 let pts: Vec<(f64, f64)> = pts.collect();
                 chart.draw_series(DashedLineSeries::new(pts, 9, 5, style))?
             }
         };
-        if !s.label.is_empty() {
-            let dashed = s.style.stroke == Stroke::Dashed;
-            drawn.label(s.label.as_str()).legend(move |(x, y)| {
-                let gap = if dashed { 8 } else { 12 };
-                EmptyElement::at((x, y))
-                    + PathElement::new(vec![(0, 0), (gap, 0)], style)
-                    + PathElement::new(vec![(12, 0), (24, 0)], style)
-            });
-        }
     }
-    let mut stated_labelled = false;
     for m in marks {
         match m {
             Mark::HLine { y, label, color } => {
                 let style = rgb(*color).stroke_width(1);
                 chart.draw_series(DashedLineSeries::new(vec![(x0, *y), (x1, *y)], 4, 4, style))?;
-                chart.draw_series(std::iter::once(text(label, (x0 + 0.01 * (x1 - x0), *y))))?;
+                let at = label_x(series, label, (x0, x1), (*y, y1 - y0), plot_px);
+                chart.draw_series(std::iter::once(text(label, (at, *y))))?;
             }
-            Mark::Point { x, y, label, color } => {
+            Mark::Point { x, y, color, .. } => {
                 let style = rgb(*color).stroke_width(2);
-                let drawn = chart.draw_series(std::iter::once(Cross::new((*x, *y), 7, style)))?;
-                if !stated_labelled {
-                    stated_labelled = true;
-                    drawn
-                        .label(label.as_str())
-                        .legend(|(x, y)| Cross::new((x + 10, y), 5, BLACK.stroke_width(2)));
-                }
+                chart.draw_series(std::iter::once(Cross::new((*x, *y), 7, style)))?;
             }
             Mark::XBand { .. } => {}
         }
     }
-    let legend = how != Draw::NamedPoints && series.iter().any(|s| !s.label.is_empty());
-    if legend || stated_labelled {
-        draw_legend(&mut chart)?;
+    if let Some(strip) = strip {
+        legend::draw(&strip, &entries, &font(12))?;
     }
     Ok(())
 }
@@ -313,7 +373,7 @@ const GREY_TEXT: RGBColor = RGBColor(70, 70, 70);
 
 /// Category `i` sits at x = i; asking for as many labels as categories makes plotters put
 /// its ticks on the whole numbers (a step of 1 is the finest that fits), named here.
-fn category_label(names: &[String], v: f64) -> String {
+pub(super) fn category_label(names: &[String], v: f64) -> String {
     let i = v.round();
     if (v - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < names.len() {
         names[i as usize].clone()
@@ -336,16 +396,39 @@ fn draw_bars<DB: DrawingBackend>(
             ys.extend([lo, hi]);
         }
     }
-    // A third more above the tallest bar: the legend's room.
-    let (y0, y1) = panel
-        .y
-        .range
-        .or_else(|| padded(ys).map(|(lo, hi)| (lo, hi + 0.3 * (hi - lo))))
-        .unwrap_or((0.0, 1.0));
+    let (y0, y1) = panel.y.range.or_else(|| padded(ys)).unwrap_or((0.0, 1.0));
+    // A log axis draws log10 of the values from its range's low end (the floor: a bar of 0 is
+    // a bar of no height there, its interval's upper end still drawn).
+    let log = panel.y.log && y0 > 0.0;
+    let t = move |v: f64| if log { v.max(y0).log10() } else { v };
+    let (y0, y1) = (t(y0), t(y1));
     let x = -0.5..n as f64 - 0.5;
-    let mut chart = panel_chart(area, panel, x, y0..y1, 78)?;
+    let entries: Vec<Entry> = if groups.len() > 1 || groups.iter().any(|g| !g.label.is_empty()) {
+        groups
+            .iter()
+            .map(|g| Entry {
+                label: g.label.clone(),
+                swatch: Swatch::Block(g.color),
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let (plot_area, strip) = legend::split(area, &entries);
+    let mut chart = panel_chart(&plot_area, panel, x, y0..y1, 78)?;
     let names = categories.to_vec();
     let label = move |v: &f64| category_label(&names, *v);
+    let decade = |v: &f64| {
+        let k = v.round() as i32;
+        match k {
+            _ if (v - v.round()).abs() > 1e-9 => String::new(),
+            0.. => format!("{}", 10f64.powi(k)),
+            -4..=-1 => format!("{:.*}", (-k) as usize, 10f64.powi(k)),
+            _ => format!("1e{k}"),
+        }
+    };
+    let linear = ticks(y0, y1);
+    let y_ticks: &dyn Fn(&f64) -> String = if log { &decade } else { &linear };
     chart
         .configure_mesh()
         .disable_x_mesh()
@@ -353,6 +436,12 @@ fn draw_bars<DB: DrawingBackend>(
         .y_desc(panel.y.label.as_str())
         .x_labels(n)
         .x_label_formatter(&label)
+        .y_labels(if log {
+            (y1 - y0).round() as usize + 1
+        } else {
+            10
+        })
+        .y_label_formatter(y_ticks)
         .label_style(font(13))
         .axis_desc_style(font(15))
         .light_line_style(RGBColor(238, 238, 238))
@@ -367,60 +456,43 @@ fn draw_bars<DB: DrawingBackend>(
             .iter()
             .enumerate()
             .filter_map(|(i, b)| b.as_ref().map(|b| (i, b)));
-        chart
-            .draw_series(bars.clone().map(|(i, b)| {
-                let fill = if b.muted {
-                    rgb(MUTED).filled()
-                } else {
-                    color.mix(0.8).filled()
-                };
-                Rectangle::new([(left(i), 0.0), (left(i) + 0.9 * width, b.value)], fill)
-            }))?
-            .label(group.label.as_str())
-            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], color.filled()));
+        chart.draw_series(bars.clone().map(|(i, b)| {
+            let fill = if b.muted {
+                rgb(MUTED).filled()
+            } else {
+                color.mix(0.8).filled()
+            };
+            Rectangle::new(
+                [
+                    (left(i), y0.max(t(0.0))),
+                    (left(i) + 0.9 * width, t(b.value)),
+                ],
+                fill,
+            )
+        }))?;
         chart.draw_series(bars.filter_map(|(i, b)| {
             let (lo, hi) = b.interval?;
             let mid = left(i) + 0.45 * width;
             Some(ErrorBar::new_vertical(
                 mid,
-                lo,
-                b.value,
-                hi,
+                t(lo),
+                t(b.value),
+                t(hi),
                 BLACK.stroke_width(1),
                 6,
             ))
         }))?;
     }
-    chart.draw_series(std::iter::once(PathElement::new(
-        vec![(-0.5, 0.0), (n as f64 - 0.5, 0.0)],
-        BLACK.stroke_width(1),
-    )))?;
-    if groups.len() > 1 || groups.iter().any(|g| !g.label.is_empty()) {
-        draw_legend(&mut chart)?;
+    if !log {
+        chart.draw_series(std::iter::once(PathElement::new(
+            vec![(-0.5, 0.0), (n as f64 - 0.5, 0.0)],
+            BLACK.stroke_width(1),
+        )))?;
+    }
+    if let Some(strip) = strip {
+        legend::draw(&strip, &entries, &font(12))?;
     }
     Ok(())
-}
-
-/// A perceptual sequential map (viridis' ends and middle), t in [0, 1].
-pub fn sequential(t: f64) -> Rgb {
-    const STOPS: [(f64, f64, f64); 5] = [
-        (68.0, 1.0, 84.0),
-        (59.0, 82.0, 139.0),
-        (33.0, 145.0, 140.0),
-        (94.0, 201.0, 98.0),
-        (253.0, 231.0, 37.0),
-    ];
-    let t = if t.is_finite() {
-        t.clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    let s = t * (STOPS.len() - 1) as f64;
-    let i = (s.floor() as usize).min(STOPS.len() - 2);
-    let f = s - i as f64;
-    let mix = |a: f64, b: f64| (a + (b - a) * f).round() as u8;
-    let (a, b) = (STOPS[i], STOPS[i + 1]);
-    Rgb(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
 }
 
 /// A value in three significant digits, as a cell shows it.
@@ -437,114 +509,6 @@ pub fn short(v: f64) -> String {
     }
 }
 
-/// The colour scale's strip beside a heat map.
-const COLOUR_BAR_PX: u32 = 110;
-
-/// A vertical bar of the colour map from `lo` (bottom) to `hi`, with value ticks.
-fn draw_colour_bar<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-    lo: f64,
-    hi: f64,
-) -> DrawResult<DB::ErrorType> {
-    let (y0, y1) = if hi > lo {
-        (lo, hi)
-    } else {
-        padded([lo]).unwrap_or((lo - 1.0, lo + 1.0))
-    };
-    let mut bar = ChartBuilder::on(area)
-        .margin_top(46)
-        .margin_bottom(58)
-        .margin_right(14)
-        .y_label_area_size(66)
-        .build_cartesian_2d(0.0..1.0, y0..y1)?;
-    bar.configure_mesh()
-        .disable_mesh()
-        .disable_x_axis()
-        .y_labels(5)
-        .y_label_formatter(&|v: &f64| short(*v))
-        .set_all_tick_mark_size(3)
-        .label_style(font(11))
-        .draw()?;
-    const STEPS: usize = 64;
-    let dy = (y1 - y0) / STEPS as f64;
-    bar.draw_series((0..STEPS).map(|i| {
-        let a = y0 + i as f64 * dy;
-        let t = if hi > lo {
-            (a + 0.5 * dy - lo) / (hi - lo)
-        } else {
-            0.5
-        };
-        Rectangle::new([(0.0, a), (1.0, a + dy)], rgb(sequential(t)).filled())
-    }))?;
-    Ok(())
-}
-
-fn draw_heatmap<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-    panel: &Panel,
-    columns: &[String],
-    rows: &[String],
-    values: &[Vec<Option<f64>>],
-) -> DrawResult<DB::ErrorType> {
-    let all: Vec<f64> = values
-        .iter()
-        .flatten()
-        .flatten()
-        .copied()
-        .filter(|v| v.is_finite())
-        .collect();
-    let lo = all.iter().copied().fold(f64::INFINITY, f64::min);
-    let hi = all.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let (nc, nr) = (columns.len().max(1), rows.len().max(1));
-    let x = -0.5..nc as f64 - 0.5;
-    let y = -0.5..nr as f64 - 0.5;
-    // The map, and its colour scale in a strip at the right.
-    let (w, _) = area.dim_in_pixel();
-    let (map, scale) = area.split_horizontally(w.saturating_sub(COLOUR_BAR_PX));
-    if lo <= hi {
-        draw_colour_bar(&scale, lo, hi)?;
-    }
-    let mut chart = panel_chart(&map, panel, x, y, 150)?;
-    let (cn, rn) = (columns.to_vec(), rows.to_vec());
-    let xl = move |v: &f64| category_label(&cn, *v);
-    let yl = move |v: &f64| category_label(&rn, *v);
-    chart
-        .configure_mesh()
-        .disable_mesh()
-        .x_desc(panel.x.label.as_str())
-        .y_desc(panel.y.label.as_str())
-        .x_labels(nc)
-        .y_labels(nr)
-        .x_label_formatter(&xl)
-        .y_label_formatter(&yl)
-        .label_style(font(12))
-        .axis_desc_style(font(15))
-        .draw()?;
-    let t = |v: f64| if hi > lo { (v - lo) / (hi - lo) } else { 0.5 };
-    let cells = values.iter().enumerate().flat_map(|(r, row)| {
-        row.iter()
-            .enumerate()
-            .filter_map(move |(c, v)| v.filter(|v| v.is_finite()).map(|v| (r, c, v)))
-    });
-    chart.draw_series(cells.clone().map(|(r, c, v)| {
-        let (c, r) = (c as f64, r as f64);
-        Rectangle::new(
-            [(c - 0.5, r - 0.5), (c + 0.5, r + 0.5)],
-            rgb(sequential(t(v))).filled(),
-        )
-    }))?;
-    let centred = Pos::new(HPos::Center, VPos::Center);
-    chart.draw_series(cells.map(|(r, c, v)| {
-        let ink: &'static RGBColor = if t(v) > 0.6 { &BLACK } else { &WHITE };
-        Text::new(
-            short(v),
-            (c as f64, r as f64),
-            font(12).color(ink).pos(centred),
-        )
-    }))?;
-    Ok(())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -556,15 +520,5 @@ mod tests {
         assert_eq!(short(12.3456), "12.3");
         assert_eq!(short(-1234.4), "-1234");
         assert_eq!(short(1.5e-5), "1.50e-5");
-    }
-
-    #[test]
-    fn the_colour_map_runs_from_dark_to_light() {
-        assert_eq!(sequential(0.0), Rgb(68, 1, 84));
-        assert_eq!(sequential(1.0), Rgb(253, 231, 37));
-        assert_eq!(sequential(f64::NAN), Rgb(68, 1, 84));
-        let lum = |c: Rgb| 0.3 * c.0 as f64 + 0.59 * c.1 as f64 + 0.11 * c.2 as f64;
-        let l: Vec<f64> = (0..=10).map(|k| lum(sequential(k as f64 / 10.0))).collect();
-        assert!(l.windows(2).all(|w| w[1] > w[0]), "{l:?}");
     }
 }

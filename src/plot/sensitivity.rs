@@ -6,7 +6,7 @@
 use super::chart::*;
 use super::labels::column_label;
 use super::render::short;
-use super::style::{case_line, palette, MUTED};
+use super::style::{case_label, case_line, palette, MUTED};
 use super::{chosen, file_stem, Outputs};
 use crate::error::AppError;
 use crate::io::tables::Table;
@@ -64,7 +64,10 @@ fn by_group_output(t: &Table) -> Result<BTreeMap<(String, String), Vec<usize>>, 
 
 fn group_title(group: &str) -> String {
     match group.strip_prefix("case") {
-        Some(id) => format!("case {id}"),
+        Some(id) => id
+            .parse()
+            .map(case_label)
+            .unwrap_or_else(|_| format!("case {id}")),
         None => "all runs".into(),
     }
 }
@@ -151,6 +154,7 @@ fn second_order(t: &Table, which: Outputs) -> Result<Vec<Figure>, AppError> {
         t.require("parameter_2")?,
         t.require("S2")?,
     );
+    let conf = t.column("S2_conf");
     let rows = by_group_output(t)?;
     let groups = t.distinct(t.require("group")?);
     let outputs = t.distinct(t.require("output")?);
@@ -171,9 +175,17 @@ fn second_order(t: &Table, which: Outputs) -> Result<Vec<Figure>, AppError> {
             }
             let at = |n: &str| names.iter().position(|x| x == n).unwrap_or(0);
             let mut values = vec![vec![None; names.len()]; names.len()];
+            let mut muted = vec![vec![false; names.len()]; names.len()];
             for &r in rs {
                 // Row i (y) the first input, column j (x) the second: the upper triangle.
-                values[at(&t.rows[r][p1])][at(&t.rows[r][p2])] = t.num(r, s2);
+                let (i, j) = (at(&t.rows[r][p1]), at(&t.rows[r][p2]));
+                values[i][j] = t.num(r, s2);
+                // Not significant: the interval reaches 0 (or there is none).
+                let half = conf.and_then(|c| t.num(r, c));
+                muted[i][j] = match (t.num(r, s2), half) {
+                    (Some(v), Some(h)) => v.abs() <= h,
+                    _ => conf.is_some(),
+                };
             }
             panels.push(Panel {
                 title: group_title(g),
@@ -183,15 +195,34 @@ fn second_order(t: &Table, which: Outputs) -> Result<Vec<Figure>, AppError> {
                     columns: names.clone(),
                     rows: names,
                     values,
+                    diverging: None,
+                    muted,
                 },
             });
+        }
+        // One colour scale for every panel, centred on 0: ±0.05 of noise is pale in every case.
+        let m = panels
+            .iter()
+            .filter_map(|p| match &p.plot {
+                Plot::Heatmap { values, .. } => Some(values.iter().flatten().flatten()),
+                _ => None,
+            })
+            .flatten()
+            .filter(|v| v.is_finite())
+            .fold(0.0f64, |m, v| m.max(v.abs()));
+        for p in &mut panels {
+            if let Plot::Heatmap { diverging, .. } = &mut p.plot {
+                *diverging = Some(if m > 0.0 { m } else { 1.0 });
+            }
         }
         out.push(Figure {
             name: format!("sobol2_{}", file_stem(output)),
             title: format!("Second-order Sobol indices of {output}"),
             caption: format!(
-                "S2 of {output} for each pair of inputs (sobol2.csv; its intervals in S2_conf), \
-                 the value in each cell; the lower half is the upper's mirror and left blank."
+                "S2 of {output} for each pair of inputs (sobol2.csv), the value in each cell, \
+                 on one colour scale centred on 0 for every panel (blue below, red above); a \
+                 cell whose interval (S2_conf) includes 0 is not significant: pale, its value \
+                 in parentheses. The lower half is the upper's mirror and left blank."
             ),
             columns: panels.len().min(2),
             panels,
@@ -217,40 +248,65 @@ fn convergence(t: &Table, which: Outputs) -> Result<Vec<Figure>, AppError> {
             continue;
         };
         let params = t.distinct_in(rs.iter().copied(), p);
-        let curve = |col: usize| -> Vec<Series> {
-            params
-                .iter()
-                .enumerate()
-                .map(|(k, name)| Series {
+        let points = |name: &str, col: usize| -> Vec<(f64, f64)> {
+            rs.iter()
+                .filter(|&&r| t.rows[r][p] == name)
+                .filter_map(|&r| Some((t.num(r, n)?.log2(), t.num(r, col)?)))
+                .collect()
+        };
+        // Scaled to the converged half (N from √N_max up): the first estimates, from one or
+        // two rows, swing by several units and would flatten everything after them. They are
+        // drawn dimmed and clipped to the range.
+        let panel = |title: &str, col: usize| {
+            let all: Vec<Vec<(f64, f64)>> = params.iter().map(|q| points(q, col)).collect();
+            let k_max = all.iter().flatten().map(|p| p.0).fold(0.0, f64::max);
+            let half = k_max / 2.0;
+            let (lo, hi) = padded(all.iter().flatten().filter(|p| p.0 >= half).map(|p| p.1))
+                .unwrap_or((0.0, 1.0));
+            let mut series = Vec::new();
+            for (k, (name, pts)) in params.iter().zip(&all).enumerate() {
+                let colour = palette(k);
+                series.push(Series {
+                    label: String::new(),
+                    style: LineStyle {
+                        color: colour.lighter(),
+                        stroke: Stroke::Solid,
+                        width: 1,
+                    },
+                    points: pts
+                        .iter()
+                        .filter(|p| p.0 <= half)
+                        .map(|&(x, y)| (x, y.clamp(lo, hi)))
+                        .collect(),
+                });
+                series.push(Series {
                     label: name.clone(),
                     style: LineStyle {
-                        color: palette(k),
+                        color: colour,
                         stroke: Stroke::Solid,
                         width: 2,
                     },
-                    points: rs
-                        .iter()
-                        .filter(|&&r| &t.rows[r][p] == name)
-                        .filter_map(|&r| Some((t.num(r, n)?.log2(), t.num(r, col)?)))
-                        .collect(),
-                })
-                .collect()
-        };
-        let panel = |title: &str, col: usize| Panel {
-            title: title.into(),
-            x: Axis::new("log₂ N (base rows)"),
-            y: Axis::new("index"),
-            plot: Plot::Lines {
-                series: curve(col),
-                marks: vec![],
-            },
+                    points: pts.iter().copied().filter(|p| p.0 >= half).collect(),
+                });
+            }
+            Panel {
+                title: title.into(),
+                x: Axis::new("log₂ N (base rows)").range(-0.2, k_max + 0.2),
+                y: Axis::new("index").range(lo, hi),
+                plot: Plot::Lines {
+                    series,
+                    marks: vec![],
+                },
+            }
         };
         out.push(Figure {
             name: format!("convergence_{}", file_stem(output)),
             title: format!("Convergence of the Sobol indices of {output}"),
             caption: format!(
                 "S1 and ST of {output} ({}) estimated from the first N base rows \
-                 (convergence.csv): flat curves at the right mean N is large enough.",
+                 (convergence.csv): flat curves at the right mean N is large enough. The y \
+                 axis spans the converged half (N ≥ √N_max); the noisy start is dimmed and \
+                 clipped to it.",
                 group_title(&groups[0])
             ),
             panels: vec![panel("S1", s1), panel("ST", st)],
@@ -378,7 +434,7 @@ fn grid(t: &Table, which: Outputs) -> Result<Vec<Figure>, AppError> {
                             .map(|c| {
                                 let id: u32 = c.parse().unwrap_or(1);
                                 Series {
-                                    label: format!("case {c}"),
+                                    label: case_label(id),
                                     style: case_line(id),
                                     points: (0..t.rows.len())
                                         .filter(|&r| &t.rows[r][case] == c && ok(r))
@@ -404,13 +460,15 @@ fn grid(t: &Table, which: Outputs) -> Result<Vec<Figure>, AppError> {
                             values[i][j] = t.num(r, o);
                         }
                         Panel {
-                            title: format!("case {c}"),
+                            title: case_label(c.parse().unwrap_or(1)),
                             x: Axis::new(column_label(xname, None)),
                             y: Axis::new(column_label(yname, None)),
                             plot: Plot::Heatmap {
                                 columns: xs.iter().map(|v| short_label(v)).collect(),
                                 rows: ys.iter().map(|v| short_label(v)).collect(),
                                 values,
+                                diverging: None,
+                                muted: Vec::new(),
                             },
                         }
                     })

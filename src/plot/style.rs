@@ -1,11 +1,24 @@
-//! How cases look on every figure, after the paper's two sets of results: the colour is the
-//! VDCS (free rolling, ABS, ABS + UPC), the line is the bumper (solid without the extendable
-//! bumper, cases 1–3; dashed with it, cases 4–6). A case id beyond six takes the colours again.
+//! How cases look on every figure. Each of the paper's six cases has its own colour: a hue per
+//! VDCS (blue free rolling, red ABS, green ABS + UPC), dark without the extendable bumper
+//! (cases 1–3) and light with it (cases 4–6), so the paper's key comparison, with and without
+//! the bumper, reads from a bar or a dot as well as from a line; lines are also dashed with the
+//! bumper. Every legend names the VDCS and the bumper. A case id beyond six takes the colours
+//! again.
 
 use super::chart::{LineStyle, Rgb, Stroke, BLACK};
 
-/// Free rolling, ABS, ABS + UPC.
-const VDCS_COLOURS: [Rgb; 3] = [Rgb(31, 90, 180), Rgb(214, 39, 40), Rgb(30, 150, 60)];
+/// Cases 1–6: free rolling, ABS, ABS + UPC without the bumper (dark), then with it (light).
+pub const CASE_COLOURS: [Rgb; 6] = [
+    Rgb(31, 90, 180),
+    Rgb(214, 39, 40),
+    Rgb(30, 150, 60),
+    Rgb(110, 180, 240),
+    Rgb(250, 150, 40),
+    Rgb(160, 210, 60),
+];
+
+/// The VDCS of cases 1–3 (and 4–6).
+const VDCS_NAMES: [&str; 3] = ["free rolling", "ABS", "ABS + UPC"];
 
 /// A value not to be read (a flagged index): light grey, apart from every palette colour.
 pub const MUTED: Rgb = Rgb(190, 190, 190);
@@ -23,7 +36,18 @@ pub const PALETTE: [Rgb; 8] = [
 ];
 
 pub fn case_colour(case_id: u32) -> Rgb {
-    VDCS_COLOURS[(case_id.max(1) as usize - 1) % 3]
+    CASE_COLOURS[(case_id.max(1) as usize - 1) % 6]
+}
+
+/// A case as legends name it: `case 5: ABS, bumper`.
+pub fn case_label(case_id: u32) -> String {
+    let vdcs = VDCS_NAMES[(case_id.max(1) as usize - 1) % 3];
+    let bumper = if case_has_bumper(case_id) {
+        ", bumper"
+    } else {
+        ""
+    };
+    format!("case {case_id}: {vdcs}{bumper}")
 }
 
 /// With the extendable bumper: cases 4–6 of each six.
@@ -64,21 +88,33 @@ pub fn palette(i: usize) -> Rgb {
 
 /// The caption's sentence on the line styles.
 pub const CASE_STYLE_NOTE: &str =
-    "Colour: the VDCS (blue free rolling, red ABS, green ABS + UPC); \
-     solid without the extendable bumper (cases 1–3), dashed with it (cases 4–6).";
+    "Colour: the VDCS (blue free rolling, red ABS, green ABS + UPC), dark and solid without \
+     the extendable bumper (cases 1–3), light and dashed with it (cases 4–6).";
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
-    fn cases_pair_by_vdcs_and_split_by_bumper() {
+    fn six_distinct_colours_and_the_bumper_in_every_label() {
+        let d = |a: Rgb, b: Rgb| {
+            let sq = |x: u8, y: u8| (x as i32 - y as i32).pow(2);
+            ((sq(a.0, b.0) + sq(a.1, b.1) + sq(a.2, b.2)) as f64).sqrt()
+        };
+        for a in 1..=6 {
+            for b in a + 1..=6 {
+                assert!(
+                    d(case_colour(a), case_colour(b)) > 60.0,
+                    "cases {a} and {b}"
+                );
+            }
+        }
         for id in 1..=3 {
-            assert_eq!(case_colour(id), case_colour(id + 3));
             assert_eq!(case_line(id).stroke, Stroke::Solid);
             assert_eq!(case_line(id + 3).stroke, Stroke::Dashed);
         }
-        assert_ne!(case_colour(1), case_colour(2));
+        assert_eq!(case_label(2), "case 2: ABS");
+        assert_eq!(case_label(6), "case 6: ABS + UPC, bumper");
         assert_eq!(group_line("all"), ALL_LINE);
         assert_eq!(group_line("case5"), case_line(5));
     }

@@ -5,7 +5,7 @@
 
 use super::chart::*;
 use super::labels::column_label;
-use super::style::{case_colour, group_line, ALL_LINE, CASE_STYLE_NOTE};
+use super::style::{case_colour, case_label, group_line, ALL_LINE, CASE_STYLE_NOTE};
 use super::{chosen, file_stem, Outputs};
 use crate::error::AppError;
 use crate::io::tables::Table;
@@ -68,7 +68,7 @@ fn case_of(group: &str) -> Option<u32> {
 
 fn group_label(group: &str) -> String {
     match case_of(group) {
-        Some(id) => format!("case {id}"),
+        Some(id) => case_label(id),
         None => group.to_string(),
     }
 }
@@ -193,13 +193,21 @@ fn distribution(data: &SweepData, metric: &str, unit: &str) -> Result<Figure, Ap
         x: Axis {
             label: label.clone(),
             range: x_range,
+            log: false,
         },
-        y: Axis::new("P(value ≤ x)").range(0.0, 1.02),
+        y: Axis::new("P(value ≤ x)").range(0.0, 1.0),
         plot: Plot::Lines {
             series: cdf,
             marks: vec![],
         },
     }];
+    // One y scale for all the histograms too: a case's bar reads against another's.
+    let share_max = order
+        .iter()
+        .filter_map(|g| bins.get(g))
+        .flat_map(|b| outline(b))
+        .map(|p| p.1)
+        .fold(0.0, f64::max);
     for g in &order {
         let Some(b) = bins.get(g) else { continue };
         let n: f64 = b.iter().map(|b| b.2).sum();
@@ -208,8 +216,9 @@ fn distribution(data: &SweepData, metric: &str, unit: &str) -> Result<Figure, Ap
             x: Axis {
                 label: label.clone(),
                 range: x_range,
+                log: false,
             },
-            y: Axis::new("share per bin"),
+            y: Axis::new("share per bin").range(0.0, 1.05 * share_max.max(f64::MIN_POSITIVE)),
             plot: Plot::Lines {
                 series: vec![Series {
                     label: String::new(),
@@ -234,7 +243,7 @@ fn distribution(data: &SweepData, metric: &str, unit: &str) -> Result<Figure, Ap
         caption: format!(
             "{metric}: first, {source}, all scenarios in black; then the histogram of all \
              scenarios and of each case (the share of its scenarios per bin of histograms.csv), \
-             on one x range. {CASE_STYLE_NOTE}"
+             on one x and one y range. {CASE_STYLE_NOTE}"
         ),
         panels,
         columns: 4,
@@ -282,6 +291,22 @@ fn risk_bars(
     Ok((categories, groups))
 }
 
+/// A probability axis drawn log (`Axis::probability`), in a caption.
+const LOG_NOTE: &str = " The axis is logarithmic, since some values lie below 1 %: a bar \
+     missing at the floor is 0, its whisker the interval's upper end.";
+
+/// Every bar's value and interval ends, for a probability axis's range.
+fn bar_values(groups: &[BarGroup]) -> Vec<f64> {
+    groups
+        .iter()
+        .flat_map(|g| g.bars.iter().flatten())
+        .flat_map(|b| {
+            let (lo, hi) = b.interval.unwrap_or((b.value, b.value));
+            [b.value, lo, hi]
+        })
+        .collect()
+}
+
 fn exceedance(data: &SweepData) -> Result<Option<Figure>, AppError> {
     let t = &data.exceedance;
     let (p, lo, hi) = (
@@ -296,16 +321,20 @@ fn exceedance(data: &SweepData) -> Result<Option<Figure>, AppError> {
     if categories.is_empty() {
         return Ok(None);
     }
+    let y = Axis::new("P(exceed)").probability(bar_values(&groups));
+    let log = if y.log { LOG_NOTE } else { "" };
     Ok(Some(Figure::single(
         "exceedance",
         "Probability of exceeding each limit, by case",
-        "The share of scenarios over each configured limit ([[limits]]), with its 95 % \
-         Clopper–Pearson interval, per case and for all scenarios (black). The VDCS colours \
-         repeat for cases 4–6 (with the extendable bumper): read the legend's order.",
+        &format!(
+            "The share of scenarios over each configured limit ([[limits]]), with its 95 % \
+             Clopper–Pearson interval, per case and for all scenarios (black).{log} \
+             {CASE_STYLE_NOTE}"
+        ),
         Panel {
             title: String::new(),
             x: Axis::new("limit"),
-            y: Axis::new("P(exceed)"),
+            y,
             plot: Plot::Bars { categories, groups },
         },
     )))
@@ -322,15 +351,20 @@ fn expected_risk(data: &SweepData) -> Result<Option<Figure>, AppError> {
     if categories.is_empty() {
         return Ok(None);
     }
+    let y = Axis::new("expected risk (probability)").probability(bar_values(&groups));
+    let log = if y.log { LOG_NOTE } else { "" };
     Ok(Some(Figure::single(
         "expected_risk",
         "Expected injury risk per risk curve, by case",
-        "The mean over scenarios of each risk curve's probability (MODEL.md section 6), ± 1.96 \
-         standard errors, per case and for all scenarios (black).",
+        &format!(
+            "The mean over scenarios of each risk curve's probability (MODEL.md section 6), ± \
+             1.96 standard errors, per case and for all scenarios (black).{log} \
+             {CASE_STYLE_NOTE}"
+        ),
         Panel {
             title: String::new(),
             x: Axis::new("risk curve"),
-            y: Axis::new("expected risk (probability)"),
+            y,
             plot: Plot::Bars { categories, groups },
         },
     )))
@@ -370,7 +404,7 @@ fn scatter(s: &Table, metric: &str, unit: &str) -> Result<Option<Figure>, AppErr
                 series: cases
                     .iter()
                     .map(|case| Series {
-                        label: format!("case {case}"),
+                        label: case_label(case.parse().unwrap_or(1)),
                         style: LineStyle {
                             color: case_colour(case.parse().unwrap_or(1)),
                             stroke: Stroke::Solid,
@@ -391,8 +425,7 @@ fn scatter(s: &Table, metric: &str, unit: &str) -> Result<Option<Figure>, AppErr
         title: format!("{metric} against each sampled input"),
         caption: format!(
             "{shown} of the {} scenarios of scenarios.csv (every {every}th): {metric} against \
-             each sampled input, coloured by the VDCS (cases with and without the bumper share \
-             a colour).",
+             each sampled input, one colour per case. {CASE_STYLE_NOTE}",
             s.rows.len()
         ),
         panels,

@@ -4,10 +4,10 @@
 //! factors and groups, the Sobol, Morris and grid settings, a grid axis's values.
 
 use super::config::*;
+use super::flag_rules::FlagRules;
 use super::grid::axis_values;
 use crate::backend::BackendChoice;
 use crate::error::InputError;
-use crate::stats::index_flags::FlagRules;
 use crate::sweep::config::{check_sweep, LoadedSweep, SweepFile, SweepSection, MAX_INPUTS, MAX_N};
 use crate::sweep::dist::Dist;
 use crate::sweep::plan::Plan;

@@ -4,9 +4,9 @@
 //! is checked here, before anything runs, naming the key.
 
 use super::checks::*;
+use super::flag_rules::FlagRules;
 use crate::backend::BackendChoice;
 use crate::error::InputError;
-use crate::stats::index_flags::FlagRules;
 use crate::sweep::config::LoadedSweep;
 use crate::sweep::dist::Dist;
 use serde::{Deserialize, Serialize};
@@ -105,7 +105,7 @@ pub struct SensitivitySection {
 }
 
 /// `[sensitivity.flags]`: when sobol.csv and morris.csv call an index `rare_output` or
-/// `unreliable` (every key optional; defaults in `stats::index_flags`).
+/// `unreliable` (every key optional; defaults in `sensitivity::flag_rules`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FlagsSection {

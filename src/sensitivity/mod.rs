@@ -5,6 +5,7 @@
 
 pub mod checks;
 pub mod config;
+pub mod flag_rules;
 pub mod grid;
 pub mod morris;
 pub mod runs;
