@@ -92,6 +92,10 @@ fn sobol_flags_follow_the_stated_rule_on_a_crash_design() {
         html.contains("<tr class=\"flagged\">"),
         "and greys their rows"
     );
+    assert!(
+        html.contains("driven most by") || html.contains("no index can be read"),
+        "the summary says what drives the head risks"
+    );
 }
 
 #[test]

@@ -345,6 +345,26 @@ fn sweeps_and_their_merge_draw_distributions_risks_and_scatter() {
     );
     let dist = figures.iter().find(|f| f.name == "dist_hic15").unwrap();
     assert_eq!(dist.panels.len(), 1 + 7);
+    // The report leads with the answer: the failures, then every limit over all scenarios.
+    let report = std::fs::read_to_string(whole.join("plots/report.html")).unwrap();
+    let answers = report
+        .split("<ul class=\"answers\">")
+        .nth(1)
+        .expect("an answer list");
+    let answers = answers.split("</ul>").next().unwrap();
+    assert!(answers.contains("scenarios, 0 failed"), "{answers}");
+    let exceedance = std::fs::read_to_string(whole.join("exceedance.csv")).unwrap();
+    for line in exceedance.lines().filter(|l| l.starts_with("all,")) {
+        let name = line.split(',').nth(1).unwrap();
+        assert!(
+            answers.contains(&format!("{name}: ")),
+            "{name} in {answers}"
+        );
+    }
+    assert!(
+        report.contains("max-width: 1400px"),
+        "the page fits 1,400 px"
+    );
     // A merge of two shards (no scenarios.csv asked) draws the same kind of figures.
     let mut shards = Vec::new();
     for i in 0..2 {

@@ -2,7 +2,6 @@
 //! figure inlined as SVG) with the run's summary tables, its manifest and its figures.
 
 use super::chart::{Figure, Rgb};
-use super::render::short;
 
 /// The page's sections, in order: anchor, heading, and the colour of the bar beside the
 /// heading (the browser test finds each section on the screenshot by it).
@@ -24,6 +23,9 @@ pub struct HtmlTable {
 /// What the page says of the run besides the figures.
 pub struct ReportText {
     pub title: String,
+    /// The answer first: a few sentences the summary opens with (what exceeds which limit and
+    /// how often, what drives the risks, what failed), before any table.
+    pub answers: Vec<String>,
     /// (key, value) facts shown first: the kind, the source directory, backend, counts.
     pub facts: Vec<(String, String)>,
     pub tables: Vec<HtmlTable>,
@@ -45,10 +47,35 @@ pub fn escape(s: &str) -> String {
     out
 }
 
-/// A cell as read: long decimal numbers to four significant digits, text as it is.
+/// Significant digits of every number in the page's tables and sentences (the page says so).
+pub const SIGNIFICANT_DIGITS: i32 = 4;
+
+/// A number as the page writes it: whole numbers as they are; from 10,000 up to the unit
+/// (all of the integer part: 140046, never 1.400e5 beside 606000); from 0.001 up with
+/// `SIGNIFICANT_DIGITS` significant digits, trailing zeros kept (0.5906 beside 0.5880);
+/// smaller in scientific notation with as many (3.688e-4).
+pub fn number(v: f64) -> String {
+    if !v.is_finite() {
+        return v.to_string();
+    }
+    let a = v.abs();
+    if v.fract() == 0.0 && a < 1e15 {
+        return format!("{v:.0}");
+    }
+    if a >= 1e4 {
+        return format!("{v:.0}");
+    }
+    if a < 1e-3 {
+        return format!("{v:.*e}", (SIGNIFICANT_DIGITS - 1) as usize);
+    }
+    let decimals = (SIGNIFICANT_DIGITS - 1 - a.log10().floor() as i32).max(0) as usize;
+    format!("{v:.decimals$}")
+}
+
+/// A cell as read: a number as `number` writes it, text as it is.
 fn cell(s: &str) -> String {
     match s.parse::<f64>() {
-        Ok(v) if s.len() > 8 && v.is_finite() => short(v),
+        Ok(v) if v.is_finite() => number(v),
         _ => escape(s),
     }
 }
@@ -111,9 +138,9 @@ pub fn report_html(text: &ReportText, figures: &[(&Figure, String)], images: &[&
     h.push_str("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n");
     h.push_str(&format!("<title>{}</title>\n", escape(&text.title)));
     h.push_str(
-        "<style>\nbody { font-family: sans-serif; margin: 24px auto; max-width: 1500px; color: #222; }\n\
+        "<style>\nbody { font-family: sans-serif; margin: 24px auto; max-width: 1400px; color: #222; }\n\
          h1 { font-size: 26px; } h2 { padding-left: 10px; margin-top: 36px; }\n\
-         table { border-collapse: collapse; margin: 10px 0 24px; font-size: 13px; }\n\
+         table { border-collapse: collapse; margin: 10px 0 24px; font-size: 13px; display: block; max-width: 100%; overflow-x: auto; }\n\
          caption { text-align: left; font-weight: bold; padding: 4px 0; }\n\
          th, td { border: 1px solid #ccc; padding: 3px 7px; text-align: right; }\n\
          thead th { background: #f0f0f0; } tbody th { text-align: left; font-weight: normal; }\n\
@@ -130,6 +157,18 @@ pub fn report_html(text: &ReportText, figures: &[(&Figure, String)], images: &[&
     h.push_str("</nav>\n");
 
     h.push_str(&heading(0));
+    if !text.answers.is_empty() {
+        h.push_str("<ul class=\"answers\">\n");
+        for a in &text.answers {
+            h.push_str(&format!("<li>{}</li>\n", escape(a)));
+        }
+        h.push_str("</ul>\n");
+    }
+    h.push_str(&format!(
+        "<p>Numbers: {SIGNIFICANT_DIGITS} significant digits (whole numbers and those from \
+         10,000 up to the unit, below 0.001 in scientific notation); the CSV files keep every \
+         digit.</p>\n"
+    ));
     h.push_str("<table>\n<tbody>\n");
     for (k, v) in &text.facts {
         h.push_str(&format!(
@@ -201,9 +240,22 @@ mod tests {
     #[test]
     fn text_is_escaped_and_numbers_shortened() {
         assert_eq!(escape("a<b & \"c\""), "a&lt;b &amp; &quot;c&quot;");
-        assert_eq!(cell("0.123456789"), "0.123");
+        // One rule for every number: 0.590616 beside 0.588 reads 0.5906 beside 0.5880;
+        // 140046.3 beside 6.06e5 reads 140046 beside 606000.
+        assert_eq!(
+            (cell("0.590616"), cell("0.588")),
+            ("0.5906".into(), "0.5880".into())
+        );
+        assert_eq!(
+            (cell("140046.3"), cell("606000.5")),
+            ("140046".into(), "606000".into())
+        );
+        assert_eq!(cell("338.619894349"), "338.6");
         assert_eq!(cell("42"), "42");
         assert_eq!(cell("ok"), "ok");
+        assert_eq!(cell("0.00036881991275372616"), "3.688e-4");
+        assert_eq!(cell("-0.0022332333030916324"), "-0.002233");
+        assert_eq!(number(338.619894349), "338.6");
         assert_eq!(
             inline_svg("<?xml version=\"1.0\"?>\n<svg a=\"1\"/>"),
             "<svg a=\"1\"/>"
@@ -214,6 +266,7 @@ mod tests {
     fn every_section_is_written_once_in_order() {
         let text = ReportText {
             title: "t".into(),
+            answers: vec!["an answer".into()],
             facts: vec![("kind".into(), "sweep".into())],
             tables: vec![],
             manifest: "{}".into(),
