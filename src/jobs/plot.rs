@@ -430,21 +430,20 @@ fn study_report(
         None => whole(main, name),
     };
     if let Some(f) = main.column("flag") {
-        let count = |v: &str| {
+        let rows_flagged = |v: &str| {
             (0..main.rows.len())
                 .filter(|&r| main.text(r, f) == v)
                 .count()
         };
-        let (rare, unreliable) = (count("rare_output"), count("unreliable"));
+        let (rare, unreliable) = (rows_flagged("rare_output"), rows_flagged("unreliable"));
         facts.push((
             "flagged indices".into(),
             format!(
-                "{} of {} rows of {name} (rare_output {rare}: the output varies in too few \
-                 runs for this N; unreliable {unreliable}: an interval too wide to read at \
-                 this N, or a Sobol index outside [0, 1] by more than the margin); grey in the tables and figures, \
-                 not to be read as effects",
+                "{} of {} rows of {name} (rare_output {rare}, unreliable {unreliable}); grey in \
+                 the tables and figures, not to be read as effects: {}",
                 rare + unreliable,
-                main.rows.len()
+                main.rows.len(),
+                crate::plot::sensitivity::FLAG_MEANING
             ),
         ));
     }

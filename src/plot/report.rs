@@ -59,10 +59,7 @@ pub fn number(v: f64) -> String {
         return v.to_string();
     }
     let a = v.abs();
-    if v.fract() == 0.0 && a < 1e15 {
-        return format!("{v:.0}");
-    }
-    if a >= 1e4 {
+    if a >= 1e4 || v.fract() == 0.0 {
         return format!("{v:.0}");
     }
     if a < 1e-3 {

@@ -72,11 +72,20 @@ fn group_title(group: &str) -> String {
     }
 }
 
-/// What a grey bar or point means, in a caption.
-const FLAGGED_CAPTION: &str = " Grey: flagged in the file's `flag` column, not to be read as an \
-     effect: `rare_output`, the output varies in too few runs for this N (a rare exceedance \
-     needs a larger N); `unreliable`, an interval too wide or an index outside what an index \
-     can be.";
+/// What the `flag` column's verdicts mean, in words: the figures' captions and the report's
+/// fact both say it so.
+pub const FLAG_MEANING: &str = "`rare_output`, the output varies in too few runs for this N \
+     (a rare exceedance needs a larger N); `unreliable`, an interval too wide to read at this N \
+     or an index outside what an index can be";
+
+/// What a grey bar or point means, in a caption (empty where nothing is flagged).
+fn flagged_caption(any_flagged: bool) -> String {
+    if any_flagged {
+        format!(" Grey: flagged in the file's `flag` column, not to be read as an effect: {FLAG_MEANING}.")
+    } else {
+        String::new()
+    }
+}
 
 fn indices(t: &Table, which: Outputs) -> Result<Vec<Figure>, AppError> {
     let (p, s1, s1c) = (
@@ -138,7 +147,7 @@ fn indices(t: &Table, which: Outputs) -> Result<Vec<Figure>, AppError> {
                 "First-order (S1) and total (ST) Sobol indices of {output} per input, with the \
                  bootstrap confidence intervals of sobol.csv (S1_conf, ST_conf). ST − S1 is the \
                  share through interactions.{}",
-                if any_flagged { FLAGGED_CAPTION } else { "" }
+                flagged_caption(any_flagged)
             ),
             columns: panels.len().min(2),
             panels,
@@ -388,7 +397,7 @@ fn morris(t: &Table, which: Outputs) -> Result<Vec<Figure>, AppError> {
                 "Each input's mean absolute elementary effect μ* against their spread σ for \
                  {output} (morris.csv): far right matters, high σ means non-linear or \
                  interacting.{}",
-                if any_flagged { FLAGGED_CAPTION } else { "" }
+                flagged_caption(any_flagged)
             ),
             columns: panels.len().min(3),
             panels,

@@ -80,24 +80,6 @@ impl IndexFlag {
             IndexFlag::Unreliable => "unreliable",
         }
     }
-
-    /// Why a flagged row should not be read as an effect, for captions and the report.
-    pub fn why(self, rules: &FlagRules) -> String {
-        match self {
-            IndexFlag::Ok => String::new(),
-            IndexFlag::RareOutput => format!(
-                "the output varies in fewer than {} % of the runs or in fewer than {}",
-                rules.rare_fraction * 100.0,
-                rules.rare_runs
-            ),
-            IndexFlag::Unreliable => format!(
-                "an interval's half-width exceeds {} or an index lies outside [{}, {}]",
-                rules.half_width,
-                -rules.index_margin,
-                1.0 + rules.index_margin
-            ),
-        }
-    }
 }
 
 /// The judging, beside the tally it reads (the rules themselves are the config's,
