@@ -116,7 +116,23 @@ fn salib_recomputes_the_sobol_indices_from_design_csv() {
     )
     .unwrap();
     let crash = sensitivity_with_rejected_runs(&dir, 64);
-    for (cfg, extra) in [(&ishigami, vec![]), (&crash, vec!["--precision", "f32"])] {
+    // Inputs varied by a few parts in 10⁵: every output's mean is some 10⁴ times its spread,
+    // where sums of raw squares would lose 8 digits of the variance (the sums are shifted).
+    let narrow = dir.join("narrow.toml");
+    std::fs::write(
+        &narrow,
+        "[sensitivity]\nbase = \"base.toml\"\nseed = 3\nmethod = \"sobol\"\nn = 64\n\
+         second_order = true\nresamples = 20\nbackend = \"cpu\"\ndesign_csv = true\n\n\
+         [inputs.case]\ndist = \"fixed\"\nvalue = 2\n\n\
+         [inputs.impact_speed_kmh]\ndist = \"uniform\"\nlo = 50.0\nhi = 50.002\n\n\
+         [inputs.mass_kg]\ndist = \"uniform\"\nlo = 1200.0\nhi = 1200.05\n",
+    )
+    .unwrap();
+    for (cfg, extra) in [
+        (&ishigami, vec![]),
+        (&crash, vec!["--precision", "f32"]),
+        (&narrow, vec![]),
+    ] {
         let out = dir.join(cfg.file_stem().unwrap());
         let mut args = vec![
             "sensitivity",

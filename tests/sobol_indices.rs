@@ -202,3 +202,134 @@ fn the_design_recovers_ishigami_and_the_g_function_at_n_2_14() {
         got.st
     );
 }
+
+/// The Ishigami design's runs with every output `offset + scale × f`: per base row, SALib's
+/// order (A, AB_1..AB_D, BA_1..BA_D, B).
+fn ishigami_rows(n: u64, offset: f64, scale: f64) -> Vec<Vec<[f64; 1]>> {
+    use crashsweep::sensitivity::saltelli::{analytic, SaltelliRow};
+    let d = 3;
+    let f = |x: &[f64]| offset + scale * analytic::ishigami(x);
+    (0..n)
+        .map(|i| {
+            let r = SaltelliRow::new(Plan::Sobol, 5, n, i, d);
+            let mut runs = vec![[f(&r.a)]];
+            runs.extend((0..d).map(|j| [f(&r.ab(j))]));
+            runs.extend((0..d).map(|j| [f(&r.ba(j))]));
+            runs.push([f(&r.b)]);
+            runs
+        })
+        .collect()
+}
+
+fn run_values(row: &[[f64; 1]]) -> Vec<crashsweep::stats::design_failures::RunValues<'_>> {
+    row.iter()
+        .map(|v| crashsweep::stats::design_failures::RunValues {
+            status: 0,
+            values: v,
+        })
+        .collect()
+}
+
+/// The group of base rows `rows` of the design, its sums of the output less `shift`.
+fn ishigami_group(
+    all: &[Vec<[f64; 1]>],
+    rows: std::ops::Range<usize>,
+    shift: f64,
+) -> crashsweep::stats::sobol_analysis::SobolGroup {
+    use crashsweep::stats::sobol_analysis::SobolGroup;
+    use crashsweep::stats::sobol_indices::TermLayout;
+    let mut g = SobolGroup::new("all", TermLayout::new(3, true), 3, 20, vec![shift]);
+    for i in rows {
+        g.add_row(i as u64, &run_values(&all[i]));
+    }
+    g.finish();
+    g
+}
+
+/// The whole design's results, summed less the first row's `shift_of` (or less nothing).
+fn ishigami_results(
+    n: u64,
+    offset: f64,
+    scale: f64,
+    shifted: bool,
+) -> Vec<crashsweep::stats::sobol_analysis::SobolResult> {
+    let all = ishigami_rows(n, offset, scale);
+    let shift = if shifted {
+        crashsweep::stats::sobol_analysis::shift_of(&run_values(&all[0]), 1)[0]
+    } else {
+        0.0
+    };
+    ishigami_group(&all, 0..all.len(), shift).results(0.95)
+}
+
+/// The largest difference between two results' S1, ST and S2 (the intervals too: their
+/// resamples are sums of the same terms).
+fn worst_difference(
+    a: &crashsweep::stats::sobol_analysis::SobolResult,
+    b: &crashsweep::stats::sobol_analysis::SobolResult,
+) -> f64 {
+    let flat = |r: &crashsweep::stats::sobol_analysis::SobolResult| -> Vec<f64> {
+        let mut v: Vec<f64> = r.indices.s1.iter().chain(&r.indices.st).copied().collect();
+        v.extend(r.s1_conf.iter().chain(&r.st_conf));
+        for row in r.indices.s2.iter().flatten() {
+            v.extend(row.iter().filter(|x| x.is_finite()));
+        }
+        v
+    };
+    flat(a)
+        .iter()
+        .zip(flat(b))
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+}
+
+/// An output whose mean is 10⁴ and 10⁶ times its spread has the indices and intervals of the
+/// same output without the offset: the sums are of the outputs less a value of the first row,
+/// so E[x²] − E[x]² does not cancel away 8 (or 12) digits. Summed without the shift, as before,
+/// the same outputs miss by more than 1e-9 (10⁴) and 1e-5 (10⁶): the test can tell.
+#[test]
+fn an_output_whose_mean_is_far_larger_than_its_spread_keeps_its_digits() {
+    let n = 1 << 10;
+    let plain = ishigami_results(n, 0.0, 1.0, true);
+    for (offset, shifted_tol, unshifted_miss) in [(1e4, 1e-10, 1e-9), (1e6, 1e-8, 1e-5)] {
+        // Ishigami's standard deviation is about 3.7: scaled by 1/3.7 the spread is about 1,
+        // so the offset is 10⁴ or 10⁶ spreads (the scale itself cancels in every index).
+        let scale = 1.0 / 3.7;
+        let plain_scaled = ishigami_results(n, 0.0, scale, true);
+        assert!(worst_difference(&plain[0], &plain_scaled[0]) < 1e-12);
+        let shifted = ishigami_results(n, offset, scale, true);
+        let unshifted = ishigami_results(n, offset, scale, false);
+        let (good, bad) = (
+            worst_difference(&plain[0], &shifted[0]),
+            worst_difference(&plain[0], &unshifted[0]),
+        );
+        eprintln!("offset {offset}: shifted sums miss by {good:.1e}, unshifted by {bad:.1e}");
+        assert!(
+            good < shifted_tol,
+            "offset {offset}: shifted sums miss by {good:e}"
+        );
+        assert!(
+            bad > unshifted_miss,
+            "offset {offset}: unshifted sums miss by only {bad:e}"
+        );
+    }
+}
+
+/// Shards whose shifts differ (a mix of backends evaluates the first row differently) merge
+/// onto the first's shift: the indices of the single run, to rounding, never a sum of
+/// differently shifted terms (which would be off by the whole offset's square).
+#[test]
+fn shards_of_different_shifts_merge_onto_one() {
+    let n = 1 << 10;
+    let all = ishigami_rows(n, 1e4, 1.0 / 3.7);
+    let k = crashsweep::stats::sobol_analysis::shift_of(&run_values(&all[0]), 1)[0];
+    let whole = ishigami_group(&all, 0..all.len(), k);
+    let mut merged = ishigami_group(&all, 0..512, k);
+    merged.merge(&ishigami_group(&all, 512..all.len(), k * (1.0 + 1e-7)));
+    let miss = worst_difference(&whole.results(0.95)[0], &merged.results(0.95)[0]);
+    assert!(miss < 1e-10, "merged onto one shift: off by {miss:e}");
+    // The same shifts: bit for bit.
+    let mut same = ishigami_group(&all, 0..512, k);
+    same.merge(&ishigami_group(&all, 512..all.len(), k));
+    assert_eq!(same, whole);
+}

@@ -47,7 +47,7 @@ pub fn estimate(
 ) -> crashsweep::stats::sobol_analysis::SobolGroup {
     use crashsweep::sensitivity::config::Settings;
     use crashsweep::stats::design_failures::RunValues;
-    use crashsweep::stats::sobol_analysis::SobolGroup;
+    use crashsweep::stats::sobol_analysis::{shift_of, SobolGroup};
     use crashsweep::stats::sobol_indices::TermLayout;
     let Settings::Sobol {
         second_order,
@@ -57,23 +57,26 @@ pub fn estimate(
     else {
         panic!("the default config is a Sobol design")
     };
-    let mut g = SobolGroup::new(
-        "all",
-        TermLayout::new(study.factors.len(), second_order),
-        crashsweep::sensitivity::runs::output_names(study).len(),
-        study.seed,
-        resamples as usize,
-    );
     let per = study.runs_per_unit() as usize;
-    for i in 0..rows as usize {
-        let values: Vec<RunValues> = evals[i * per..(i + 1) * per]
+    let row = |i: usize| -> Vec<RunValues> {
+        evals[i * per..(i + 1) * per]
             .iter()
             .map(|e| RunValues {
                 status: e.status,
                 values: &e.values,
             })
-            .collect();
-        g.add_row(i as u64, &values);
+            .collect()
+    };
+    let outputs = crashsweep::sensitivity::runs::output_names(study).len();
+    let mut g = SobolGroup::new(
+        "all",
+        TermLayout::new(study.factors.len(), second_order),
+        study.seed,
+        resamples as usize,
+        shift_of(&row(0), outputs),
+    );
+    for i in 0..rows as usize {
+        g.add_row(i as u64, &row(i));
     }
     g.finish();
     g

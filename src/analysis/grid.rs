@@ -45,7 +45,7 @@ impl Analysis for GridAnalysis<'_> {
         grid_runs(self.study, units)
     }
 
-    fn start(&self) -> GridRows {
+    fn start(&self, _first: &[Evaluated]) -> GridRows {
         Vec::new()
     }
 

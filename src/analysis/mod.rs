@@ -34,8 +34,14 @@ pub trait Analysis: Sync {
     fn units_per_chunk(&self, chunk_runs: u64) -> u64;
     /// The runs of design units `units`, every group, in the order `fold` takes them.
     fn runs(&self, units: Range<u64>) -> Vec<DesignRun>;
-    /// The estimates of no run yet.
-    fn start(&self) -> Self::Estimates;
+    /// The design units every run evaluates before its first chunk, whichever units it runs
+    /// (a shard too), for `start`: the Sobol sums' shift comes from the first base row.
+    fn start_units(&self) -> Range<u64> {
+        0..0
+    }
+    /// The estimates of no run yet, from the results of `start_units`'s runs (in `runs`'s
+    /// order).
+    fn start(&self, first: &[Evaluated]) -> Self::Estimates;
     /// Fold one chunk's runs and their results (in `runs`'s order) into the estimates, saying
     /// how many of them are folded as it goes (`folded(k)`, the progress counts them: a Sobol
     /// chunk's bootstrap takes as long as its evaluation, or longer).

@@ -66,7 +66,7 @@ impl Analysis for MorrisAnalysis<'_> {
         morris_runs(self.study, &chunk)
     }
 
-    fn start(&self) -> Vec<MorrisGroup> {
+    fn start(&self, _first: &[Evaluated]) -> Vec<MorrisGroup> {
         self.study
             .groups
             .iter()

@@ -70,6 +70,23 @@ impl DesignEvaluator<'_> {
     }
 }
 
+impl DesignEvaluator<'_> {
+    /// Runs outside the design's count (`Analysis::start_units`'s): no progress, no tally.
+    fn evaluate_aside(&mut self, runs: &[DesignRun]) -> Result<Vec<Evaluated>, AppError> {
+        if runs.is_empty() {
+            return Ok(Vec::new());
+        }
+        let mut report = RunReport::default();
+        Ok(evaluate(
+            self.study,
+            self.runner.as_deref_mut(),
+            runs,
+            &mut report,
+            &mut |_| {},
+        )?)
+    }
+}
+
 fn lock(bar: &Mutex<Progress>) -> MutexGuard<'_, Progress> {
     bar.lock().unwrap_or_else(|e| e.into_inner())
 }
@@ -125,7 +142,13 @@ pub fn run_design<A: Analysis>(
             analysis.runs(first..(first + per_chunk).min(units.end)),
         )
     });
-    let mut estimates = start.estimates.unwrap_or_else(|| analysis.start());
+    let mut estimates = match start.estimates {
+        Some(e) => e,
+        None => {
+            let first = analysis.runs(analysis.start_units());
+            analysis.start(&evaluator.evaluate_aside(&first)?)
+        }
+    };
     let bar = evaluator.bar.clone();
     let mut folded_before = 0;
     let mut produce = || -> Result<Option<(u64, Chunk)>, AppError> {

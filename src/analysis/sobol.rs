@@ -11,7 +11,7 @@ use super::{Analysis, Estimates};
 use crate::io::sensitivity_files::{convergence_csv, sobol2_csv, sobol_csv};
 use crate::sensitivity::config::{LoadedSensitivity, Settings};
 use crate::sensitivity::runs::{sobol_runs, DesignRun, Evaluated};
-use crate::stats::sobol_analysis::SobolGroup;
+use crate::stats::sobol_analysis::{shift_of, SobolGroup};
 use crate::stats::sobol_indices::TermLayout;
 use std::ops::Range;
 
@@ -55,17 +55,24 @@ impl Analysis for SobolAnalysis<'_> {
         sobol_runs(self.study, units)
     }
 
-    fn start(&self) -> Vec<SobolGroup> {
+    fn start_units(&self) -> Range<u64> {
+        0..1
+    }
+
+    fn start(&self, first: &[Evaluated]) -> Vec<SobolGroup> {
+        assert_eq!(first.len(), self.per_row * self.study.groups.len());
+        let values = run_values(first);
         self.study
             .groups
             .iter()
-            .map(|g| {
+            .zip(values.chunks(self.per_row))
+            .map(|(g, row)| {
                 SobolGroup::new(
                     &g.name,
                     self.layout,
-                    self.outputs,
                     self.study.seed,
                     self.resamples,
+                    shift_of(row, self.outputs),
                 )
             })
             .collect()

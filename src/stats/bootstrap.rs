@@ -313,6 +313,24 @@ impl BootstrapSums {
             && self.block.is_none()
     }
 
+    /// Add `increments(sums)` to each resample's sums of columns `cols` (flushed): a change
+    /// of what the sums are of, such as another shift of the outputs.
+    pub fn add_per_resample(
+        &mut self,
+        cols: std::ops::Range<usize>,
+        increments: impl Fn(&[f64]) -> Vec<f64> + Sync,
+    ) {
+        assert!(self.block.is_none(), "flush before changing the sums");
+        let width = self.width;
+        self.sums.par_chunks_mut(width).for_each(|row| {
+            let sums = &mut row[cols.clone()];
+            let values: Vec<f64> = sums.iter().map(CompactSum::value).collect();
+            for (s, x) in sums.iter_mut().zip(increments(&values)) {
+                s.add(x);
+            }
+        });
+    }
+
     /// Resample `r`'s sums of columns `cols` (flushed).
     pub fn resample(&self, r: usize, cols: std::ops::Range<usize>) -> Vec<f64> {
         assert!(self.block.is_none(), "flush before reading");

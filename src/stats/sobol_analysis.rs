@@ -3,6 +3,12 @@
 //! the Poisson bootstrap's weighted sums for the intervals. Rows with a failed run are dropped
 //! whole; an output without a finite value in one of a row's runs (a time that never came)
 //! leaves that row out of that output only, so each output has its own N_effective.
+//!
+//! The sums are of the outputs less a shift per output (`shift_of`: a value of the design's
+//! first base row), the same in every shard, so that an output whose mean is far larger than
+//! its spread keeps its digits: the variance E[x²] − E[x]² of raw outputs with mean 10⁴ times
+//! the spread loses 8 of them to cancellation, of shifted ones none. The indices do not depend
+//! on the shift; only the rounding does.
 
 use super::bootstrap::{sample_sd, z_for, BootstrapSums};
 use super::design_failures::{DesignFailures, RunValues};
@@ -10,6 +16,7 @@ use super::index_flags::Spread;
 use super::sobol_indices::{SaltelliSums, SobolIndices, TermLayout};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
 
 /// Band of base row `row`: 0 for row 0, k for rows [2^(k−1), 2^k).
 fn band(row: u64) -> usize {
@@ -24,6 +31,10 @@ pub struct SobolGroup {
     /// Base rows seen, kept or not.
     pub rows: u64,
     pub dropped: DesignFailures,
+    /// Per output, what its sums are of the output less (`shift_of`). A shard written before
+    /// the shift reads as empty, which `check` refuses.
+    #[serde(default)]
+    shift: Vec<f64>,
     /// `bands[output][k]`.
     bands: Vec<Vec<SaltelliSums>>,
     boot: BootstrapSums,
@@ -45,18 +56,38 @@ pub struct SobolResult {
     pub s2_conf: Option<Vec<Vec<f64>>>,
 }
 
+/// The shift of each of `outputs` outputs: its first finite value among the runs of the
+/// design's first base row that did not fail (0 where there is none). Every shard evaluates
+/// that row, so every shard shifts by the same values and merges bit for bit; the value is
+/// within the output's range, which is all the conditioning needs.
+pub fn shift_of(first_row: &[RunValues], outputs: usize) -> Vec<f64> {
+    (0..outputs)
+        .map(|o| {
+            first_row
+                .iter()
+                .filter(|r| !r.failed())
+                .map(|r| r.values[o])
+                .find(|v| v.is_finite())
+                .unwrap_or(0.0)
+        })
+        .collect()
+}
+
 impl SobolGroup {
+    /// A group with no row yet, whose sums are of the outputs less `shift` (`shift_of`).
     pub fn new(
         name: &str,
         layout: TermLayout,
-        outputs: usize,
         seed: u64,
         resamples: usize,
+        shift: Vec<f64>,
     ) -> Self {
+        let outputs = shift.len();
         Self {
             name: name.into(),
             layout,
             outputs,
+            shift,
             rows: 0,
             dropped: DesignFailures::default(),
             bands: vec![Vec::new(); outputs],
@@ -81,11 +112,13 @@ impl SobolGroup {
         let mut terms = vec![0.0; self.outputs * t];
         let k = band(row);
         for o in 0..self.outputs {
-            let f = |r: usize| runs[r].values[o];
-            (0..runs.len()).for_each(|r| self.spread[o].add(f(r)));
-            if !(0..runs.len()).all(|r| f(r).is_finite()) {
+            let raw = |r: usize| runs[r].values[o];
+            (0..runs.len()).for_each(|r| self.spread[o].add(raw(r)));
+            if !(0..runs.len()).all(|r| raw(r).is_finite()) {
                 continue;
             }
+            let shift = self.shift[o];
+            let f = |r: usize| raw(r) - shift;
             let fab: Vec<f64> = (0..d).map(|j| f(1 + j)).collect();
             let fba: Option<Vec<f64>> = self
                 .layout
@@ -138,6 +171,12 @@ impl SobolGroup {
                 b.iter().all(|s| s.layout == self.layout)
                     && b.iter().map(|s| s.rows).sum::<u64>() <= kept
             });
+        if self.shift.len() != outputs || !self.shift.iter().all(|k| k.is_finite()) {
+            return Err(format!(
+                "group `{name}` has no finite shift per output (a shard written by a \
+                 crashsweep before the sums were shifted: rerun it)"
+            ));
+        }
         if self.spread.len() != outputs {
             return Err(format!(
                 "group `{name}` has no tally of how many runs each output varies in (a shard \
@@ -174,6 +213,7 @@ impl SobolGroup {
             (&self.name, self.layout, self.outputs),
             (&o.name, o.layout, o.outputs)
         );
+        let o = &self.shifted_like(o);
         self.rows += o.rows;
         self.dropped.merge(&o.dropped);
         for (mine, theirs) in self.bands.iter_mut().zip(&o.bands) {
@@ -188,6 +228,35 @@ impl SobolGroup {
         for (a, b) in self.spread.iter_mut().zip(&o.spread) {
             a.merge(b);
         }
+    }
+
+    /// `o` with its sums of this group's shifts. Shards of one backend and build evaluate
+    /// the first row alike and share the shifts (`o` comes back as it is, and the merge is
+    /// exact); shards of a mix of backends (`--allow-mixed`) do not, and their sums are
+    /// moved onto this group's shifts, rounding once per sum (such a merge was never exact:
+    /// their runs differ in the last bits anyway).
+    fn shifted_like<'a>(&self, o: &'a SobolGroup) -> Cow<'a, SobolGroup> {
+        // (shifts are never NaN: `check` and `shift_of` see to it)
+        if o.shift == self.shift {
+            return Cow::Borrowed(o);
+        }
+        let mut o = o.clone();
+        let t = self.layout.len();
+        for (out, (&mine, &theirs)) in self.shift.iter().zip(&o.shift.clone()).enumerate() {
+            // theirs: f − K_o; ours: f − K_s = (f − K_o) + (K_o − K_s).
+            let delta = theirs - mine;
+            if delta == 0.0 {
+                continue;
+            }
+            for b in &mut o.bands[out] {
+                b.shift_by(delta);
+            }
+            o.boot.add_per_resample(out * t..(out + 1) * t, |sums| {
+                self.layout.shift_increments(sums, delta)
+            });
+        }
+        o.shift = self.shift.clone();
+        Cow::Owned(o)
     }
 
     /// Output `o`'s sums over the base rows below 2^k (all rows for `None`).

@@ -100,6 +100,31 @@ impl TermLayout {
         }
     }
 
+    /// What the sums `sums` of outputs less K_o gain when they become sums of the outputs
+    /// less K_s, for `delta` = K_o − K_s: Σ (g + Δ) = Σ g + Δ Σ 1, Σ (g + Δ)² = Σ g² +
+    /// 2Δ Σ g + Δ² Σ 1, Σ (g_B + Δ)(f_ABj − f_A) gains Δ Σ (f_ABj − f_A), and the second-order
+    /// term Δ (Σ (f_BAj − f_B) + Σ (f_ABk − f_A)); the differences do not change.
+    pub fn shift_increments(&self, sums: &[f64], delta: f64) -> Vec<f64> {
+        let (d, ab) = (self.d, self.ab_at());
+        let mut inc = vec![0.0; self.len()];
+        inc[1] = delta * sums[0];
+        inc[2] = 2.0 * delta * sums[1] + delta * delta * sums[0];
+        inc[3] = delta * sums[0];
+        inc[4] = 2.0 * delta * sums[3] + delta * delta * sums[0];
+        for j in 0..d {
+            inc[5 + j] = delta * sums[ab + j];
+        }
+        if self.second_order {
+            for j in 0..d {
+                for k in j + 1..d {
+                    inc[5 + 2 * d + pair_index(d, j, k)] =
+                        delta * (sums[ab + d + j] + sums[ab + k]);
+                }
+            }
+        }
+        inc
+    }
+
     /// The mean of every run of the design, from the sums: SALib's centre. Σ f_ABj = Σ f_A +
     /// Σ (f_ABj − f_A), Σ f_BAj = Σ f_B + Σ (f_BAj − f_B).
     pub fn centre(&self, sums: &[f64]) -> f64 {
@@ -199,6 +224,15 @@ impl SaltelliSums {
         self.rows += o.rows;
         for (a, b) in self.terms.iter_mut().zip(&o.terms) {
             a.merge(b);
+        }
+    }
+
+    /// Sums of the outputs less K_o made sums of the outputs less K_s, `delta` = K_o − K_s
+    /// (`TermLayout::shift_increments`; each increment rounded once, so not exact).
+    pub fn shift_by(&mut self, delta: f64) {
+        let inc = self.layout.shift_increments(&self.sums(), delta);
+        for (s, x) in self.terms.iter_mut().zip(inc) {
+            s.add(x);
         }
     }
 

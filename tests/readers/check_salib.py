@@ -32,6 +32,8 @@ per_row = 2 * d + 2 if calc_second else d + 2
 problem = {"num_vars": d, "names": params, "bounds": [[0.0, 1.0]] * d}
 checked = 0
 worst = 0.0
+# How far the outputs' means lie from zero, in spreads: where sums of raw squares lose digits.
+offset = 0.0
 for group, runs in design.groupby("group", sort=False):
     bad_rows = set(runs.loc[runs["status"] != "ok", "base_row"])
     kept = runs[~runs["base_row"].isin(bad_rows)]
@@ -63,5 +65,7 @@ for group, runs in design.groupby("group", sort=False):
                     print(f"{group} {output} S2 {j},{k}: {r['S2']} vs SALib {si['S2'][j][k]}")
                     sys.exit(1)
         checked += 1
+        offset = max(offset, abs(np.mean(y)) / np.std(y))
 assert checked > 0, "no output checked"
-print(f"SALib agrees on {checked} outputs of {out} (largest difference {worst:.2e})")
+print(f"SALib agrees on {checked} outputs of {out} (largest difference {worst:.2e}; "
+      f"the largest mean is {offset:.1e} standard deviations)")
