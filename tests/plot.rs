@@ -75,6 +75,7 @@ fn check_plots(source: &Path, plots: &Path, expect: &[&str]) -> Vec<Figure> {
         assert_eq!(doc.root_element().tag_name().name(), "svg");
         assert!(report.contains(&format!("<figure id=\"fig-{}\">", f.name)));
         assert_legends_clear(&doc, &f.name);
+        assert_annotations_clear(&doc, &f.name);
         assert_figure_rules(f);
     }
     assert_eq!(report.matches("<svg").count(), figures.len());
@@ -87,6 +88,58 @@ fn check_plots(source: &Path, plots: &Path, expect: &[&str]) -> Vec<Figure> {
     // Self-contained: nothing to fetch (the SVG namespace is a name, not a fetch).
     assert!(!report.contains("<script") && !report.contains("<link") && !report.contains("src="));
     figures
+}
+
+/// The points of a polyline's `points` attribute.
+fn polyline_points(n: &roxmltree::Node) -> Vec<(f64, f64)> {
+    n.attribute("points")
+        .unwrap_or("")
+        .split_whitespace()
+        .filter_map(|p| {
+            let (x, y) = p.split_once(',')?;
+            Some((x.parse().ok()?, y.parse().ok()?))
+        })
+        .collect()
+}
+
+/// No curve through an annotation (the text in `style::ANNOTATION`: a stated value's label,
+/// a band's): each one's box, from its position (its baseline raised half an x-height above
+/// y) and about 0.55 em a character, holds no point of a curve. Two-point level strokes are
+/// the dashed mark lines and the swatches, not data.
+fn assert_annotations_clear(doc: &roxmltree::Document, name: &str) {
+    let ink = {
+        let c = crashsweep::plot::style::ANNOTATION;
+        format!("#{:02X}{:02X}{:02X}", c.0, c.1, c.2)
+    };
+    let num = |n: &roxmltree::Node, a: &str| {
+        n.attribute(a)
+            .and_then(|v| v.parse::<f64>().ok())
+            .unwrap_or(0.0)
+    };
+    let boxes: Vec<([f64; 4], String)> = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("text") && n.attribute("fill") == Some(ink.as_str()))
+        .map(|n| {
+            let text: String = n.text().unwrap_or("").trim().to_string();
+            let (x, y, size) = (num(&n, "x"), num(&n, "y"), num(&n, "font-size"));
+            let width = 0.55 * size * text.chars().count() as f64;
+            ([x, y - 1.1 * size, x + width, y - 0.1 * size], text)
+        })
+        .collect();
+    for n in doc.descendants().filter(|n| n.has_tag_name("polyline")) {
+        let pts = polyline_points(&n);
+        if pts.len() == 2 && pts[0].1 == pts[1].1 {
+            continue;
+        }
+        for &(x, y) in &pts {
+            for (b, text) in &boxes {
+                assert!(
+                    !(x > b[0] && x < b[2] && y > b[1] && y < b[3]),
+                    "{name}: a curve runs through the annotation `{text}` at ({x}, {y})"
+                );
+            }
+        }
+    }
 }
 
 /// No drawn data inside a legend box (the rectangles with the legend's border colour): no
@@ -121,15 +174,7 @@ fn assert_legends_clear(doc: &roxmltree::Document, name: &str) {
     };
     for n in doc.descendants() {
         if n.has_tag_name("polyline") {
-            let pts: Vec<(f64, f64)> = n
-                .attribute("points")
-                .unwrap_or("")
-                .split_whitespace()
-                .filter_map(|p| {
-                    let (x, y) = p.split_once(',')?;
-                    Some((x.parse().ok()?, y.parse().ok()?))
-                })
-                .collect();
+            let pts = polyline_points(&n);
             let swatch =
                 pts.len() == 2 && pts[0].1 == pts[1].1 && (pts[1].0 - pts[0].0).abs() <= 24.0;
             if !swatch {

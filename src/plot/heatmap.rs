@@ -3,7 +3,8 @@
 //! the figure's panels share (S2), and cells greyed where not significant.
 
 use super::chart::{padded, Panel, Rgb};
-use super::render::{category_label, font, panel_chart, rgb, short, ticks, DrawResult};
+use super::render::{category_label, font, panel_chart, rgb, short, DrawResult};
+use super::ticks::ticks;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};

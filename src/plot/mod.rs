@@ -16,6 +16,7 @@ pub mod report;
 pub mod sensitivity;
 pub mod style;
 pub mod sweep;
+pub mod ticks;
 
 /// Which image files `plot` writes; the report inlines the SVG in every case.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]

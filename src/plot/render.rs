@@ -6,7 +6,8 @@ use super::chart::{
     padded, BarGroup, Figure, LineStyle, Mark, Panel, Plot, Rgb, Series, Stroke, TITLE_HEIGHT_PX,
 };
 use super::legend::{self, Entry, Swatch};
-use super::style::MUTED;
+use super::style::{ANNOTATION, MUTED};
+use super::ticks::{integer_ticks, ticks, whole_numbers};
 use crate::error::AppError;
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
@@ -162,54 +163,74 @@ pub(super) fn panel_chart<'a, DB: DrawingBackend>(
         .build_cartesian_2d(x, y)
 }
 
-/// The tick labels of an axis over [lo, hi]: one number of decimals for all of them, as
-/// many as the ticks' step needs (plotters puts about ten), so whole numbers read "50", not
-/// "50.0", and 0.45 beside 0.05, not 0.450 beside 0.0500. Very large or small values in
-/// scientific notation.
-pub(super) fn ticks(lo: f64, hi: f64) -> impl Fn(&f64) -> String {
-    let step = (hi - lo).abs() / 10.0;
-    let decimals = if step > 0.0 && step.is_finite() {
-        (-step.log10()).ceil().clamp(0.0, 12.0) as usize
-    } else {
-        0
-    };
-    let big = lo.abs().max(hi.abs());
-    move |v: &f64| {
-        if big >= 1e6 || (decimals > 6 && big > 0.0) {
-            format!("{v:.1e}")
-        } else if v.abs() < 0.5 * 10f64.powi(-(decimals as i32)) {
-            "0".into()
+/// Whether the segment p–q meets the open box [x0, x1] × [y0, y1] (Liang–Barsky clipping).
+fn segment_meets(p: (f64, f64), q: (f64, f64), [x0, y0, x1, y1]: [f64; 4]) -> bool {
+    let (dx, dy) = (q.0 - p.0, q.1 - p.1);
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for (step, room) in [
+        (-dx, p.0 - x0),
+        (dx, x1 - p.0),
+        (-dy, p.1 - y0),
+        (dy, y1 - p.1),
+    ] {
+        if step == 0.0 {
+            if room <= 0.0 {
+                return false;
+            }
         } else {
-            format!("{v:.decimals$}")
+            let t = room / step;
+            if step < 0.0 {
+                t0 = t0.max(t);
+            } else {
+                t1 = t1.min(t);
+            }
         }
     }
+    t0 < t1
 }
 
-/// Where a line's label goes along x: of a few places from left to right, the one whose box
-/// (about 7 by 16 px a character, just above the line) covers the fewest drawn points, so the
-/// label sits where no curve runs.
-fn label_x(
+/// Where a line's label goes: of the places along x (every 2 % of the plot's width), just
+/// above the line or just below it, the one whose box (about 7 by 16 px a character, and 8 px
+/// either side) the fewest curve segments cross, so the label sits where no curve runs; above
+/// and to the left where that leaves a choice. Returns (x, above).
+fn label_place(
     series: &[Series],
     label: &str,
     (x0, x1): (f64, f64),
     (y, y_span): (f64, f64),
     (w_px, h_px): (u32, u32),
-) -> f64 {
+) -> (f64, bool) {
     let width = (label.chars().count() as f64 * 7.0 / w_px as f64).min(0.9) * (x1 - x0);
     let height = 16.0 / h_px as f64 * y_span;
-    let covered = |at: f64| {
+    // A curve just beside the text still reads as crossing it: 8 px of room on either side.
+    let pad = 8.0 / w_px as f64 * (x1 - x0);
+    let crossings = |at: f64, above: bool| {
+        let (lo, hi) = if above {
+            (y, y + height)
+        } else {
+            (y - height, y)
+        };
         series
             .iter()
-            .flat_map(|s| &s.points)
-            .filter(|p| p.0 >= at && p.0 <= at + width && p.1 >= y && p.1 <= y + height)
+            .flat_map(|s| s.points.windows(2))
+            .filter(|w| segment_meets(w[0], w[1], [at - pad, lo, at + width + pad, hi]))
             .count()
     };
-    [0.01, 0.35, 0.68]
-        .into_iter()
-        .map(|f| x0 + f * (x1 - x0))
-        .filter(|at| at + width <= x1 || *at == x0 + 0.01 * (x1 - x0))
-        .min_by_key(|&at| covered(at))
-        .unwrap_or(x0)
+    let mut best = (x0 + 0.01 * (x1 - x0), true);
+    let mut fewest = usize::MAX;
+    for above in [true, false] {
+        for k in 0..50 {
+            let at = x0 + (0.01 + 0.02 * k as f64) * (x1 - x0);
+            if at + width > x1 && k > 0 {
+                break;
+            }
+            let n = crossings(at, above);
+            if n < fewest {
+                (best, fewest) = ((at, above), n);
+            }
+        }
+    }
+    best
 }
 
 /// The legend entries of a panel of series: one per labelled series, and the stated values'
@@ -285,22 +306,32 @@ fn draw_lines<DB: DrawingBackend>(
         )
     };
     let mut chart = panel_chart(&plot_area, panel, x0..x1, y0..y1, 78)?;
-    chart
-        .configure_mesh()
-        .x_desc(panel.x.label.as_str())
+    let (plain_x, plain_y) = (ticks(x0, x1), ticks(y0, y1));
+    let (whole_x, whole_y) = (integer_ticks(x0, x1), integer_ticks(y0, y1));
+    let (int_x, int_y) = (whole_numbers(&xs), whole_numbers(&ys));
+    let mut mesh = chart.configure_mesh();
+    if int_x {
+        mesh.x_labels(whole_x.0).x_label_formatter(&whole_x.1);
+    } else {
+        mesh.x_label_formatter(&plain_x);
+    }
+    if int_y {
+        mesh.y_labels(whole_y.0).y_label_formatter(&whole_y.1);
+    } else {
+        mesh.y_label_formatter(&plain_y);
+    }
+    mesh.x_desc(panel.x.label.as_str())
         .y_desc(panel.y.label.as_str())
-        .x_label_formatter(&ticks(x0, x1))
-        .y_label_formatter(&ticks(y0, y1))
         .label_style(font(13))
         .axis_desc_style(font(15))
         .light_line_style(RGBColor(238, 238, 238))
         .bold_line_style(RGBColor(215, 215, 215))
         .draw()?;
     // Mark labels sit just above their point or line.
-    let above = font(12)
+    let above_style = font(12)
         .color(&GREY_TEXT)
         .pos(Pos::new(HPos::Left, VPos::Bottom));
-    let text = |s: &str, at: (f64, f64)| Text::new(s.to_string(), at, above.clone());
+    let text = |s: &str, at: (f64, f64)| Text::new(s.to_string(), at, above_style.clone());
     for m in marks {
         if let Mark::XBand {
             x0: a,
@@ -353,8 +384,14 @@ fn draw_lines<DB: DrawingBackend>(
             Mark::HLine { y, label, color } => {
                 let style = rgb(*color).stroke_width(1);
                 chart.draw_series(DashedLineSeries::new(vec![(x0, *y), (x1, *y)], 4, 4, style))?;
-                let at = label_x(series, label, (x0, x1), (*y, y1 - y0), plot_px);
-                chart.draw_series(std::iter::once(text(label, (at, *y))))?;
+                let (at, above) = label_place(series, label, (x0, x1), (*y, y1 - y0), plot_px);
+                if above {
+                    chart.draw_series(std::iter::once(text(label, (at, *y))))?;
+                } else {
+                    let below = above_style.clone().pos(Pos::new(HPos::Left, VPos::Top));
+                    let t = Text::new(label.to_string(), (at, *y), below);
+                    chart.draw_series(std::iter::once(t))?;
+                }
             }
             Mark::Point { x, y, color, .. } => {
                 let style = rgb(*color).stroke_width(2);
@@ -369,7 +406,7 @@ fn draw_lines<DB: DrawingBackend>(
     Ok(())
 }
 
-const GREY_TEXT: RGBColor = RGBColor(70, 70, 70);
+const GREY_TEXT: RGBColor = RGBColor(ANNOTATION.0, ANNOTATION.1, ANNOTATION.2);
 
 /// Category `i` sits at x = i; asking for as many labels as categories makes plotters put
 /// its ticks on the whole numbers (a step of 1 is the finest that fits), named here.

@@ -23,6 +23,10 @@ const VDCS_NAMES: [&str; 3] = ["free rolling", "ABS", "ABS + UPC"];
 /// A value not to be read (a flagged index): light grey, apart from every palette colour.
 pub const MUTED: Rgb = Rgb(190, 190, 190);
 
+/// The text of annotations (a stated value's label, a named point's name): dark grey, so that
+/// it reads as a note, not as data (and the figure tests find it).
+pub const ANNOTATION: Rgb = Rgb(70, 70, 70);
+
 /// Beyond the six cases: more colours for other groups (parameters, indices).
 pub const PALETTE: [Rgb; 8] = [
     Rgb(31, 90, 180),

@@ -115,6 +115,22 @@ fn outline(bins: &[(f64, f64, f64)]) -> Vec<(f64, f64)> {
     pts
 }
 
+/// `bins` merged k at a time, k the whole number nearest `width` over their own width (at
+/// least 1): every panel's bins about as wide as the widest's (seaborn's common bins). Each
+/// group's histograms.csv bins span its own min to max, so a case of narrow range has narrow
+/// bins, a few of the sketch's 1 % buckets each, and its outline turns to a comb.
+fn merged_to_width(bins: &[(f64, f64, f64)], width: f64) -> Vec<(f64, f64, f64)> {
+    let own = bins.first().map_or(0.0, |b| b.1 - b.0);
+    let k = if own > 0.0 && width > own {
+        (width / own).round().max(1.0) as usize
+    } else {
+        1
+    };
+    bins.chunks(k)
+        .map(|c| (c[0].0, c[c.len() - 1].1, c.iter().map(|b| b.2).sum()))
+        .collect()
+}
+
 /// The empirical CDF from the bins: the share at or below each bin's upper edge.
 fn cdf_from_bins(bins: &[(f64, f64, f64)]) -> Vec<(f64, f64)> {
     let total: f64 = bins.iter().map(|b| b.2).sum();
@@ -201,7 +217,19 @@ fn distribution(data: &SweepData, metric: &str, unit: &str) -> Result<Figure, Ap
             marks: vec![],
         },
     }];
-    // One y scale for all the histograms too: a case's bar reads against another's.
+    // Bins of about one width, and one y scale, for all the histograms: a case's bar reads
+    // against another's.
+    let width = bins
+        .values()
+        .filter_map(|b| b.first().map(|f| f.1 - f.0))
+        .fold(0.0, f64::max);
+    let bins: Bins = bins
+        .into_iter()
+        .map(|(g, b)| {
+            let merged = merged_to_width(&b, width);
+            (g, merged)
+        })
+        .collect();
     let share_max = order
         .iter()
         .filter_map(|g| bins.get(g))
@@ -242,8 +270,8 @@ fn distribution(data: &SweepData, metric: &str, unit: &str) -> Result<Figure, Ap
         title: format!("Distribution of {metric}"),
         caption: format!(
             "{metric}: first, {source}, all scenarios in black; then the histogram of all \
-             scenarios and of each case (the share of its scenarios per bin of histograms.csv), \
-             on one x and one y range. {CASE_STYLE_NOTE}"
+             scenarios and of each case (the share of its scenarios per bin of histograms.csv, \
+             a case's bins merged to about the width of the widest), on one x and one y range. {CASE_STYLE_NOTE}"
         ),
         panels,
         columns: 4,
@@ -476,6 +504,20 @@ mod tests {
                 (3.0, 1.0)
             ]
         );
+    }
+
+    #[test]
+    fn narrow_bins_merge_to_about_the_widest_width() {
+        let narrow: Vec<(f64, f64, f64)> =
+            (0..7).map(|i| (i as f64, i as f64 + 1.0, 1.0)).collect();
+        // Three of width 1 make one of width 3; the last takes what is left.
+        assert_eq!(
+            merged_to_width(&narrow, 2.9),
+            vec![(0.0, 3.0, 3.0), (3.0, 6.0, 3.0), (6.0, 7.0, 1.0)]
+        );
+        // Bins as wide as the widest, or wider, stay as they are.
+        assert_eq!(merged_to_width(&narrow, 1.0), narrow);
+        assert_eq!(merged_to_width(&narrow, 0.5), narrow);
     }
 
     #[test]
