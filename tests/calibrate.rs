@@ -184,6 +184,25 @@ fn known_parameters_are_recovered_and_the_fit_reproduces() {
     ] {
         assert!(plots.contains(&f.to_string()), "{f} in {plots:?}");
     }
+    // The report leads with the answer: the objective reached, the targets met, what is
+    // pinned; its tables carry a unit column (the pulse a rating, `-`).
+    let report = std::fs::read_to_string(out.join("plots/report.html")).unwrap();
+    let answers = &report[report
+        .find("The fit reaches an objective of")
+        .expect("the fit")..];
+    assert!(
+        answers.contains("Targets within one tolerance:"),
+        "{answers}"
+    );
+    assert!(
+        answers.contains("What the targets pin: pinned ("),
+        "{answers}"
+    );
+    assert_eq!(
+        report.matches("<th>unit</th>").count(),
+        2,
+        "fit and identifiability"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 

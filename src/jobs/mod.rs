@@ -11,6 +11,7 @@ pub mod merge;
 pub mod outcome;
 pub mod paper;
 pub mod plot;
+pub mod report_answers;
 pub mod resume;
 pub mod sensitivity;
 pub mod sensitivity_merge;

@@ -3,6 +3,7 @@
 //! Everything is read and every figure built before the output is taken: a directory that
 //! cannot be drawn is refused with nothing written.
 
+use super::report_answers::{calibration_answers, cases_answers, study_answers, sweep_answers};
 use crate::error::AppError;
 use crate::io::output_dir::{OutputCommand, OutputDir};
 use crate::io::tables::{output_kind, read_manifest, OutputKind, Table};
@@ -65,202 +66,29 @@ fn with_units(mut t: HtmlTable, after: &str, unit: impl Fn(&str) -> String) -> H
     t
 }
 
+/// A calibration target's unit: its metric's (the name before `_case`), `-` for a boolean.
+fn target_unit(target: &str, kind: &str) -> String {
+    if kind == "boolean" {
+        return "-".into();
+    }
+    declared_unit(target.split("_case").next().unwrap_or(target))
+}
+
+/// A fitted parameter's unit: its config key's as the schema declares it (`key[i]` the list's),
+/// `-` for a factor on a whole list, else what its name declares.
+fn parameter_unit(name: &str) -> String {
+    use crate::config::ranges::{range_of, Get};
+    let key = name.split('[').next().unwrap_or(name);
+    match range_of(key) {
+        Some(r) if matches!(r.get, Get::Each(_)) && key == name => "-".into(),
+        Some(r) => r.unit.to_string(),
+        None => declared_unit(name),
+    }
+}
+
 /// The unit a column's name declares, or `-`.
 fn declared_unit(name: &str) -> String {
     unit_of(name).unwrap_or("-").to_string()
-}
-
-/// A count from the manifest, with thousands separators ("10,000").
-fn count(m: &serde_json::Value, key: &str) -> Option<String> {
-    Some(thousands(&m.get(key)?.as_u64()?.to_string()))
-}
-
-/// A whole number's digits with thousands separators ("10,000"); anything else as it is.
-fn thousands(digits: &str) -> String {
-    if digits.is_empty() || !digits.bytes().all(|b| b.is_ascii_digit()) {
-        return digits.to_string();
-    }
-    let mut out = String::new();
-    for (i, c) in digits.chars().enumerate() {
-        if i > 0 && (digits.len() - i).is_multiple_of(3) {
-            out.push(',');
-        }
-        out.push(c);
-    }
-    out
-}
-
-/// A percentage for a sentence.
-fn percent(p: f64) -> String {
-    format!("{} %", number(100.0 * p))
-}
-
-/// The sweep's answer: what fails, then each limit over all scenarios (k of n, its interval),
-/// then each expected risk.
-fn sweep_answers(data: &SweepData, m: &serde_json::Value, dir: &Path) -> Vec<String> {
-    let mut out = Vec::new();
-    if let (Some(n), Some(failed)) = (
-        count(m, "scenarios"),
-        m.get("failed").and_then(|v| v.as_u64()),
-    ) {
-        let where_ = if failed > 0 && dir.join("failures.csv").exists() {
-            ", listed in failures.csv and left out of every statistic"
-        } else {
-            ""
-        };
-        out.push(format!("{n} scenarios, {failed} failed{where_}."));
-    }
-    let t = &data.exceedance;
-    if let (Some(g), Some(name), Some(k), Some(n), Some(lo), Some(hi)) = (
-        t.column("group"),
-        t.column("name"),
-        t.column("k"),
-        t.column("n"),
-        t.column("ci_low"),
-        t.column("ci_high"),
-    ) {
-        for r in (0..t.rows.len()).filter(|&r| t.text(r, g) == "all") {
-            let (lo, hi) = (t.num(r, lo).unwrap_or(0.0), t.num(r, hi).unwrap_or(0.0));
-            out.push(format!(
-                "{}: {} of {} scenarios (95 % interval {} to {}).",
-                t.text(r, name),
-                thousands(t.text(r, k)),
-                thousands(t.text(r, n)),
-                percent(lo),
-                percent(hi)
-            ));
-        }
-    }
-    let t = &data.risk;
-    if let (Some(g), Some(name), Some(mean), Some(se)) = (
-        t.column("group"),
-        t.column("name"),
-        t.column("mean_risk"),
-        t.column("risk_se"),
-    ) {
-        for r in (0..t.rows.len()).filter(|&r| t.text(r, g) == "all") {
-            out.push(format!(
-                "{}: expected risk {} ± {} (1.96 standard errors).",
-                t.text(r, name),
-                percent(t.num(r, mean).unwrap_or(f64::NAN)),
-                percent(1.96 * t.num(r, se).unwrap_or(f64::NAN))
-            ));
-        }
-    }
-    out
-}
-
-/// The study's answer: what drives the head risks (or HIC15 and BrIC), by the indices that can
-/// be read (flag `ok`), then what failed.
-fn study_answers(main: &Table, method: &str, m: &serde_json::Value, dir: &Path) -> Vec<String> {
-    let mut out = Vec::new();
-    let (Some(o), Some(p), Some(g)) = (
-        main.column("output"),
-        main.column("parameter"),
-        main.column("group"),
-    ) else {
-        return out;
-    };
-    let (key, half) = if method == "morris" {
-        ("mu_star", "mu_star_conf")
-    } else {
-        ("ST", "ST_conf")
-    };
-    let (Some(v), Some(c)) = (main.column(key), main.column(half)) else {
-        return out;
-    };
-    let flag = main.column("flag");
-    let group = main.distinct(g).into_iter().next().unwrap_or_default();
-    for output in ["p_head_ais3_hic", "p_head_ais3_bric", "hic15", "bric"] {
-        let rows: Vec<usize> = (0..main.rows.len())
-            .filter(|&r| main.text(r, o) == output && main.text(r, g) == group)
-            .collect();
-        if rows.is_empty() {
-            continue;
-        }
-        let flag_of = |r: usize| flag.map_or("ok", |f| main.text(r, f));
-        if rows.iter().all(|&r| flag_of(r) == "rare_output") {
-            out.push(format!(
-                "{output}: no index can be read: it varies in too few runs for this N \
-                 (rare_output)."
-            ));
-            continue;
-        }
-        let mut ranked = rows.clone();
-        ranked.sort_by(|&a, &b| {
-            main.num(b, v)
-                .unwrap_or(f64::NEG_INFINITY)
-                .total_cmp(&main.num(a, v).unwrap_or(f64::NEG_INFINITY))
-        });
-        let drivers: Vec<String> = ranked
-            .iter()
-            .take(2)
-            .map(|&r| {
-                let caveat = if flag_of(r) == "ok" {
-                    String::new()
-                } else {
-                    format!(", {}: more runs needed", flag_of(r))
-                };
-                format!(
-                    "{} ({key} {} ± {}{caveat})",
-                    main.text(r, p),
-                    number(main.num(r, v).unwrap_or(f64::NAN)),
-                    number(main.num(r, c).unwrap_or(f64::NAN))
-                )
-            })
-            .collect();
-        out.push(format!(
-            "{output} ({group}): driven most by {}.",
-            drivers.join(", then ")
-        ));
-    }
-    if let Some(runs) = count(m, "runs") {
-        let dropped: u64 = m
-            .get("groups")
-            .and_then(|g| g.as_object())
-            .map(|g| g.values().filter_map(|v| v.get("dropped")?.as_u64()).sum())
-            .unwrap_or(0);
-        let listed = if dir.join("failures.csv").exists() {
-            " (the failed runs are in failures.csv)"
-        } else {
-            ""
-        };
-        out.push(format!(
-            "{runs} runs; {dropped} design units dropped for a failed run{listed}."
-        ));
-    }
-    out
-}
-
-/// The cases' answer: for the head and chest criteria, the worst and the best case.
-fn cases_answers(data: &CasesData) -> Vec<String> {
-    let s = &data.summary;
-    let mut out = Vec::new();
-    for metric in ["hic15", "bric", "chest_clip3ms_g", "peak_decel_g"] {
-        let Some(c) = s.column(metric) else { continue };
-        let vals: Vec<(f64, String)> = data
-            .cases
-            .iter()
-            .filter_map(|k| {
-                Some((
-                    s.num(k.summary_row, c)?,
-                    format!("case {} {}", k.id, k.name),
-                ))
-            })
-            .collect();
-        let hi = vals.iter().max_by(|a, b| a.0.total_cmp(&b.0));
-        let lo = vals.iter().min_by(|a, b| a.0.total_cmp(&b.0));
-        if let (Some(hi), Some(lo)) = (hi, lo) {
-            out.push(format!(
-                "{metric}: highest in {} ({}), lowest in {} ({}).",
-                hi.1,
-                number(hi.0),
-                lo.1,
-                number(lo.0)
-            ));
-        }
-    }
-    out
 }
 
 fn manifest_text(dir: &Path) -> Result<String, AppError> {
@@ -489,22 +317,38 @@ fn calibration_report(dir: &Path) -> Result<(Vec<Figure>, ReportText), AppError>
             facts.push((key.to_string(), v));
         }
     }
-    if let Some(v) = m.pointer("/best/objective") {
-        facts.push(("best objective".into(), v.to_string()));
+    if let Some(v) = m.pointer("/best/objective").and_then(|v| v.as_f64()) {
+        facts.push(("best objective".into(), number(v)));
     }
+    let kinds: std::collections::BTreeMap<String, String> =
+        match (data.fit.column("target"), data.fit.column("kind")) {
+            (Some(t), Some(k)) => (0..data.fit.rows.len())
+                .map(|r| (data.fit.text(r, t).into(), data.fit.text(r, k).into()))
+                .collect(),
+            _ => Default::default(),
+        };
     let text = ReportText {
         title: "crashsweep report: calibration".into(),
-        answers: Vec::new(),
+        answers: calibration_answers(&data, &m),
         facts,
         tables: vec![
-            whole(
-                &data.fit,
-                "fit.csv: every target at the base and at the fit",
+            with_units(
+                whole(
+                    &data.fit,
+                    "fit.csv: every target at the base and at the fit (values in the target's \
+                     unit, residuals in tolerances, the cost weight × residual²)",
+                ),
+                "target",
+                |t| target_unit(t, kinds.get(t).map_or("", String::as_str)),
             ),
-            whole(
-                &data.identifiability,
-                "identifiability.csv: what the targets pin (profile width: the share of the \
-                 range within one of the best objective)",
+            with_units(
+                whole(
+                    &data.identifiability,
+                    "identifiability.csv: what the targets pin (profile width: the share of the \
+                     range within one of the best objective)",
+                ),
+                "parameter",
+                parameter_unit,
             ),
         ],
         manifest: manifest_text(dir)?,
