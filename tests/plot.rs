@@ -658,4 +658,66 @@ fn the_report_renders_in_headless_chromium_with_every_section() {
         let n = below.iter().filter(|p| **p == colour).count();
         assert!(n > 1000, "{colour:?}: {n} pixels");
     }
+    // The page fits a 1,400 px window, as Chromium lays it out: the paper's report and a
+    // sensitivity study's (its tables are the widest).
+    let study = dir.join("study");
+    let cfg = dir.join("ishigami.toml");
+    std::fs::write(
+        &cfg,
+        "[sensitivity]\nseed = 1\nmethod = \"sobol\"\nmodel = \"ishigami\"\nn = 256\n\
+         second_order = true\nresamples = 50\n",
+    )
+    .unwrap();
+    let (code, err) = run_cli(&[
+        "sensitivity",
+        cfg.to_str().unwrap(),
+        "--out",
+        study.to_str().unwrap(),
+        "--progress",
+        "off",
+        "--plot",
+    ]);
+    assert_eq!(code, Some(0), "{err}");
+    for report in [report, study.join("plots/report.html")] {
+        let width = page_width(&browser, &report, &profile, 1400);
+        eprintln!("{}: {width} px wide in a 1400 px window", report.display());
+        assert!(width <= 1400, "{}: {width} px wide", report.display());
+    }
+}
+
+/// How wide Chromium lays `report` out in a window `window` px wide (the document's scroll
+/// width): a copy of it with a script that writes the width into the title, read back from the
+/// DOM Chromium dumps (the report itself holds no script).
+fn page_width(browser: &Path, report: &Path, profile: &Path, window: u32) -> u32 {
+    let html = std::fs::read_to_string(report).unwrap();
+    let probe = report.with_file_name("width-probe.html");
+    let script = "<script>document.title = 'width=' + \
+                  document.documentElement.scrollWidth;</script></body>";
+    std::fs::write(&probe, html.replacen("</body>", script, 1)).unwrap();
+    let o = std::process::Command::new(browser)
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--no-first-run",
+            &format!("--user-data-dir={}", profile.display()),
+            &format!("--window-size={window},900"),
+            "--dump-dom",
+            &format!("file://{}", probe.display()),
+        ])
+        .output()
+        .unwrap();
+    let dom = String::from_utf8_lossy(&o.stdout);
+    let at = dom.find("<title>width=").unwrap_or_else(|| {
+        panic!(
+            "no width in the DOM Chromium dumped: {}",
+            String::from_utf8_lossy(&o.stderr)
+        )
+    });
+    let digits: String = dom[at + 13..]
+        .chars()
+        .take_while(|c| c.is_ascii_digit())
+        .collect();
+    std::fs::remove_file(&probe).unwrap();
+    digits.parse().unwrap()
 }
