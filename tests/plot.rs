@@ -102,28 +102,72 @@ fn polyline_points(n: &roxmltree::Node) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// A colour as the SVG writes it (`#RRGGBB`).
+fn hex(c: crashsweep::plot::chart::Rgb) -> String {
+    format!("#{:02X}{:02X}{:02X}", c.0, c.1, c.2)
+}
+
+/// A numeric attribute of an SVG element (0 when absent).
+fn attr_num(n: &roxmltree::Node, a: &str) -> f64 {
+    n.attribute(a)
+        .and_then(|v| v.parse::<f64>().ok())
+        .unwrap_or(0.0)
+}
+
+/// A text's `dy` in px (`-0.5ex`, `1em`, `3`), an ex taken as half an em.
+fn dy_px(n: &roxmltree::Node, size: f64) -> f64 {
+    let dy = n.attribute("dy").unwrap_or("0");
+    let (v, scale) = if let Some(v) = dy.strip_suffix("ex") {
+        (v, 0.5 * size)
+    } else if let Some(v) = dy.strip_suffix("em") {
+        (v, size)
+    } else {
+        (dy.trim_end_matches("px"), 1.0)
+    };
+    v.parse::<f64>().unwrap_or(0.0) * scale
+}
+
+/// Whether the segment p–q meets the open box [x0, y0, x1, y1] (Liang–Barsky).
+fn segment_meets(p: (f64, f64), q: (f64, f64), b: [f64; 4]) -> bool {
+    let (dx, dy) = (q.0 - p.0, q.1 - p.1);
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for (step, room) in [
+        (-dx, p.0 - b[0]),
+        (dx, b[2] - p.0),
+        (-dy, p.1 - b[1]),
+        (dy, b[3] - p.1),
+    ] {
+        if step == 0.0 {
+            if room <= 0.0 {
+                return false;
+            }
+        } else if step < 0.0 {
+            t0 = t0.max(room / step);
+        } else {
+            t1 = t1.min(room / step);
+        }
+    }
+    t0 < t1
+}
+
 /// No curve through an annotation (the text in `style::ANNOTATION`: a stated value's label,
-/// a band's): each one's box, from its position (its baseline raised half an x-height above
-/// y) and about 0.55 em a character, holds no point of a curve. Two-point level strokes are
-/// the dashed mark lines and the swatches, not data.
+/// a band's): each one's box, from its baseline (y moved by its `dy`; glyphs 0.8 em above it,
+/// 0.2 em below) and about 0.55 em a character, meets no segment of a curve. Two-point level
+/// strokes are the dashed mark lines and the swatches, not data.
 fn assert_annotations_clear(doc: &roxmltree::Document, name: &str) {
-    let ink = {
-        let c = crashsweep::plot::style::ANNOTATION;
-        format!("#{:02X}{:02X}{:02X}", c.0, c.1, c.2)
-    };
-    let num = |n: &roxmltree::Node, a: &str| {
-        n.attribute(a)
-            .and_then(|v| v.parse::<f64>().ok())
-            .unwrap_or(0.0)
-    };
+    let ink = hex(crashsweep::plot::style::ANNOTATION);
     let boxes: Vec<([f64; 4], String)> = doc
         .descendants()
         .filter(|n| n.has_tag_name("text") && n.attribute("fill") == Some(ink.as_str()))
         .map(|n| {
             let text: String = n.text().unwrap_or("").trim().to_string();
-            let (x, y, size) = (num(&n, "x"), num(&n, "y"), num(&n, "font-size"));
+            let (x, size) = (attr_num(&n, "x"), attr_num(&n, "font-size"));
+            let baseline = attr_num(&n, "y") + dy_px(&n, size);
             let width = 0.55 * size * text.chars().count() as f64;
-            ([x, y - 1.1 * size, x + width, y - 0.1 * size], text)
+            (
+                [x, baseline - 0.8 * size, x + width, baseline + 0.2 * size],
+                text,
+            )
         })
         .collect();
     for n in doc.descendants().filter(|n| n.has_tag_name("polyline")) {
@@ -131,11 +175,13 @@ fn assert_annotations_clear(doc: &roxmltree::Document, name: &str) {
         if pts.len() == 2 && pts[0].1 == pts[1].1 {
             continue;
         }
-        for &(x, y) in &pts {
+        for w in pts.windows(2) {
             for (b, text) in &boxes {
                 assert!(
-                    !(x > b[0] && x < b[2] && y > b[1] && y < b[3]),
-                    "{name}: a curve runs through the annotation `{text}` at ({x}, {y})"
+                    !segment_meets(w[0], w[1], *b),
+                    "{name}: a curve runs through the annotation `{text}` from {:?} to {:?}",
+                    w[0],
+                    w[1]
                 );
             }
         }
@@ -146,15 +192,8 @@ fn assert_annotations_clear(doc: &roxmltree::Document, name: &str) {
 /// point of a curve, no dot, no bar. What may lie inside are the swatches: short horizontal
 /// strokes, dots of radius 4 and 20 × 10 blocks.
 fn assert_legends_clear(doc: &roxmltree::Document, name: &str) {
-    let border = {
-        let c = crashsweep::plot::legend::LEGEND_BORDER;
-        format!("#{:02X}{:02X}{:02X}", c.0, c.1, c.2)
-    };
-    let num = |n: &roxmltree::Node, a: &str| {
-        n.attribute(a)
-            .and_then(|v| v.parse::<f64>().ok())
-            .unwrap_or(0.0)
-    };
+    let border = hex(crashsweep::plot::legend::LEGEND_BORDER);
+    let num = attr_num;
     let boxes: Vec<[f64; 4]> = doc
         .descendants()
         .filter(|n| {
