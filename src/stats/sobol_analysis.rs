@@ -242,7 +242,8 @@ impl SobolGroup {
         }
         let mut o = o.clone();
         let t = self.layout.len();
-        for (out, (&mine, &theirs)) in self.shift.iter().zip(&o.shift.clone()).enumerate() {
+        let theirs_all = std::mem::replace(&mut o.shift, self.shift.clone());
+        for (out, (&mine, &theirs)) in self.shift.iter().zip(&theirs_all).enumerate() {
             // theirs: f − K_o; ours: f − K_s = (f − K_o) + (K_o − K_s).
             let delta = theirs - mine;
             if delta == 0.0 {
@@ -255,7 +256,6 @@ impl SobolGroup {
                 self.layout.shift_increments(sums, delta)
             });
         }
-        o.shift = self.shift.clone();
         Cow::Owned(o)
     }
 
