@@ -127,29 +127,6 @@ fn dy_px(n: &roxmltree::Node, size: f64) -> f64 {
     v.parse::<f64>().unwrap_or(0.0) * scale
 }
 
-/// Whether the segment p–q meets the open box [x0, y0, x1, y1] (Liang–Barsky).
-fn segment_meets(p: (f64, f64), q: (f64, f64), b: [f64; 4]) -> bool {
-    let (dx, dy) = (q.0 - p.0, q.1 - p.1);
-    let (mut t0, mut t1) = (0.0f64, 1.0f64);
-    for (step, room) in [
-        (-dx, p.0 - b[0]),
-        (dx, b[2] - p.0),
-        (-dy, p.1 - b[1]),
-        (dy, b[3] - p.1),
-    ] {
-        if step == 0.0 {
-            if room <= 0.0 {
-                return false;
-            }
-        } else if step < 0.0 {
-            t0 = t0.max(room / step);
-        } else {
-            t1 = t1.min(room / step);
-        }
-    }
-    t0 < t1
-}
-
 /// No curve through an annotation (the text in `style::ANNOTATION`: a stated value's label,
 /// a band's): each one's box, from its baseline (y moved by its `dy`; glyphs 0.8 em above it,
 /// 0.2 em below) and about 0.55 em a character, meets no segment of a curve. Two-point level
@@ -178,7 +155,7 @@ fn assert_annotations_clear(doc: &roxmltree::Document, name: &str) {
         for w in pts.windows(2) {
             for (b, text) in &boxes {
                 assert!(
-                    !segment_meets(w[0], w[1], *b),
+                    !crashsweep::plot::render::segment_meets(w[0], w[1], *b),
                     "{name}: a curve runs through the annotation `{text}` from {:?} to {:?}",
                     w[0],
                     w[1]

@@ -68,9 +68,7 @@ impl DesignEvaluator<'_> {
         self.bar().update(self.done as f64);
         Ok((evals, report))
     }
-}
 
-impl DesignEvaluator<'_> {
     /// Runs outside the design's count (`Analysis::start_units`'s): no progress, no tally.
     fn evaluate_aside(&mut self, runs: &[DesignRun]) -> Result<Vec<Evaluated>, AppError> {
         if runs.is_empty() {

@@ -163,8 +163,9 @@ pub(super) fn panel_chart<'a, DB: DrawingBackend>(
         .build_cartesian_2d(x, y)
 }
 
-/// Whether the segment p–q meets the open box [x0, x1] × [y0, y1] (Liang–Barsky clipping).
-fn segment_meets(p: (f64, f64), q: (f64, f64), [x0, y0, x1, y1]: [f64; 4]) -> bool {
+/// Whether the segment p–q meets the open box [x0, x1] × [y0, y1] (Liang–Barsky clipping):
+/// where a label may go, and what the figure tests check it against.
+pub fn segment_meets(p: (f64, f64), q: (f64, f64), [x0, y0, x1, y1]: [f64; 4]) -> bool {
     let (dx, dy) = (q.0 - p.0, q.1 - p.1);
     let (mut t0, mut t1) = (0.0f64, 1.0f64);
     for (step, room) in [
@@ -385,13 +386,10 @@ fn draw_lines<DB: DrawingBackend>(
                 let style = rgb(*color).stroke_width(1);
                 chart.draw_series(DashedLineSeries::new(vec![(x0, *y), (x1, *y)], 4, 4, style))?;
                 let (at, above) = label_place(series, label, (x0, x1), (*y, y1 - y0), plot_px);
-                if above {
-                    chart.draw_series(std::iter::once(text(label, (at, *y))))?;
-                } else {
-                    let below = above_style.clone().pos(Pos::new(HPos::Left, VPos::Top));
-                    let t = Text::new(label.to_string(), (at, *y), below);
-                    chart.draw_series(std::iter::once(t))?;
-                }
+                let side = if above { VPos::Bottom } else { VPos::Top };
+                let style = above_style.clone().pos(Pos::new(HPos::Left, side));
+                let t = Text::new(label.to_string(), (at, *y), style);
+                chart.draw_series(std::iter::once(t))?;
             }
             Mark::Point { x, y, color, .. } => {
                 let style = rgb(*color).stroke_width(2);
